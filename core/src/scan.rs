@@ -1,0 +1,279 @@
+//! Laser scans, laser mountings and robot poses: the types every crate shares.
+//!
+//! Invalid readings follow ROS REP 117: NaN is an error reading, a range below `range_min` is
+//! invalid, `+inf` or a range at or beyond `range_max` is "no return". None of them marks an
+//! obstacle.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// A rigid 2D pose: position in metres and heading in radians.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose2 {
+    /// x in metres.
+    pub x: f64,
+    /// y in metres.
+    pub y: f64,
+    /// Heading in radians (counter-clockwise from +x).
+    pub theta: f64,
+}
+
+impl Pose2 {
+    /// Creates a pose.
+    pub const fn new(x: f64, y: f64, theta: f64) -> Self {
+        Self { x, y, theta }
+    }
+
+    /// Maps a point given in this pose's frame into the parent frame.
+    pub fn transform_point(&self, p: [f64; 2]) -> [f64; 2] {
+        let (s, c) = self.theta.sin_cos();
+        [
+            self.x + c * p[0] - s * p[1],
+            self.y + s * p[0] + c * p[1],
+        ]
+    }
+
+    /// Maps a point given in the parent frame into this pose's frame.
+    pub fn inverse_transform_point(&self, p: [f64; 2]) -> [f64; 2] {
+        let (s, c) = self.theta.sin_cos();
+        let (dx, dy) = (p[0] - self.x, p[1] - self.y);
+        [c * dx + s * dy, -s * dx + c * dy]
+    }
+
+    /// Composes `self * other`: `other` is expressed in this pose's frame.
+    pub fn compose(&self, other: &Pose2) -> Pose2 {
+        let [x, y] = self.transform_point([other.x, other.y]);
+        Pose2::new(x, y, normalize_angle(self.theta + other.theta))
+    }
+
+    /// The inverse pose.
+    pub fn inverse(&self) -> Pose2 {
+        let (s, c) = self.theta.sin_cos();
+        Pose2::new(
+            -c * self.x - s * self.y,
+            s * self.x - c * self.y,
+            normalize_angle(-self.theta),
+        )
+    }
+}
+
+/// Wraps an angle into `(-pi, pi]`.
+pub fn normalize_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let mut r = a % two_pi;
+    if r <= -std::f64::consts::PI {
+        r += two_pi;
+    } else if r > std::f64::consts::PI {
+        r -= two_pi;
+    }
+    r
+}
+
+/// Where a laser sits on the robot, in the robot's frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LaserMount {
+    /// Forward offset from the robot's reference point, metres.
+    pub x: f64,
+    /// Leftward offset, metres.
+    pub y: f64,
+    /// Heading of the laser's x axis relative to the robot's, radians.
+    pub yaw: f64,
+    /// Height of the scan plane above the floor, metres.
+    pub height: f64,
+}
+
+impl LaserMount {
+    /// The mounting as a pose in the robot's frame.
+    pub fn pose(&self) -> Pose2 {
+        Pose2::new(self.x, self.y, self.yaw)
+    }
+}
+
+/// What one range reading means (ROS REP 117).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Reading {
+    /// A valid return at this range (metres).
+    Hit(f32),
+    /// No return within range (`+inf` or `>= range_max`): the beam saw free space up to max range.
+    NoReturn,
+    /// An error reading (NaN) or a range below `range_min`: tells nothing.
+    Invalid,
+}
+
+/// One scan of one laser, in the laser's own frame (x forward, y left).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LaserScan {
+    /// Index of the laser in the rig (0 = front).
+    pub laser: usize,
+    /// Time of the scan, seconds.
+    pub timestamp: f64,
+    /// Bearing of the first beam, radians.
+    pub angle_min: f64,
+    /// Angle between consecutive beams, radians (> 0).
+    pub angle_increment: f64,
+    /// Smallest valid range, metres.
+    pub range_min: f32,
+    /// Largest range; a reading at or beyond it is "no return".
+    pub range_max: f32,
+    /// One range per beam, metres.
+    pub ranges: Vec<f32>,
+}
+
+/// Why a scan was rejected.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ScanError {
+    /// The scan has no beams.
+    #[error("scan has no beams")]
+    Empty,
+    /// The number of ranges does not match the field of view and resolution.
+    #[error("scan has {got} ranges but its field of view and resolution need {expected}")]
+    CountMismatch {
+        /// Beams the geometry implies.
+        expected: usize,
+        /// Ranges present.
+        got: usize,
+    },
+    /// A geometric parameter is not finite or out of range.
+    #[error("invalid scan parameter {field}: {value}")]
+    BadParameter {
+        /// The parameter's name.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+impl LaserScan {
+    /// Builds a scan from a field of view (first to last beam, radians) and checks that the
+    /// number of ranges is `round(fov / increment) + 1`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_fov(
+        laser: usize,
+        timestamp: f64,
+        angle_min: f64,
+        fov: f64,
+        angle_increment: f64,
+        range_min: f32,
+        range_max: f32,
+        ranges: Vec<f32>,
+    ) -> Result<Self, ScanError> {
+        if !(fov.is_finite() && fov > 0.0) {
+            return Err(ScanError::BadParameter { field: "fov", value: fov });
+        }
+        if !(angle_increment.is_finite() && angle_increment > 0.0) {
+            return Err(ScanError::BadParameter {
+                field: "angle_increment",
+                value: angle_increment,
+            });
+        }
+        let expected = (fov / angle_increment).round() as usize + 1;
+        // Some drivers report fov as n * increment rather than (n - 1) * increment.
+        let alt = (fov / angle_increment).round() as usize;
+        if ranges.len() != expected && ranges.len() != alt {
+            return Err(ScanError::CountMismatch { expected, got: ranges.len() });
+        }
+        let scan = Self {
+            laser,
+            timestamp,
+            angle_min,
+            angle_increment,
+            range_min,
+            range_max,
+            ranges,
+        };
+        scan.validate()?;
+        Ok(scan)
+    }
+
+    /// Checks the scan's parameters (finite, positive increment and range_max, at least one beam).
+    pub fn validate(&self) -> Result<(), ScanError> {
+        if self.ranges.is_empty() {
+            return Err(ScanError::Empty);
+        }
+        let checks: [(&'static str, f64, bool); 4] = [
+            ("angle_min", self.angle_min, self.angle_min.is_finite()),
+            (
+                "angle_increment",
+                self.angle_increment,
+                self.angle_increment.is_finite() && self.angle_increment > 0.0,
+            ),
+            (
+                "range_min",
+                self.range_min as f64,
+                self.range_min.is_finite() && self.range_min >= 0.0,
+            ),
+            (
+                "range_max",
+                self.range_max as f64,
+                self.range_max.is_finite() && self.range_max > self.range_min,
+            ),
+        ];
+        for (field, value, ok) in checks {
+            if !ok {
+                return Err(ScanError::BadParameter { field, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// Bearing of beam `i` in the laser's frame, radians.
+    pub fn angle(&self, i: usize) -> f64 {
+        self.angle_min + i as f64 * self.angle_increment
+    }
+
+    /// The meaning of beam `i`'s range (REP 117).
+    pub fn reading(&self, i: usize) -> Reading {
+        classify_range(self.ranges[i], self.range_min, self.range_max)
+    }
+}
+
+/// REP 117 classification of one range.
+pub fn classify_range(r: f32, range_min: f32, range_max: f32) -> Reading {
+    if r.is_nan() {
+        Reading::Invalid
+    } else if r >= range_max {
+        Reading::NoReturn
+    } else if r < range_min {
+        Reading::Invalid
+    } else {
+        Reading::Hit(r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pose_compose_and_inverse() {
+        let a = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
+        let p = a.transform_point([1.0, 0.0]);
+        assert!((p[0] - 1.0).abs() < 1e-12 && (p[1] - 3.0).abs() < 1e-12);
+        let back = a.inverse_transform_point(p);
+        assert!((back[0] - 1.0).abs() < 1e-12 && back[1].abs() < 1e-12);
+        let id = a.compose(&a.inverse());
+        assert!(id.x.abs() < 1e-12 && id.y.abs() < 1e-12 && id.theta.abs() < 1e-12);
+    }
+
+    #[test]
+    fn rep117_classification() {
+        assert_eq!(classify_range(f32::NAN, 0.03, 8.0), Reading::Invalid);
+        assert_eq!(classify_range(f32::INFINITY, 0.03, 8.0), Reading::NoReturn);
+        assert_eq!(classify_range(8.0, 0.03, 8.0), Reading::NoReturn);
+        assert_eq!(classify_range(0.0, 0.03, 8.0), Reading::Invalid);
+        assert_eq!(classify_range(-1.0, 0.03, 8.0), Reading::Invalid);
+        assert_eq!(classify_range(f32::NEG_INFINITY, 0.03, 8.0), Reading::Invalid);
+        assert_eq!(classify_range(2.5, 0.03, 8.0), Reading::Hit(2.5));
+    }
+
+    #[test]
+    fn count_mismatch_is_rejected() {
+        let inc = 0.5f64.to_radians();
+        let fov = std::f64::consts::PI;
+        assert!(LaserScan::from_fov(0, 0.0, -fov / 2.0, fov, inc, 0.0, 8.0, vec![1.0; 361]).is_ok());
+        assert_eq!(
+            LaserScan::from_fov(0, 0.0, -fov / 2.0, fov, inc, 0.0, 8.0, vec![1.0; 300]),
+            Err(ScanError::CountMismatch { expected: 361, got: 300 })
+        );
+    }
+}

@@ -1,0 +1,57 @@
+//! `qftr`: the command-line program. Thin: it parses arguments and calls the libraries.
+//! See `../shared/spec/contract.md` for the contract of every command.
+
+mod cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// People detection with Quantified Fuzzy Temporal Rules: simulate, learn, evaluate.
+#[derive(Parser)]
+#[command(name = "qftr", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The paper's experiment in simulation: simulate, learn, cross-validate, print Table I.
+    Paper(cmd::paper::Args),
+    /// Write a ground-truthed dataset (CARMEN log, truth, manifest).
+    Simulate(cmd::simulate::Args),
+    /// Learn a knowledge base on all examples.
+    Train(cmd::train::Args),
+    /// Evaluate a knowledge base: Table-I figures and detection metrics.
+    Eval(cmd::eval::Args),
+    /// Run the detector over a CARMEN log and print detections per scan.
+    Detect(cmd::detect::Args),
+    /// Density and group-size stress test.
+    Sweep(cmd::sweep::Args),
+    /// Merge sharded sweep results.
+    Merge(cmd::merge::Args),
+    /// Exit 0 if test % correct reaches a bar, else 1.
+    Gate(cmd::gate::Args),
+    /// A picture of the scene at a given time.
+    Render(cmd::render::Args),
+    /// List the built-in scenarios (or document every key with --keys).
+    Scenarios(cmd::scenarios::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => cmd::paper::run(cmd::paper::Args::default_args()),
+        Some(Command::Paper(a)) => cmd::paper::run(a),
+        Some(Command::Simulate(a)) => cmd::simulate::run(a),
+        Some(Command::Train(a)) => cmd::train::run(a),
+        Some(Command::Eval(a)) => cmd::eval::run(a),
+        Some(Command::Detect(a)) => cmd::detect::run(a),
+        Some(Command::Sweep(a)) => cmd::sweep::run(a),
+        Some(Command::Merge(a)) => cmd::merge::run(a),
+        Some(Command::Gate(a)) => cmd::gate::run(a),
+        Some(Command::Render(a)) => cmd::render::run(a),
+        Some(Command::Scenarios(a)) => cmd::scenarios::run(a),
+    };
+    cmd::finish(result)
+}
