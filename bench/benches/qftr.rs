@@ -1,1 +1,2 @@
+//! criterion bench (placeholder until its issue lands)
 fn main() {}

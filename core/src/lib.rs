@@ -4,8 +4,22 @@
 //! - [`scan`]: laser scans, mountings and poses (REP 117 readings).
 //! - [`pattern`]: a local minimum of the range histogram and its `P_new` block.
 //! - [`dataset`]: labelled patterns.
+//! - [`fuzzy`], [`qftp`], [`rule`], [`chromosome`]: the QFTR model (Sec. III, Fig. 4, 6).
+//! - [`grid`], [`pnew`], [`segment`], [`icp`], [`perception`]: the front end (Sec. II).
+//! - [`learner`], [`metrics`]: the evolutionary algorithm (Sec. IV) and Table I.
 #![warn(missing_docs)]
 
+pub mod chromosome;
 pub mod dataset;
+pub mod fuzzy;
+pub mod grid;
+pub mod icp;
+pub mod learner;
+pub mod metrics;
 pub mod pattern;
+pub mod perception;
+pub mod pnew;
+pub mod qftp;
+pub mod rule;
 pub mod scan;
+pub mod segment;

@@ -1,0 +1,2 @@
+//! criterion bench (placeholder until its issue lands)
+fn main() {}

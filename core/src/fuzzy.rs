@@ -1,0 +1,1 @@
+//! Trapezoidal fuzzy sets, linguistic labels, quantifiers and temporal references (issue 2).

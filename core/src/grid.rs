@@ -1,0 +1,1 @@
+//! Log-odds occupancy grid with a history of the last T_BEFORE scans (issue 3).

@@ -1,0 +1,1 @@
+//! Scan matching: ICP against the previous scans (issue 3).

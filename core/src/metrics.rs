@@ -1,0 +1,1 @@
+//! Table I figures and detection metrics (issue 6).

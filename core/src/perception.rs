@@ -1,0 +1,1 @@
+//! The perception pipeline: scans and odometry in, patterns out (issue 3).

@@ -1,0 +1,1 @@
+//! Quantified fuzzy temporal propositions: Eq. (6) to (9) (issue 2).

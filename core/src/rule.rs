@@ -1,0 +1,1 @@
+//! QFTR rules (Fig. 4) and knowledge bases (issue 2).

@@ -1,0 +1,1 @@
+//! Local minima of the merged range histogram (issue 3).

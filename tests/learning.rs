@@ -1,0 +1,1 @@
+//! End-to-end tests of learning and the accuracy gates (issue 6).

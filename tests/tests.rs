@@ -1,0 +1,6 @@
+//! End-to-end tests of the whole pipeline, one test binary with a module per area.
+
+mod util;
+
+mod learning;
+mod scenarios;

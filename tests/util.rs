@@ -1,0 +1,27 @@
+//! The shared harness of the end-to-end tests.
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs the `qftr` binary with `args` in `dir` (stdin closed) and returns its output.
+pub fn qftr_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_qftr"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("qftr binary runs")
+}
+
+/// Runs the `qftr` binary with `args` in a fresh temporary folder.
+pub fn qftr(args: &[&str]) -> (tempfile::TempDir, Output) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = qftr_in(dir.path(), args);
+    (dir, out)
+}
+
+/// Path of the shared folder (`../shared` beside the checkout).
+pub fn shared_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared")
+}
