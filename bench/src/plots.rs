@@ -1,0 +1,274 @@
+//! PNG figures with the shipped font (DejaVu Sans, `bench/assets/`), so figures look the same
+//! on every host: the learned rules' membership functions and the precision-recall curve
+//! over the classification threshold.
+
+use crate::atomic::{AtomicProduceError, produce_atomic};
+use crate::report::PrPoint;
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+use std::path::Path;
+use std::sync::OnceLock;
+use thiserror::Error;
+
+/// DejaVu Sans (Bitstream Vera licence, see `bench/assets/`).
+pub static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+
+/// A figure could not be drawn or written.
+#[derive(Debug, Error)]
+pub enum PlotError {
+    /// plotters failed.
+    #[error("cannot draw {path}: {reason}")]
+    Draw {
+        /// The figure.
+        path: String,
+        /// What plotters said.
+        reason: String,
+    },
+    /// The shipped font did not load.
+    #[error("the shipped font does not load")]
+    Font,
+    /// Writing the file failed.
+    #[error(transparent)]
+    Write(#[from] crate::atomic::WriteError),
+}
+
+fn font() -> Result<(), PlotError> {
+    static OK: OnceLock<bool> = OnceLock::new();
+    if *OK.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok()) {
+        Ok(())
+    } else {
+        Err(PlotError::Font)
+    }
+}
+
+/// The six labels of one rule as trapezoids `<a, b, c, d>` (Fig. 4, 6).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RuleLabels {
+    /// `big_gap`, metres.
+    pub big_gap: [f32; 4],
+    /// `high_new`, on `P_new` in [0, 1].
+    pub high_new: [f32; 4],
+    /// `Q_s`, fraction of cells.
+    pub q_s: [f32; 4],
+    /// `S_t`, scans before now.
+    pub s_t: [f32; 4],
+    /// `Q_t`, fraction of instants.
+    pub q_t: [f32; 4],
+    /// `high_beams`, beams.
+    pub high_beams: [f32; 4],
+}
+
+/// Domains of the panels: the largest gap and beams, and `T_BEFORE`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Domains {
+    /// Largest gap, metres.
+    pub max_gap: f32,
+    /// Largest beams.
+    pub max_beams: f32,
+    /// `T_BEFORE`.
+    pub t_before: f32,
+}
+
+/// A panel: title, domain, and which label of a rule it shows.
+type Panel = (&'static str, f32, f32, fn(&RuleLabels) -> [f32; 4]);
+
+/// Polyline of a trapezoid over `[lo, hi]`.
+fn trapezoid_points(t: [f32; 4], lo: f32, hi: f32) -> Vec<(f32, f32)> {
+    let [a, b, c, d] = t.map(|v| v.clamp(lo, hi));
+    vec![
+        (lo, 0.0),
+        (a, 0.0),
+        (b, 1.0),
+        (c, 1.0),
+        (d, if t[3] > hi { 1.0 } else { 0.0 }),
+        (hi, if t[3] > hi { 1.0 } else { 0.0 }),
+    ]
+}
+
+fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError::Draw {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    }
+}
+
+fn flatten(e: AtomicProduceError<PlotError>) -> PlotError {
+    match e {
+        AtomicProduceError::Produce(p) => p,
+        AtomicProduceError::Io(w) => PlotError::Write(w),
+    }
+}
+
+/// Draws the membership functions of `rules` (one colour per rule, six panels) to `path`.
+pub fn membership_png(
+    path: &Path,
+    title: &str,
+    rules: &[RuleLabels],
+    dom: Domains,
+) -> Result<(), PlotError> {
+    font()?;
+    produce_atomic(path, |tmp| {
+        let root = BitMapBackend::new(tmp, (1500, 900)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+        let root = root
+            .titled(title, (FAMILY, 26))
+            .map_err(|e| draw_err(path, e))?;
+        let panels: [Panel; 6] = [
+            ("big gap (m)", 0.0, dom.max_gap.max(0.01), |r| r.big_gap),
+            ("high new (P_new)", 0.0, 1.0, |r| r.high_new),
+            ("Q_s (fraction of cells)", 0.0, 1.0, |r| r.q_s),
+            (
+                "S_t (scans before now)",
+                0.0,
+                dom.t_before.max(1.0) + 1.0,
+                |r| r.s_t,
+            ),
+            ("Q_t (fraction of instants)", 0.0, 1.0, |r| r.q_t),
+            ("high beams (beams)", 0.0, dom.max_beams.max(1.0), |r| {
+                r.high_beams
+            }),
+        ];
+        for (area, (name, lo, hi, get)) in root.split_evenly((2, 3)).iter().zip(panels) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(name, (FAMILY, 20))
+                .margin(12)
+                .x_label_area_size(30)
+                .y_label_area_size(40)
+                .build_cartesian_2d(lo..hi, 0f32..1.05f32)
+                .map_err(|e| draw_err(path, e))?;
+            chart
+                .configure_mesh()
+                .label_style((FAMILY, 14))
+                .draw()
+                .map_err(|e| draw_err(path, e))?;
+            for (i, r) in rules.iter().enumerate() {
+                let colour = Palette99::pick(i).mix(0.8);
+                chart
+                    .draw_series(LineSeries::new(
+                        trapezoid_points(get(r), lo, hi),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(|e| draw_err(path, e))?;
+            }
+        }
+        root.present().map_err(|e| draw_err(path, e))
+    })
+    .map_err(flatten)
+}
+
+/// Draws the precision-recall curve over the classification threshold to `path`; the
+/// point at `marked` (the knowledge base's threshold) is circled.
+pub fn pr_png(path: &Path, title: &str, curve: &[PrPoint], marked: f32) -> Result<(), PlotError> {
+    font()?;
+    produce_atomic(path, |tmp| {
+        let root = BitMapBackend::new(tmp, (900, 750)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+        let lo = curve
+            .iter()
+            .flat_map(|p| [p.precision, p.recall])
+            .fold(1.0f64, f64::min)
+            .clamp(0.0, 0.95);
+        let lo = (lo * 20.0).floor() / 20.0;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 22))
+            .margin(20)
+            .x_label_area_size(45)
+            .y_label_area_size(55)
+            .build_cartesian_2d(lo..1.001f64, lo..1.001f64)
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc("recall")
+            .y_desc("precision")
+            .label_style((FAMILY, 15))
+            .axis_desc_style((FAMILY, 18))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .draw_series(LineSeries::new(
+                curve.iter().map(|p| (p.recall, p.precision)),
+                BLUE.stroke_width(2),
+            ))
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .draw_series(
+                curve
+                    .iter()
+                    .map(|p| Circle::new((p.recall, p.precision), 3, BLUE.filled())),
+            )
+            .map_err(|e| draw_err(path, e))?;
+        if let Some(p) = curve.iter().min_by(|a, b| {
+            (a.threshold - marked)
+                .abs()
+                .total_cmp(&(b.threshold - marked).abs())
+        }) {
+            chart
+                .draw_series([Circle::new((p.recall, p.precision), 8, RED.stroke_width(2))])
+                .map_err(|e| draw_err(path, e))?
+                .label(format!("threshold {:.2}", p.threshold))
+                .legend(|(x, y)| Circle::new((x, y), 6, RED.stroke_width(2)));
+            chart
+                .configure_series_labels()
+                .label_font((FAMILY, 16))
+                .border_style(BLACK)
+                .background_style(WHITE.mix(0.8))
+                .draw()
+                .map_err(|e| draw_err(path, e))?;
+        }
+        root.present().map_err(|e| draw_err(path, e))
+    })
+    .map_err(flatten)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn is_png(p: &Path) -> bool {
+        std::fs::read(p).is_ok_and(|b| b.len() > 1000 && b.starts_with(b"\x89PNG"))
+    }
+
+    #[test]
+    fn trapezoid_polyline_by_hand() {
+        let pts = trapezoid_points([0.2, 0.3, 0.9, 0.9], 0.0, 1.0);
+        assert_eq!(pts[1], (0.2, 0.0));
+        assert_eq!(pts[2], (0.3, 1.0));
+        assert_eq!(pts[4], (0.9, 0.0));
+        // A right shoulder past the domain stays at 1.
+        let pts = trapezoid_points([1.0, 2.0, 9.0, 9.0], 0.0, 5.0);
+        assert_eq!(pts[5], (5.0, 1.0));
+    }
+
+    #[test]
+    fn figures_are_pngs_with_the_shipped_font() {
+        let dir = tempfile::tempdir().unwrap();
+        let r = RuleLabels {
+            big_gap: [0.2, 0.3, 1.5, 1.5],
+            high_new: [0.5, 0.6, 1.0, 1.0],
+            q_s: [0.6, 0.7, 1.0, 1.0],
+            s_t: [1.0, 2.0, 4.0, 5.0],
+            q_t: [0.4, 0.5, 1.0, 1.0],
+            high_beams: [2.0, 3.0, 40.0, 40.0],
+        };
+        let m = dir.path().join("membership.png");
+        let dom = Domains {
+            max_gap: 1.5,
+            max_beams: 40.0,
+            t_before: 10.0,
+        };
+        membership_png(&m, "rules of fold 0", &[r, r], dom).unwrap();
+        assert!(is_png(&m));
+        let curve: Vec<PrPoint> = (0..=10)
+            .map(|i| PrPoint {
+                threshold: i as f32 / 10.0,
+                precision: 0.8 + 0.02 * i as f64,
+                recall: 1.0 - 0.03 * i as f64,
+            })
+            .collect();
+        let p = dir.path().join("pr.png");
+        pr_png(&p, "test folds", &curve, 0.5).unwrap();
+        assert!(is_png(&p));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+}
