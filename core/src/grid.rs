@@ -1,1 +1,656 @@
-//! Log-odds occupancy grid with a history of the last T_BEFORE scans (issue 3).
+//! Log-odds occupancy grid with a history of the last `T_BEFORE` scans (issue 3).
+//!
+//! The grid lives in the odometry frame. It is a square window of `side x side` cells (a power
+//! of two) that scrolls with the robot: cells are addressed toroidally by their global integer
+//! coordinates, and the rows or columns that enter the window when the robot moves are reset
+//! to "unknown". Nothing assumes the size of the environment.
+//!
+//! Each [`OccupancyGrid::integrate`] call is one instant `t`: every cell touched by the rays of
+//! that instant is updated exactly once, with the inverse sensor model (a cell holding a ray's
+//! end point is occupied; cells the ray crosses before it are free; a "no return" ray marks
+//! free space only). Cells are traversed exactly (Amanatides & Woo, 1987).
+//!
+//! History: the grid is never copied. Each instant keeps a list of the changes it made (cell,
+//! value before), and each cell points at its newest change, each change at the previous change
+//! of the same cell. The value of a cell `t_b` instants ago is found by walking back at most
+//! `T_BEFORE` links ([`OccupancyGrid::history`]). Only changed cells cost anything, and cells
+//! saturated at the clamp do not change.
+
+use serde::{Deserialize, Serialize};
+
+/// Log-odds of the clamp `P_occ = 0.99` (the grid keeps `P_occ` in `[0.01, 0.99]`).
+pub const L_CLAMP: f32 = 4.595_12;
+
+/// Converts a log-odds value to a probability.
+#[inline]
+pub fn probability(l: f32) -> f32 {
+    1.0 / (1.0 + (-l).exp())
+}
+
+/// Converts a probability in `(0, 1)` to log-odds.
+#[inline]
+pub fn log_odds(p: f32) -> f32 {
+    (p / (1.0 - p)).ln()
+}
+
+/// One beam for the grid: from the laser's position to its end point, both in the odometry
+/// frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ray {
+    /// The laser's position, metres.
+    pub origin: [f64; 2],
+    /// The beam's end point, metres (at `range_max` for a "no return").
+    pub end: [f64; 2],
+    /// `true` if the end point is an obstacle; `false` for "no return" (free space only).
+    pub hit: bool,
+}
+
+/// The settings of an [`OccupancyGrid`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GridConfig {
+    /// Cell side, metres (> 0).
+    pub cell_size_m: f32,
+    /// Window side in cells; rounded up to a power of two (>= 16).
+    pub side_cells: usize,
+    /// Log-odds added to a cell holding an end point (> 0).
+    pub l_occ: f32,
+    /// Log-odds added to a cell a beam crosses (< 0).
+    pub l_free: f32,
+    /// Instants of history kept (`T_BEFORE`, >= 1).
+    pub t_before: usize,
+}
+
+/// A recorded change: a cell's log-odds before the change.
+#[derive(Clone, Copy, Debug)]
+struct Change {
+    old: f32,
+    /// The previous change of the same cell, packed by [`pack`]; 0 = none.
+    prev: u64,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Cell {
+    /// Current log-odds.
+    l: f32,
+    /// The last instant that updated this cell (per-instant deduplication).
+    touched: u32,
+    /// Newest change, packed by [`pack`]; 0 = none.
+    last: u64,
+}
+
+#[inline]
+fn pack(stamp: u32, index: usize) -> u64 {
+    ((stamp as u64) << 32) | index as u64
+}
+
+#[inline]
+fn unpack(link: u64) -> (u32, usize) {
+    ((link >> 32) as u32, (link & 0xffff_ffff) as usize)
+}
+
+/// A scrolling log-odds occupancy grid with history (see the module docs).
+#[derive(Clone, Debug)]
+pub struct OccupancyGrid {
+    cfg: GridConfig,
+    inv_cell: f64,
+    side: usize,
+    shift: u32,
+    mask: i64,
+    /// Global cell coordinates of the window's lower-left cell.
+    origin: [i64; 2],
+    cells: Vec<Cell>,
+    /// `changes[stamp % t_before]` holds the changes made at instant `stamp`.
+    changes: Vec<Vec<Change>>,
+    /// Instants integrated so far (the current instant's stamp).
+    time: u32,
+    /// Cells with an end point at the current instant, deduplicated (global coordinates).
+    hit_cells: Vec<[i64; 2]>,
+}
+
+impl OccupancyGrid {
+    /// Creates an empty grid (every cell unknown) centred on `centre` (odometry frame).
+    ///
+    /// The configuration is used as given except that `side_cells` is rounded up to a power of
+    /// two of at least 16 and `t_before` to at least 1; non-positive sizes fall back to 5 cm.
+    pub fn new(cfg: GridConfig, centre: [f64; 2]) -> Self {
+        let side = cfg.side_cells.max(16).next_power_of_two();
+        let cell = if cfg.cell_size_m.is_finite() && cfg.cell_size_m > 0.0 {
+            cfg.cell_size_m
+        } else {
+            0.05
+        };
+        let cfg = GridConfig {
+            cell_size_m: cell,
+            side_cells: side,
+            t_before: cfg.t_before.max(1),
+            ..cfg
+        };
+        let mut grid = Self {
+            cfg,
+            inv_cell: 1.0 / cell as f64,
+            side,
+            shift: side.trailing_zeros(),
+            mask: side as i64 - 1,
+            origin: [0, 0],
+            cells: vec![Cell::default(); side * side],
+            changes: (0..cfg.t_before).map(|_| Vec::new()).collect(),
+            time: 0,
+            hit_cells: Vec::new(),
+        };
+        grid.origin = grid.desired_origin(centre);
+        grid
+    }
+
+    /// The configuration in use (after rounding).
+    pub fn config(&self) -> &GridConfig {
+        &self.cfg
+    }
+
+    /// Instants integrated so far.
+    pub fn time(&self) -> usize {
+        self.time as usize
+    }
+
+    /// Instants of history with a value: `min(time - 1, T_BEFORE)` (the state before the first
+    /// scan is not history).
+    pub fn instants(&self) -> usize {
+        (self.time as usize)
+            .saturating_sub(1)
+            .min(self.cfg.t_before)
+    }
+
+    /// Global coordinates of the cell holding point `p` (odometry frame).
+    #[inline]
+    pub fn cell_of(&self, p: [f64; 2]) -> [i64; 2] {
+        [
+            (p[0] * self.inv_cell).floor() as i64,
+            (p[1] * self.inv_cell).floor() as i64,
+        ]
+    }
+
+    /// Centre of a cell, metres.
+    pub fn cell_centre(&self, c: [i64; 2]) -> [f64; 2] {
+        let s = self.cfg.cell_size_m as f64;
+        [(c[0] as f64 + 0.5) * s, (c[1] as f64 + 0.5) * s]
+    }
+
+    /// The cells that held an end point at the last instant, each once, in ray order.
+    pub fn hit_cells(&self) -> &[[i64; 2]] {
+        &self.hit_cells
+    }
+
+    /// Whether a global cell lies inside the current window.
+    #[inline]
+    pub fn contains(&self, c: [i64; 2]) -> bool {
+        ((c[0] - self.origin[0]) as u64) < self.side as u64
+            && ((c[1] - self.origin[1]) as u64) < self.side as u64
+    }
+
+    #[inline]
+    fn index(&self, c: [i64; 2]) -> usize {
+        (((c[1] & self.mask) as usize) << self.shift) | (c[0] & self.mask) as usize
+    }
+
+    fn desired_origin(&self, centre: [f64; 2]) -> [i64; 2] {
+        let half = (self.side / 2) as i64;
+        let c = [
+            if centre[0].is_finite() {
+                (centre[0] * self.inv_cell).floor() as i64
+            } else {
+                0
+            },
+            if centre[1].is_finite() {
+                (centre[1] * self.inv_cell).floor() as i64
+            } else {
+                0
+            },
+        ];
+        [c[0] - half, c[1] - half]
+    }
+
+    /// Current log-odds of a cell (0 = unknown outside the window).
+    pub fn log_odds_at(&self, c: [i64; 2]) -> f32 {
+        if self.contains(c) {
+            self.cells[self.index(c)].l
+        } else {
+            0.0
+        }
+    }
+
+    /// Current `P_occ` of a cell (0.5 outside the window).
+    pub fn p_occ(&self, c: [i64; 2]) -> f32 {
+        probability(self.log_odds_at(c))
+    }
+
+    /// Fills `out[t_b - 1]` with the log-odds of cell `c` at `t_b` instants before now, for
+    /// `t_b = 1..=out.len()` (`out.len() <= T_BEFORE`). Cells outside the window, and instants
+    /// before the first scan, read 0 (unknown).
+    pub fn history(&self, c: [i64; 2], out: &mut [f32]) {
+        let n = out.len().min(self.cfg.t_before);
+        if !self.contains(c) {
+            out.iter_mut().for_each(|v| *v = 0.0);
+            return;
+        }
+        let cell = &self.cells[self.index(c)];
+        let mut value = cell.l;
+        let mut link = cell.last;
+        for (k, slot) in out.iter_mut().enumerate().take(n) {
+            let t_b = k as u32 + 1;
+            let target = self.time.saturating_sub(t_b);
+            // Undo every change made after instant `target`.
+            while link != 0 {
+                let (stamp, i) = unpack(link);
+                if stamp <= target {
+                    break;
+                }
+                let ch = self.changes[stamp as usize % self.cfg.t_before][i];
+                value = ch.old;
+                link = ch.prev;
+            }
+            *slot = if self.time > t_b { value } else { 0.0 };
+        }
+        out[n..].iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    /// Moves the window so that `centre` is in its middle, resetting the cells that enter.
+    fn recentre(&mut self, centre: [f64; 2]) {
+        let new = self.desired_origin(centre);
+        let d = [new[0] - self.origin[0], new[1] - self.origin[1]];
+        let side = self.side as i64;
+        if d[0].abs() >= side || d[1].abs() >= side {
+            self.cells.iter_mut().for_each(|c| *c = Cell::default());
+            self.origin = new;
+            return;
+        }
+        // Columns entering: global x in the new window but not the old one.
+        let (x_lo, x_hi) = if d[0] > 0 {
+            (self.origin[0] + side, new[0] + side)
+        } else {
+            (new[0], self.origin[0])
+        };
+        for gx in x_lo..x_hi {
+            let col = (gx & self.mask) as usize;
+            for row in 0..self.side {
+                self.cells[(row << self.shift) | col] = Cell::default();
+            }
+        }
+        let (y_lo, y_hi) = if d[1] > 0 {
+            (self.origin[1] + side, new[1] + side)
+        } else {
+            (new[1], self.origin[1])
+        };
+        for gy in y_lo..y_hi {
+            let row = ((gy & self.mask) as usize) << self.shift;
+            self.cells[row..row + self.side]
+                .iter_mut()
+                .for_each(|c| *c = Cell::default());
+        }
+        self.origin = new;
+    }
+
+    #[inline]
+    fn apply(&mut self, idx: usize, delta: f32) {
+        let stamp = self.time;
+        let slot = stamp as usize % self.cfg.t_before;
+        let cell = &mut self.cells[idx];
+        cell.touched = stamp;
+        let old = cell.l;
+        let new = (old + delta).clamp(-L_CLAMP, L_CLAMP);
+        if new != old {
+            let list = &mut self.changes[slot];
+            list.push(Change {
+                old,
+                prev: cell.last,
+            });
+            cell.last = pack(stamp, list.len() - 1);
+            cell.l = new;
+        }
+    }
+
+    /// Integrates one instant: the rays of every laser sampled at it, with the robot at
+    /// `centre` (odometry frame). Each touched cell is updated once: occupied if an end point
+    /// falls in it, else free. Non-finite rays are ignored.
+    pub fn integrate(&mut self, centre: [f64; 2], rays: &[Ray]) {
+        self.time += 1;
+        let slot = self.time as usize % self.cfg.t_before;
+        self.changes[slot].clear();
+        self.hit_cells.clear();
+        self.recentre(centre);
+        let finite = |p: [f64; 2]| p[0].is_finite() && p[1].is_finite();
+        let (l_occ, l_free) = (self.cfg.l_occ, self.cfg.l_free);
+        for r in rays
+            .iter()
+            .filter(|r| r.hit && finite(r.end) && finite(r.origin))
+        {
+            let c = self.cell_of(r.end);
+            if self.contains(c) {
+                let idx = self.index(c);
+                if self.cells[idx].touched != self.time {
+                    self.apply(idx, l_occ);
+                    self.hit_cells.push(c);
+                }
+            }
+        }
+        for r in rays.iter().filter(|r| finite(r.end) && finite(r.origin)) {
+            self.trace_free(r, l_free);
+        }
+    }
+
+    /// Amanatides-Woo traversal from the ray's origin to its end, updating free cells (the end
+    /// cell too for a "no return"). Stops where the ray leaves the window.
+    fn trace_free(&mut self, r: &Ray, l_free: f32) {
+        let x0 = r.origin[0] * self.inv_cell;
+        let y0 = r.origin[1] * self.inv_cell;
+        let x1 = r.end[0] * self.inv_cell;
+        let y1 = r.end[1] * self.inv_cell;
+        let (mut ix, mut iy) = (x0.floor() as i64, y0.floor() as i64);
+        let (ex, ey) = (x1.floor() as i64, y1.floor() as i64);
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        let step_x: i64 = if dx > 0.0 { 1 } else { -1 };
+        let step_y: i64 = if dy > 0.0 { 1 } else { -1 };
+        let t_delta_x = if dx != 0.0 {
+            (1.0 / dx).abs()
+        } else {
+            f64::INFINITY
+        };
+        let t_delta_y = if dy != 0.0 {
+            (1.0 / dy).abs()
+        } else {
+            f64::INFINITY
+        };
+        let mut t_max_x = if dx > 0.0 {
+            (ix as f64 + 1.0 - x0) * t_delta_x
+        } else if dx < 0.0 {
+            (x0 - ix as f64) * t_delta_x
+        } else {
+            f64::INFINITY
+        };
+        let mut t_max_y = if dy > 0.0 {
+            (iy as f64 + 1.0 - y0) * t_delta_y
+        } else if dy < 0.0 {
+            (y0 - iy as f64) * t_delta_y
+        } else {
+            f64::INFINITY
+        };
+        let steps = (ex - ix).abs() + (ey - iy).abs();
+        let side = self.side as u64;
+        let stamp = self.time;
+        for k in 0..=steps {
+            if k == steps && r.hit {
+                break;
+            }
+            if ((ix - self.origin[0]) as u64) >= side || ((iy - self.origin[1]) as u64) >= side {
+                break;
+            }
+            let idx = (((iy & self.mask) as usize) << self.shift) | (ix & self.mask) as usize;
+            if self.cells[idx].touched != stamp {
+                self.apply(idx, l_free);
+            }
+            if t_max_x < t_max_y {
+                ix += step_x;
+                t_max_x += t_delta_x;
+            } else {
+                iy += step_y;
+                t_max_y += t_delta_y;
+            }
+        }
+    }
+
+    /// The global cells an exact traversal from `a` to `b` visits, end cell included (for
+    /// tests and tools; the update itself does not allocate).
+    pub fn traversal(&self, a: [f64; 2], b: [f64; 2]) -> Vec<[i64; 2]> {
+        let mut out = Vec::new();
+        let x0 = a[0] * self.inv_cell;
+        let y0 = a[1] * self.inv_cell;
+        let x1 = b[0] * self.inv_cell;
+        let y1 = b[1] * self.inv_cell;
+        let (mut ix, mut iy) = (x0.floor() as i64, y0.floor() as i64);
+        let (ex, ey) = (x1.floor() as i64, y1.floor() as i64);
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        let step_x: i64 = if dx > 0.0 { 1 } else { -1 };
+        let step_y: i64 = if dy > 0.0 { 1 } else { -1 };
+        let t_delta_x = if dx != 0.0 {
+            (1.0 / dx).abs()
+        } else {
+            f64::INFINITY
+        };
+        let t_delta_y = if dy != 0.0 {
+            (1.0 / dy).abs()
+        } else {
+            f64::INFINITY
+        };
+        let mut t_max_x = if dx > 0.0 {
+            (ix as f64 + 1.0 - x0) * t_delta_x
+        } else if dx < 0.0 {
+            (x0 - ix as f64) * t_delta_x
+        } else {
+            f64::INFINITY
+        };
+        let mut t_max_y = if dy > 0.0 {
+            (iy as f64 + 1.0 - y0) * t_delta_y
+        } else if dy < 0.0 {
+            (y0 - iy as f64) * t_delta_y
+        } else {
+            f64::INFINITY
+        };
+        let steps = (ex - ix).abs() + (ey - iy).abs();
+        for _ in 0..=steps {
+            out.push([ix, iy]);
+            if t_max_x < t_max_y {
+                ix += step_x;
+                t_max_x += t_delta_x;
+            } else {
+                iy += step_y;
+                t_max_y += t_delta_y;
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg(t_before: usize) -> GridConfig {
+        GridConfig {
+            cell_size_m: 0.05,
+            side_cells: 64,
+            l_occ: 2.0,
+            l_free: -0.5,
+            t_before,
+        }
+    }
+
+    #[test]
+    fn traversal_is_exact_and_connected() {
+        let g = OccupancyGrid::new(cfg(3), [0.0, 0.0]);
+        let cells = g.traversal([0.01, 0.02], [0.33, 0.12]);
+        assert_eq!(cells.first(), Some(&[0, 0]));
+        assert_eq!(cells.last(), Some(&[6, 2]));
+        // 4-connected: each step moves one cell along one axis.
+        for w in cells.windows(2) {
+            let d = (w[1][0] - w[0][0]).abs() + (w[1][1] - w[0][1]).abs();
+            assert_eq!(d, 1);
+        }
+        assert_eq!(cells.len(), 6 + 2 + 1);
+        // Every visited cell is crossed by the segment (checked by sampling the segment).
+        for c in &cells {
+            let hit = (0..=10_000).any(|k| {
+                let t = k as f64 / 10_000.0;
+                let p = [0.01 + t * 0.32, 0.02 + t * 0.10];
+                g.cell_of(p) == *c
+            });
+            assert!(hit, "cell {c:?} not on the segment");
+        }
+    }
+
+    #[test]
+    fn one_update_marks_free_and_occupied_with_hand_values() {
+        let mut g = OccupancyGrid::new(cfg(3), [0.0, 0.0]);
+        g.integrate(
+            [0.0, 0.0],
+            &[Ray {
+                origin: [0.01, 0.01],
+                end: [0.51, 0.01],
+                hit: true,
+            }],
+        );
+        assert!((g.log_odds_at([10, 0]) - 2.0).abs() < 1e-6);
+        for x in 0..10 {
+            assert!((g.log_odds_at([x, 0]) + 0.5).abs() < 1e-6, "cell {x}");
+        }
+        assert_eq!(g.log_odds_at([11, 0]), 0.0);
+        assert_eq!(g.hit_cells(), &[[10, 0]]);
+        // A no-return ray frees its end cell as well.
+        g.integrate(
+            [0.0, 0.0],
+            &[Ray {
+                origin: [0.01, 0.01],
+                end: [0.51, 0.01],
+                hit: false,
+            }],
+        );
+        assert!((g.log_odds_at([10, 0]) - 1.5).abs() < 1e-6);
+        assert!((g.log_odds_at([3, 0]) + 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn each_cell_is_updated_once_per_instant_occupied_first() {
+        let mut g = OccupancyGrid::new(cfg(3), [0.0, 0.0]);
+        let rays = [
+            Ray {
+                origin: [0.01, 0.01],
+                end: [0.26, 0.01],
+                hit: true,
+            },
+            Ray {
+                origin: [0.01, 0.01],
+                end: [0.51, 0.01],
+                hit: true,
+            },
+            Ray {
+                origin: [0.01, 0.01],
+                end: [0.51, 0.01],
+                hit: true,
+            },
+        ];
+        g.integrate([0.0, 0.0], &rays);
+        // Cell 5 holds an end point and is crossed by the longer ray: occupied, once.
+        assert!((g.log_odds_at([5, 0]) - 2.0).abs() < 1e-6);
+        assert!((g.log_odds_at([2, 0]) + 0.5).abs() < 1e-6);
+        assert_eq!(g.hit_cells().len(), 2);
+    }
+
+    #[test]
+    fn history_matches_recorded_snapshots() {
+        let t_before = 4;
+        let mut g = OccupancyGrid::new(cfg(t_before), [0.0, 0.0]);
+        let mut snaps: Vec<Vec<f32>> = Vec::new();
+        let probe: Vec<[i64; 2]> = (0..12).map(|x| [x, 0]).collect();
+        for k in 0..9 {
+            let end = [0.06 + 0.05 * (k % 5) as f64, 0.01];
+            g.integrate(
+                [0.0, 0.0],
+                &[Ray {
+                    origin: [0.01, 0.01],
+                    end,
+                    hit: k % 3 != 2,
+                }],
+            );
+            snaps.push(probe.iter().map(|&c| g.log_odds_at(c)).collect());
+            let mut out = vec![9.0; t_before];
+            for (ci, &c) in probe.iter().enumerate() {
+                g.history(c, &mut out);
+                for t_b in 1..=t_before {
+                    let expect = if k >= t_b { snaps[k - t_b][ci] } else { 0.0 };
+                    assert_eq!(out[t_b - 1], expect, "k {k} t_b {t_b} cell {c:?}");
+                }
+            }
+            assert_eq!(g.instants(), k.min(t_before));
+        }
+    }
+
+    #[test]
+    fn scrolling_resets_entering_cells_and_keeps_the_rest() {
+        let mut g = OccupancyGrid::new(cfg(2), [0.0, 0.0]);
+        g.integrate(
+            [0.0, 0.0],
+            &[Ray {
+                origin: [0.01, 0.01],
+                end: [0.51, 0.01],
+                hit: true,
+            }],
+        );
+        assert!(g.log_odds_at([10, 0]) > 0.0);
+        // Move by 60 cells (3 m) along x: the window [28, 92) no longer holds cell 10, and
+        // cell 74, which reuses its slot, is unknown.
+        g.integrate([3.0, 0.0], &[]);
+        assert!(!g.contains([10, 0]));
+        assert_eq!(g.log_odds_at([10, 0]), 0.0);
+        assert_eq!(g.log_odds_at([74, 0]), 0.0);
+        // A small move keeps the cell.
+        let mut g = OccupancyGrid::new(cfg(2), [0.0, 0.0]);
+        g.integrate(
+            [0.0, 0.0],
+            &[Ray {
+                origin: [0.01, 0.01],
+                end: [0.51, 0.01],
+                hit: true,
+            }],
+        );
+        g.integrate([0.3, 0.2], &[]);
+        assert!((g.log_odds_at([10, 0]) - 2.0).abs() < 1e-6);
+        // Entering cells from the far side are unknown, even though their toroidal slots were
+        // used before.
+        let mut g = OccupancyGrid::new(cfg(2), [0.0, 0.0]);
+        g.integrate(
+            [0.0, 0.0],
+            &[Ray {
+                origin: [0.0, 0.0],
+                end: [-1.5, 0.01],
+                hit: true,
+            }],
+        );
+        g.integrate([1.0, 0.0], &[]);
+        // The window moved from [-32, 32) to [-12, 52): cells 32..52 entered and reuse the
+        // slots of -32..-12, which the ray had freed.
+        for x in 32..52 {
+            assert_eq!(g.log_odds_at([x, 0]), 0.0, "cell {x}");
+        }
+        for x in -12..0 {
+            assert!((g.log_odds_at([x, 0]) + 0.5).abs() < 1e-6, "cell {x}");
+        }
+    }
+
+    #[test]
+    fn clamp_keeps_p_occ_in_range_and_non_finite_rays_are_ignored() {
+        let mut g = OccupancyGrid::new(cfg(2), [0.0, 0.0]);
+        for _ in 0..20 {
+            g.integrate(
+                [0.0, 0.0],
+                &[
+                    Ray {
+                        origin: [0.01, 0.01],
+                        end: [0.51, 0.01],
+                        hit: true,
+                    },
+                    Ray {
+                        origin: [0.01, 0.01],
+                        end: [f64::NAN, 0.01],
+                        hit: true,
+                    },
+                    Ray {
+                        origin: [0.01, 0.01],
+                        end: [f64::INFINITY, 0.01],
+                        hit: false,
+                    },
+                ],
+            );
+        }
+        let p = g.p_occ([10, 0]);
+        assert!((p - 0.99).abs() < 1e-4, "{p}");
+        let p = g.p_occ([3, 0]);
+        assert!((p - 0.01).abs() < 1e-4, "{p}");
+    }
+}

@@ -1,1 +1,469 @@
-//! Scan matching: ICP against the previous scans (issue 3).
+//! Scan matching: point-to-line ICP against the previous scans (issue 3).
+//!
+//! The paper tried iterative point correspondence (its ref. [13]) to correct odometry. Here the
+//! reference is the end points of the previous instant in the odometry frame, with a normal per
+//! point from its neighbours in scan order ([`IcpReference`]); [`align`] finds the pose of the
+//! robot that puts the current points (given in the robot's frame) on the reference's lines,
+//! starting from the odometry prediction. Each iteration pairs every point with the nearest
+//! reference point within a distance (a bucket grid, no allocation per query) and solves the
+//! linearised 3x3 least-squares problem of the point-to-line distances (Censi's PL-ICP without
+//! the exact solver). Directions the scene does not constrain (a bare corridor's axis) are held
+//! at the prediction by a small damping term.
+
+use crate::scan::{Pose2, normalize_angle};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// ICP settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IcpParams {
+    /// Iterations at most.
+    pub max_iterations: usize,
+    /// Pairing distance of the first iterations, metres.
+    pub max_correspondence_m: f64,
+    /// Pairing distance once the first stage has converged, metres.
+    pub final_correspondence_m: f64,
+    /// Fewest pairs accepted.
+    pub min_correspondences: usize,
+    /// Reference points further than this from both neighbours get no normal, metres.
+    pub normal_neighbour_m: f64,
+}
+
+impl Default for IcpParams {
+    fn default() -> Self {
+        Self {
+            max_iterations: 40,
+            max_correspondence_m: 0.5,
+            final_correspondence_m: 0.1,
+            min_correspondences: 20,
+            normal_neighbour_m: 0.3,
+        }
+    }
+}
+
+/// Why scan matching gave no pose.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum IcpError {
+    /// Too few points could be paired with the reference.
+    #[error("ICP found {got} correspondences, needs at least {need}")]
+    TooFewCorrespondences {
+        /// Pairs found.
+        got: usize,
+        /// Pairs needed.
+        need: usize,
+    },
+    /// The initial pose is not finite.
+    #[error("ICP initial pose is not finite")]
+    BadInitialPose,
+}
+
+/// The outcome of [`align`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IcpResult {
+    /// The robot's corrected pose.
+    pub pose: Pose2,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Pairs used in the last iteration.
+    pub correspondences: usize,
+    /// Root mean square point-to-line distance of the last iteration, metres.
+    pub rms: f64,
+    /// Whether the increments fell below the tolerance before `max_iterations`.
+    pub converged: bool,
+}
+
+/// Reference points with normals in a bucket grid for nearest-neighbour queries.
+#[derive(Clone, Debug, Default)]
+pub struct IcpReference {
+    points: Vec<[f64; 2]>,
+    normals: Vec<[f64; 2]>,
+    bucket: f64,
+    origin: [i64; 2],
+    dims: [usize; 2],
+    /// CSR layout: bucket `b` holds `items[offsets[b]..offsets[b + 1]]`.
+    offsets: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl IcpReference {
+    /// Builds a reference from end points in scan order (odometry frame). Non-finite points
+    /// and points without a close neighbour (no normal) are dropped.
+    pub fn new(points_in_order: &[[f64; 2]], bucket_m: f64, normal_neighbour_m: f64) -> Self {
+        let bucket = if bucket_m.is_finite() && bucket_m > 0.0 {
+            bucket_m
+        } else {
+            0.5
+        };
+        let near2 = normal_neighbour_m * normal_neighbour_m;
+        let d2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+        let ok = |p: [f64; 2]| p[0].is_finite() && p[1].is_finite();
+        let mut points = Vec::new();
+        let mut normals = Vec::new();
+        let n = points_in_order.len();
+        for i in 0..n {
+            let q = points_in_order[i];
+            if !ok(q) {
+                continue;
+            }
+            let prev = (i > 0)
+                .then(|| points_in_order[i - 1])
+                .filter(|&p| ok(p) && d2(p, q) <= near2);
+            let next = (i + 1 < n)
+                .then(|| points_in_order[i + 1])
+                .filter(|&p| ok(p) && d2(p, q) <= near2);
+            let t = match (prev, next) {
+                (Some(a), Some(b)) => [b[0] - a[0], b[1] - a[1]],
+                (Some(a), None) => [q[0] - a[0], q[1] - a[1]],
+                (None, Some(b)) => [b[0] - q[0], b[1] - q[1]],
+                (None, None) => continue,
+            };
+            let len = (t[0] * t[0] + t[1] * t[1]).sqrt();
+            if len < 1e-9 {
+                continue;
+            }
+            points.push(q);
+            normals.push([-t[1] / len, t[0] / len]);
+        }
+        let mut r = Self {
+            points,
+            normals,
+            bucket,
+            ..Self::default()
+        };
+        r.build_buckets();
+        r
+    }
+
+    fn build_buckets(&mut self) {
+        if self.points.is_empty() {
+            return;
+        }
+        let key = |p: [f64; 2], b: f64| [(p[0] / b).floor() as i64, (p[1] / b).floor() as i64];
+        let (mut lo, mut hi) = ([i64::MAX; 2], [i64::MIN; 2]);
+        for &p in &self.points {
+            let k = key(p, self.bucket);
+            for a in 0..2 {
+                lo[a] = lo[a].min(k[a]);
+                hi[a] = hi[a].max(k[a]);
+            }
+        }
+        self.origin = lo;
+        self.dims = [(hi[0] - lo[0] + 1) as usize, (hi[1] - lo[1] + 1) as usize];
+        let nb = self.dims[0] * self.dims[1];
+        let mut counts = vec![0u32; nb + 1];
+        let slot = |k: [i64; 2], o: [i64; 2], d: [usize; 2]| {
+            (k[1] - o[1]) as usize * d[0] + (k[0] - o[0]) as usize
+        };
+        for &p in &self.points {
+            counts[slot(key(p, self.bucket), self.origin, self.dims) + 1] += 1;
+        }
+        for b in 0..nb {
+            counts[b + 1] += counts[b];
+        }
+        let mut fill = counts.clone();
+        self.items = vec![0; self.points.len()];
+        for (i, &p) in self.points.iter().enumerate() {
+            let s = slot(key(p, self.bucket), self.origin, self.dims);
+            self.items[fill[s] as usize] = i as u32;
+            fill[s] += 1;
+        }
+        self.offsets = counts;
+    }
+
+    /// Number of reference points (with a normal).
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether the reference has no point.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The nearest reference point to `p` within `max_d`: its index.
+    pub fn nearest(&self, p: [f64; 2], max_d: f64) -> Option<usize> {
+        if self.points.is_empty() {
+            return None;
+        }
+        let k = [
+            (p[0] / self.bucket).floor() as i64,
+            (p[1] / self.bucket).floor() as i64,
+        ];
+        let reach = (max_d / self.bucket).ceil() as i64;
+        let mut best = None;
+        let mut best_d2 = max_d * max_d;
+        for by in k[1] - reach..=k[1] + reach {
+            let y = by - self.origin[1];
+            if y < 0 || y as usize >= self.dims[1] {
+                continue;
+            }
+            for bx in k[0] - reach..=k[0] + reach {
+                let x = bx - self.origin[0];
+                if x < 0 || x as usize >= self.dims[0] {
+                    continue;
+                }
+                let b = y as usize * self.dims[0] + x as usize;
+                for &i in &self.items[self.offsets[b] as usize..self.offsets[b + 1] as usize] {
+                    let q = self.points[i as usize];
+                    let d2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
+                    if d2 <= best_d2 {
+                        best_d2 = d2;
+                        best = Some(i as usize);
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+/// Solves the 3x3 system `a x = b` by Gaussian elimination with partial pivoting.
+fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
+    for col in 0..3 {
+        let piv = (col..3).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col].abs() < 1e-15 {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        let pivot_row = a[col];
+        for row in col + 1..3 {
+            let f = a[row][col] / pivot_row[col];
+            for (k, v) in a[row].iter_mut().enumerate().skip(col) {
+                *v -= f * pivot_row[k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 3];
+    for row in (0..3).rev() {
+        let mut s = b[row];
+        for k in row + 1..3 {
+            s -= a[row][k] * x[k];
+        }
+        x[row] = s / a[row][row];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// Aligns `points` (the current scan's end points in the robot's frame) to `reference`,
+/// starting from `initial` (the odometry prediction of the robot's pose).
+pub fn align(
+    reference: &IcpReference,
+    points: &[[f64; 2]],
+    initial: Pose2,
+    p: &IcpParams,
+) -> Result<IcpResult, IcpError> {
+    if !(initial.x.is_finite() && initial.y.is_finite() && initial.theta.is_finite()) {
+        return Err(IcpError::BadInitialPose);
+    }
+    let need = p.min_correspondences.max(3);
+    let mut pose = initial;
+    let mut thr = p.max_correspondence_m.max(p.final_correspondence_m);
+    let mut last = (0usize, f64::INFINITY);
+    let mut iterations = 0;
+    let mut converged = false;
+    while iterations < p.max_iterations {
+        iterations += 1;
+        let mut a = [[0.0f64; 3]; 3];
+        let mut b = [0.0f64; 3];
+        let (mut pairs, mut sq) = (0usize, 0.0f64);
+        let (s, c) = pose.theta.sin_cos();
+        for &q in points {
+            if !(q[0].is_finite() && q[1].is_finite()) {
+                continue;
+            }
+            // Point relative to the robot's position, rotated into the odometry frame.
+            let rel = [c * q[0] - s * q[1], s * q[0] + c * q[1]];
+            let w = [pose.x + rel[0], pose.y + rel[1]];
+            let Some(i) = reference.nearest(w, thr) else {
+                continue;
+            };
+            let (r, n) = (reference.points[i], reference.normals[i]);
+            let e = (w[0] - r[0]) * n[0] + (w[1] - r[1]) * n[1];
+            let j = [n[0], n[1], -rel[1] * n[0] + rel[0] * n[1]];
+            for u in 0..3 {
+                for v in 0..3 {
+                    a[u][v] += j[u] * j[v];
+                }
+                b[u] -= j[u] * e;
+            }
+            pairs += 1;
+            sq += e * e;
+        }
+        if pairs < need {
+            return Err(IcpError::TooFewCorrespondences { got: pairs, need });
+        }
+        last = (pairs, (sq / pairs as f64).sqrt());
+        let damping = 1e-6 * (a[0][0] + a[1][1] + a[2][2]).max(1e-12);
+        for (u, row) in a.iter_mut().enumerate() {
+            row[u] += damping;
+        }
+        let Some(d) = solve3(a, b) else { break };
+        pose = Pose2::new(
+            pose.x + d[0],
+            pose.y + d[1],
+            normalize_angle(pose.theta + d[2]),
+        );
+        if d[0].abs() < 1e-6 && d[1].abs() < 1e-6 && d[2].abs() < 1e-7 {
+            if thr > p.final_correspondence_m {
+                thr = p.final_correspondence_m;
+            } else {
+                converged = true;
+                break;
+            }
+        }
+    }
+    Ok(IcpResult {
+        pose,
+        iterations,
+        correspondences: last.0,
+        rms: last.1,
+        converged,
+    })
+}
+
+/// Ray casting against line segments, for synthetic scans in tests and benches.
+pub mod synthetic {
+    /// The range from `o` along unit direction `d` to the nearest of `segments`, if any
+    /// within `max`.
+    pub fn cast(o: [f64; 2], d: [f64; 2], segments: &[[[f64; 2]; 2]], max: f64) -> Option<f64> {
+        let mut best: Option<f64> = None;
+        for s in segments {
+            let (a, b) = (s[0], s[1]);
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let den = d[0] * e[1] - d[1] * e[0];
+            if den.abs() < 1e-12 {
+                continue;
+            }
+            let w = [a[0] - o[0], a[1] - o[1]];
+            let t = (w[0] * e[1] - w[1] * e[0]) / den;
+            let u = (w[0] * d[1] - w[1] * d[0]) / den;
+            if t > 1e-9 && (0.0..=1.0).contains(&u) && t < max && best.is_none_or(|bt| t < bt) {
+                best = Some(t);
+            }
+        }
+        best
+    }
+
+    /// A corridor 3 m wide from x = -4 to x = 12 with an end wall, door recesses and a
+    /// pillar: enough structure to fix every degree of freedom.
+    pub fn corridor() -> Vec<[[f64; 2]; 2]> {
+        let mut s = vec![
+            [[-4.0, -1.5], [2.0, -1.5]],
+            [[2.0, -1.5], [2.0, -2.0]],
+            [[2.0, -2.0], [3.0, -2.0]],
+            [[3.0, -2.0], [3.0, -1.5]],
+            [[3.0, -1.5], [12.0, -1.5]],
+            [[-4.0, 1.5], [5.0, 1.5]],
+            [[5.0, 1.5], [5.0, 2.2]],
+            [[5.0, 2.2], [6.2, 2.2]],
+            [[6.2, 2.2], [6.2, 1.5]],
+            [[6.2, 1.5], [12.0, 1.5]],
+            [[12.0, -1.5], [12.0, 1.5]],
+            [[-4.0, -1.5], [-4.0, 1.5]],
+        ];
+        // A square pillar.
+        let (cx, cy, h) = (4.0, 0.6, 0.15);
+        s.push([[cx - h, cy - h], [cx + h, cy - h]]);
+        s.push([[cx + h, cy - h], [cx + h, cy + h]]);
+        s.push([[cx + h, cy + h], [cx - h, cy + h]]);
+        s.push([[cx - h, cy + h], [cx - h, cy - h]]);
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::synthetic::{cast, corridor};
+    use super::*;
+
+    /// End points of a 360-degree scan at `pose`, in scan order, in the robot frame.
+    fn scan_points(pose: Pose2, beams: usize) -> Vec<[f64; 2]> {
+        let walls = corridor();
+        let mut out = Vec::new();
+        for i in 0..beams {
+            let a = -std::f64::consts::PI + i as f64 * std::f64::consts::TAU / beams as f64;
+            let d = [(pose.theta + a).cos(), (pose.theta + a).sin()];
+            if let Some(r) = cast([pose.x, pose.y], d, &walls, 8.0) {
+                out.push([r * a.cos(), r * a.sin()]);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn recovers_a_known_offset_on_a_corridor() {
+        let reference_pose = Pose2::new(0.5, 0.0, 0.0);
+        let truth = Pose2::new(0.7, -0.05, 3.0f64.to_radians());
+        let ref_world: Vec<[f64; 2]> = scan_points(reference_pose, 720)
+            .into_iter()
+            .map(|p| reference_pose.transform_point(p))
+            .collect();
+        let reference = IcpReference::new(&ref_world, 0.5, 0.3);
+        let current = scan_points(truth, 720);
+        // Odometry says the robot did not move: the error is 0.2 m, 0.05 m and 3 degrees.
+        let r = align(&reference, &current, reference_pose, &IcpParams::default()).unwrap();
+        let dx = r.pose.x - truth.x;
+        let dy = r.pose.y - truth.y;
+        let dth = normalize_angle(r.pose.theta - truth.theta).to_degrees();
+        assert!(
+            (dx * dx + dy * dy).sqrt() < 0.01,
+            "position error {dx} {dy}, {r:?}"
+        );
+        assert!(dth.abs() < 0.2, "heading error {dth} degrees");
+        assert!(r.converged);
+    }
+
+    #[test]
+    fn identity_stays_identity() {
+        let pose = Pose2::new(1.0, 0.3, 0.2);
+        let world: Vec<[f64; 2]> = scan_points(pose, 361)
+            .into_iter()
+            .map(|p| pose.transform_point(p))
+            .collect();
+        let reference = IcpReference::new(&world, 0.5, 0.3);
+        let r = align(
+            &reference,
+            &scan_points(pose, 361),
+            pose,
+            &IcpParams::default(),
+        )
+        .unwrap();
+        assert!((r.pose.x - pose.x).abs() < 1e-6 && (r.pose.y - pose.y).abs() < 1e-6);
+        assert!((r.pose.theta - pose.theta).abs() < 1e-7);
+        assert!(r.rms < 1e-6);
+    }
+
+    #[test]
+    fn too_few_points_is_an_error_not_a_panic() {
+        let reference = IcpReference::new(&[], 0.5, 0.3);
+        assert!(reference.is_empty());
+        let e = align(
+            &reference,
+            &[[1.0, 0.0]],
+            Pose2::default(),
+            &IcpParams::default(),
+        );
+        assert!(matches!(e, Err(IcpError::TooFewCorrespondences { .. })));
+        let e = align(
+            &reference,
+            &[],
+            Pose2::new(f64::NAN, 0.0, 0.0),
+            &IcpParams::default(),
+        );
+        assert_eq!(e, Err(IcpError::BadInitialPose));
+    }
+
+    #[test]
+    fn solve3_by_hand() {
+        let x = solve3(
+            [[2.0, 0.0, 0.0], [0.0, 4.0, 0.0], [1.0, 0.0, 1.0]],
+            [2.0, 8.0, 4.0],
+        )
+        .unwrap();
+        assert!((x[0] - 1.0).abs() < 1e-12 && (x[1] - 2.0).abs() < 1e-12);
+        assert!((x[2] - 3.0).abs() < 1e-12);
+        assert!(solve3([[0.0; 3]; 3], [1.0; 3]).is_none());
+    }
+}
