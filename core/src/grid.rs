@@ -174,6 +174,11 @@ impl OccupancyGrid {
         [(c[0] as f64 + 0.5) * s, (c[1] as f64 + 0.5) * s]
     }
 
+    /// The window: global coordinates of its lower-left cell and its side in cells.
+    pub fn window(&self) -> ([i64; 2], usize) {
+        (self.origin, self.side)
+    }
+
     /// The cells that held an end point at the last instant, each once, in ray order.
     pub fn hit_cells(&self) -> &[[i64; 2]] {
         &self.hit_cells

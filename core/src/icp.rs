@@ -323,69 +323,19 @@ pub fn align(
     })
 }
 
-/// Ray casting against line segments, for synthetic scans in tests and benches.
-pub mod synthetic {
-    /// The range from `o` along unit direction `d` to the nearest of `segments`, if any
-    /// within `max`.
-    pub fn cast(o: [f64; 2], d: [f64; 2], segments: &[[[f64; 2]; 2]], max: f64) -> Option<f64> {
-        let mut best: Option<f64> = None;
-        for s in segments {
-            let (a, b) = (s[0], s[1]);
-            let e = [b[0] - a[0], b[1] - a[1]];
-            let den = d[0] * e[1] - d[1] * e[0];
-            if den.abs() < 1e-12 {
-                continue;
-            }
-            let w = [a[0] - o[0], a[1] - o[1]];
-            let t = (w[0] * e[1] - w[1] * e[0]) / den;
-            let u = (w[0] * d[1] - w[1] * d[0]) / den;
-            if t > 1e-9 && (0.0..=1.0).contains(&u) && t < max && best.is_none_or(|bt| t < bt) {
-                best = Some(t);
-            }
-        }
-        best
-    }
-
-    /// A corridor 3 m wide from x = -4 to x = 12 with an end wall, door recesses and a
-    /// pillar: enough structure to fix every degree of freedom.
-    pub fn corridor() -> Vec<[[f64; 2]; 2]> {
-        let mut s = vec![
-            [[-4.0, -1.5], [2.0, -1.5]],
-            [[2.0, -1.5], [2.0, -2.0]],
-            [[2.0, -2.0], [3.0, -2.0]],
-            [[3.0, -2.0], [3.0, -1.5]],
-            [[3.0, -1.5], [12.0, -1.5]],
-            [[-4.0, 1.5], [5.0, 1.5]],
-            [[5.0, 1.5], [5.0, 2.2]],
-            [[5.0, 2.2], [6.2, 2.2]],
-            [[6.2, 2.2], [6.2, 1.5]],
-            [[6.2, 1.5], [12.0, 1.5]],
-            [[12.0, -1.5], [12.0, 1.5]],
-            [[-4.0, -1.5], [-4.0, 1.5]],
-        ];
-        // A square pillar.
-        let (cx, cy, h) = (4.0, 0.6, 0.15);
-        s.push([[cx - h, cy - h], [cx + h, cy - h]]);
-        s.push([[cx + h, cy - h], [cx + h, cy + h]]);
-        s.push([[cx + h, cy + h], [cx - h, cy + h]]);
-        s.push([[cx - h, cy + h], [cx - h, cy - h]]);
-        s
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    use super::synthetic::{cast, corridor};
     use super::*;
+    use crate::perception::synthetic::Scene;
 
     /// End points of a 360-degree scan at `pose`, in scan order, in the robot frame.
     fn scan_points(pose: Pose2, beams: usize) -> Vec<[f64; 2]> {
-        let walls = corridor();
+        let scene = Scene::corridor();
         let mut out = Vec::new();
         for i in 0..beams {
             let a = -std::f64::consts::PI + i as f64 * std::f64::consts::TAU / beams as f64;
             let d = [(pose.theta + a).cos(), (pose.theta + a).sin()];
-            if let Some(r) = cast([pose.x, pose.y], d, &walls, 8.0) {
+            if let Some(r) = scene.cast([pose.x, pose.y], d, 8.0) {
                 out.push([r * a.cos(), r * a.sin()]);
             }
         }

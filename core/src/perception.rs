@@ -502,3 +502,540 @@ impl Perception {
         out
     }
 }
+
+/// Synthetic scenes (segments and circles) and noise-free scans of them, for tests and
+/// benches.
+pub mod synthetic {
+    use crate::scan::{LaserMount, LaserScan, Pose2};
+
+    /// Walls as segments and legs or posts as circles, in the odometry frame.
+    #[derive(Clone, Debug, Default, PartialEq)]
+    pub struct Scene {
+        /// Wall segments `[a, b]`.
+        pub segments: Vec<[[f64; 2]; 2]>,
+        /// Circles `(centre, radius)`.
+        pub circles: Vec<([f64; 2], f64)>,
+    }
+
+    impl Scene {
+        /// A rectangular hall `[x0, x1] x [y0, y1]`.
+        pub fn hall(x0: f64, y0: f64, x1: f64, y1: f64) -> Self {
+            Self {
+                segments: vec![
+                    [[x0, y0], [x1, y0]],
+                    [[x1, y0], [x1, y1]],
+                    [[x1, y1], [x0, y1]],
+                    [[x0, y1], [x0, y0]],
+                ],
+                circles: Vec::new(),
+            }
+        }
+
+        /// A corridor 3 m wide from x = -4 to x = 12 with end walls, door recesses and a
+        /// square pillar: enough structure to fix every degree of freedom of a scan match.
+        pub fn corridor() -> Self {
+            let mut segments = vec![
+                [[-4.0, -1.5], [2.0, -1.5]],
+                [[2.0, -1.5], [2.0, -2.0]],
+                [[2.0, -2.0], [3.0, -2.0]],
+                [[3.0, -2.0], [3.0, -1.5]],
+                [[3.0, -1.5], [12.0, -1.5]],
+                [[-4.0, 1.5], [5.0, 1.5]],
+                [[5.0, 1.5], [5.0, 2.2]],
+                [[5.0, 2.2], [6.2, 2.2]],
+                [[6.2, 2.2], [6.2, 1.5]],
+                [[6.2, 1.5], [12.0, 1.5]],
+                [[12.0, -1.5], [12.0, 1.5]],
+                [[-4.0, -1.5], [-4.0, 1.5]],
+            ];
+            let (cx, cy, h) = (4.0, 0.6, 0.15);
+            segments.push([[cx - h, cy - h], [cx + h, cy - h]]);
+            segments.push([[cx + h, cy - h], [cx + h, cy + h]]);
+            segments.push([[cx + h, cy + h], [cx - h, cy + h]]);
+            segments.push([[cx - h, cy + h], [cx - h, cy - h]]);
+            Self {
+                segments,
+                circles: Vec::new(),
+            }
+        }
+
+        /// The range from `o` along the unit direction `d` to the nearest obstacle within
+        /// `max`.
+        pub fn cast(&self, o: [f64; 2], d: [f64; 2], max: f64) -> Option<f64> {
+            let mut best: Option<f64> = None;
+            let mut keep = |t: f64| {
+                if t > 1e-9 && t < max && best.is_none_or(|b| t < b) {
+                    best = Some(t);
+                }
+            };
+            for s in &self.segments {
+                let (a, b) = (s[0], s[1]);
+                let e = [b[0] - a[0], b[1] - a[1]];
+                let den = d[0] * e[1] - d[1] * e[0];
+                if den.abs() < 1e-12 {
+                    continue;
+                }
+                let w = [a[0] - o[0], a[1] - o[1]];
+                let t = (w[0] * e[1] - w[1] * e[0]) / den;
+                let u = (w[0] * d[1] - w[1] * d[0]) / den;
+                if (0.0..=1.0).contains(&u) {
+                    keep(t);
+                }
+            }
+            for &(c, r) in &self.circles {
+                let w = [o[0] - c[0], o[1] - c[1]];
+                let b = w[0] * d[0] + w[1] * d[1];
+                let disc = b * b - (w[0] * w[0] + w[1] * w[1] - r * r);
+                if disc >= 0.0 {
+                    keep(-b - disc.sqrt());
+                }
+            }
+            best
+        }
+
+        /// A noise-free scan of `beams` beams from `angle_min` in steps of `increment` by the
+        /// laser `laser` mounted at `mount` on a robot at `robot`; misses read `range_max`.
+        #[allow(clippy::too_many_arguments)]
+        pub fn scan(
+            &self,
+            laser: usize,
+            mount: &LaserMount,
+            robot: Pose2,
+            angle_min: f64,
+            increment: f64,
+            beams: usize,
+            range_max: f32,
+        ) -> LaserScan {
+            let pose = robot.compose(&mount.pose());
+            let ranges = (0..beams)
+                .map(|i| {
+                    let a = pose.theta + angle_min + i as f64 * increment;
+                    self.cast([pose.x, pose.y], [a.cos(), a.sin()], range_max as f64)
+                        .map_or(range_max, |r| r as f32)
+                })
+                .collect();
+            LaserScan {
+                laser,
+                timestamp: 0.0,
+                angle_min,
+                angle_increment: increment,
+                range_min: 0.02,
+                range_max,
+                ranges,
+            }
+        }
+    }
+
+    /// The paper's rig: a front laser at 40 cm facing forward and a rear one at 60 cm facing
+    /// backward, 180 degrees each.
+    pub fn paper_rig() -> Vec<LaserMount> {
+        vec![
+            LaserMount {
+                x: 0.2,
+                y: 0.0,
+                yaw: 0.0,
+                height: 0.4,
+            },
+            LaserMount {
+                x: -0.2,
+                y: 0.0,
+                yaw: std::f64::consts::PI,
+                height: 0.6,
+            },
+        ]
+    }
+
+    /// Both scans of [`paper_rig`] (361 beams of 0.5 degrees, 8 m) of `scene` from `robot`.
+    pub fn paper_scans(scene: &Scene, robot: Pose2) -> Vec<LaserScan> {
+        let inc = 0.5f64.to_radians();
+        paper_rig()
+            .iter()
+            .enumerate()
+            .map(|(l, m)| scene.scan(l, m, robot, -std::f64::consts::FRAC_PI_2, inc, 361, 8.0))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::synthetic::{Scene, paper_rig, paper_scans};
+    use super::*;
+    use crate::pattern::BeamId;
+    use proptest::prelude::*;
+
+    fn front_only() -> Vec<LaserMount> {
+        vec![LaserMount {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+            height: 0.4,
+        }]
+    }
+
+    fn front_scan(scene: &Scene) -> LaserScan {
+        let inc = 0.5f64.to_radians();
+        scene.scan(
+            0,
+            &front_only()[0],
+            Pose2::default(),
+            -std::f64::consts::FRAC_PI_2,
+            inc,
+            361,
+            8.0,
+        )
+    }
+
+    #[test]
+    fn wall_and_one_leg_give_one_minimum_with_its_beams_and_gap() {
+        let wall = Scene {
+            segments: vec![[[3.0, -10.0], [3.0, 10.0]]],
+            circles: vec![],
+        };
+        let mut scene = wall.clone();
+        scene.circles.push(([1.5, 0.2], 0.06));
+        let scan = front_scan(&scene);
+        let bare = front_scan(&wall);
+        // The leg's beams: those whose range differs from the bare wall's.
+        let leg: Vec<usize> = (0..361)
+            .filter(|&i| (scan.ranges[i] - bare.ranges[i]).abs() > 1e-3)
+            .collect();
+        assert!(leg.len() >= 3, "{leg:?}");
+        let (first, last) = (leg[0], *leg.last().unwrap());
+        let gap = (scan.ranges[first - 1] - scan.ranges[first])
+            .min(scan.ranges[last + 1] - scan.ranges[last]);
+        let mut p = Perception::new(PerceptionParams::default(), &front_only()).unwrap();
+        p.update(&[scan], Pose2::default()).unwrap();
+        let pats = p.patterns();
+        assert_eq!(pats.len(), 1, "{pats:?}");
+        let pat = &pats[0];
+        let ids: Vec<BeamId> = leg
+            .iter()
+            .map(|&i| BeamId {
+                laser: 0,
+                beam: i as u16,
+            })
+            .collect();
+        assert_eq!(pat.beam_ids, ids);
+        assert_eq!(pat.beams as usize, leg.len());
+        assert!((pat.gap - gap).abs() < 1e-6, "{} vs {gap}", pat.gap);
+        assert!((pat.odom_xy[0] - 1.45).abs() < 0.03 && (pat.odom_xy[1] - 0.2).abs() < 0.05);
+        assert_eq!(pat.laser_xy, pat.odom_xy);
+        assert!(pat.n_cells >= 1 && pat.n_cells <= pat.beams as usize);
+        // First scan: no history yet.
+        assert_eq!(pat.instants, 0);
+        assert_eq!(pat.p_new.len(), 6 * 10 * pat.n_cells);
+    }
+
+    fn hall_with_posts() -> Scene {
+        let mut s = Scene::hall(-5.0, -3.0, 5.0, 3.0);
+        s.circles
+            .extend([([2.0, 1.0], 0.03), ([-1.5, -1.2], 0.1), ([0.5, 2.0], 0.05)]);
+        s
+    }
+
+    #[test]
+    fn a_static_scene_scanned_twice_has_p_new_near_zero() {
+        let scene = hall_with_posts();
+        let robot = Pose2::new(0.1, -0.2, 0.3);
+        let mut p = Perception::new(PerceptionParams::default(), &paper_rig()).unwrap();
+        let scans = paper_scans(&scene, robot);
+        p.update(&scans, robot).unwrap();
+        p.update(&scans, robot).unwrap();
+        let pats = p.patterns();
+        assert!(pats.len() >= 3, "posts give minima: {}", pats.len());
+        for pat in &pats {
+            assert_eq!(pat.instants, 1);
+            for n in 0..=pat.n_max {
+                for &v in pat.view(n).row(1) {
+                    assert!(v < 0.02, "n {n}: {v}");
+                }
+            }
+        }
+        // Every occupied cell of the grid, not only the patterns'.
+        let grid = p.grid().unwrap();
+        let cells = grid.hit_cells().to_vec();
+        assert!(cells.len() > 300);
+        let (_, block) = crate::pnew::pnew_block(grid, &cells, 0, 1, &mut Default::default());
+        assert!(block.iter().all(|&v| v < 0.02));
+    }
+
+    #[test]
+    fn an_object_appearing_in_free_space_is_new_and_the_window_spots_a_wall() {
+        let scene = hall_with_posts();
+        let robot = Pose2::default();
+        let mut p = Perception::new(PerceptionParams::default(), &paper_rig()).unwrap();
+        // Enough scans for the free space to be well known at every t_b <= T_BEFORE.
+        for _ in 0..14 {
+            p.update(&paper_scans(&scene, robot), robot).unwrap();
+        }
+        let mut now = scene.clone();
+        now.circles.push(([1.5, -0.5], 0.06)); // in free space
+        now.circles.push(([4.8, 0.8], 0.06)); // 14 cm from the wall x = 5
+        p.update(&paper_scans(&now, robot), robot).unwrap();
+        let pats = p.patterns();
+        let near = |xy: [f64; 2], c: [f64; 2]| (xy[0] - c[0]).hypot(xy[1] - c[1]) < 0.1;
+        let free = pats
+            .iter()
+            .find(|q| near(q.odom_xy, [1.45, -0.49]))
+            .expect("free leg");
+        let by_wall = pats
+            .iter()
+            .find(|q| near(q.odom_xy, [4.75, 0.79]))
+            .expect("leg by wall");
+        let mean = |q: &Pattern, n: usize, t_b: usize| {
+            let r = q.view(n).row(t_b);
+            r.iter().sum::<f32>() / r.len() as f32
+        };
+        assert_eq!(free.instants, 10);
+        for t_b in 1..=10 {
+            assert!(
+                mean(free, 0, t_b) > 0.85,
+                "t_b {t_b}: {}",
+                mean(free, 0, t_b)
+            );
+            // Nothing occupied within 25 cm of the free leg.
+            assert!(mean(free, 5, t_b) > 0.85);
+            assert!(mean(by_wall, 0, t_b) > 0.85);
+            assert!(mean(by_wall, 5, t_b) < 0.05, "{}", mean(by_wall, 5, t_b));
+            for n in 0..5 {
+                assert!(mean(by_wall, n + 1, t_b) <= mean(by_wall, n, t_b));
+            }
+        }
+        // The static posts stay near 0.
+        let post = pats
+            .iter()
+            .find(|q| near(q.odom_xy, [1.97, 0.99]))
+            .expect("post");
+        assert!(mean(post, 0, 1) < 0.02);
+    }
+
+    #[test]
+    fn rep117_readings_never_mark_cells_occupied_nor_panic() {
+        let specials = [
+            f32::NAN,
+            f32::INFINITY,
+            0.0,
+            -1.0,
+            f32::NEG_INFINITY,
+            0.01,
+            8.0,
+            9.5,
+        ];
+        let ranges: Vec<f32> = (0..361).map(|i| specials[i % specials.len()]).collect();
+        let inc = 0.5f64.to_radians();
+        let scan = LaserScan {
+            laser: 0,
+            timestamp: 0.0,
+            angle_min: -std::f64::consts::FRAC_PI_2,
+            angle_increment: inc,
+            range_min: 0.02,
+            range_max: 8.0,
+            ranges,
+        };
+        let mut p = Perception::new(PerceptionParams::default(), &front_only()).unwrap();
+        for _ in 0..3 {
+            p.update(std::slice::from_ref(&scan), Pose2::default())
+                .unwrap();
+            assert!(p.patterns().is_empty());
+        }
+        let grid = p.grid().unwrap();
+        assert!(grid.hit_cells().is_empty());
+        let (o, side) = grid.window();
+        let mut free = 0;
+        for y in 0..side as i64 {
+            for x in 0..side as i64 {
+                let l = grid.log_odds_at([o[0] + x, o[1] + y]);
+                assert!(l <= 0.0, "cell occupied at {x} {y}");
+                free += (l < 0.0) as usize;
+            }
+        }
+        // The no-return beams (inf, 8.0, 9.5) still clear free space.
+        assert!(free > 1000, "{free}");
+    }
+
+    #[test]
+    fn bad_input_is_a_typed_error_and_leaves_no_patterns() {
+        let mut p = Perception::new(PerceptionParams::default(), &front_only()).unwrap();
+        assert!(p.patterns().is_empty());
+        assert_eq!(
+            p.update(&[], Pose2::default()),
+            Err(PerceptionError::NoScans)
+        );
+        let mut scan = front_scan(&hall_with_posts());
+        p.update(std::slice::from_ref(&scan), Pose2::default())
+            .unwrap();
+        assert!(!p.patterns().is_empty());
+        let good = scan.clone();
+        scan.ranges.clear();
+        assert_eq!(
+            p.update(std::slice::from_ref(&scan), Pose2::default()),
+            Err(PerceptionError::Scan {
+                laser: 0,
+                source: ScanError::Empty
+            })
+        );
+        assert!(p.patterns().is_empty());
+        let mut other = good.clone();
+        other.laser = 3;
+        assert!(matches!(
+            p.update(&[other], Pose2::default()),
+            Err(PerceptionError::UnknownLaser { laser: 3, rig: 1 })
+        ));
+        assert!(matches!(
+            p.update(&[good.clone(), good.clone()], Pose2::default()),
+            Err(PerceptionError::DuplicateLaser { laser: 0 })
+        ));
+        assert!(matches!(
+            p.update(std::slice::from_ref(&good), Pose2::new(f64::NAN, 0.0, 0.0)),
+            Err(PerceptionError::BadOdometry(_))
+        ));
+        let mut bad = good.clone();
+        bad.angle_increment = 0.0;
+        assert!(matches!(
+            p.update(&[bad], Pose2::default()),
+            Err(PerceptionError::Scan { .. })
+        ));
+        assert_eq!(
+            Perception::new(PerceptionParams::default(), &[]).err(),
+            Some(PerceptionError::EmptyRig)
+        );
+        let bad_params = PerceptionParams {
+            cell_size_m: 0.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            bad_params.check(),
+            Err(PerceptionError::Param {
+                field: "cell_size_m",
+                ..
+            })
+        ));
+        let bad_params = PerceptionParams {
+            t_before: 0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            Perception::new(bad_params, &front_only()),
+            Err(PerceptionError::Param {
+                field: "t_before",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn a_270_degree_laser_of_768_beams_works() {
+        let mount = LaserMount {
+            x: 0.85,
+            y: 0.24,
+            yaw: 42.1f64.to_radians(),
+            height: 0.3,
+        };
+        let mut scene = Scene::corridor();
+        scene.circles.push(([3.0, 0.0], 0.07));
+        let inc = 270f64.to_radians() / 767.0;
+        let mut p = Perception::new(PerceptionParams::default(), &[mount]).unwrap();
+        for k in 0..3 {
+            let robot = Pose2::new(0.05 * k as f64, 0.0, -0.5);
+            let scan = scene.scan(0, &mount, robot, -135f64.to_radians(), inc, 768, 11.0);
+            p.update(&[scan], robot).unwrap();
+        }
+        assert!(!p.histogram().circular);
+        let pats = p.patterns();
+        let leg = pats
+            .iter()
+            .find(|q| (q.odom_xy[0] - 2.95).abs() < 0.1 && q.odom_xy[1].abs() < 0.1)
+            .expect("the leg is a minimum");
+        assert!(leg.beam_ids.iter().all(|b| b.laser == 0 && b.beam < 768));
+        assert_eq!(leg.instants, 2);
+        // laser_xy is the leg seen from the laser.
+        let lp = Pose2::new(0.1, 0.0, -0.5).compose(&mount.pose());
+        let back = lp.transform_point(leg.laser_xy);
+        assert!((back[0] - leg.odom_xy[0]).abs() < 1e-9 && (back[1] - leg.odom_xy[1]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn scan_matching_corrects_drifting_odometry() {
+        let scene = Scene::corridor();
+        let run = |matching: bool| {
+            let params = PerceptionParams {
+                scan_matching: matching,
+                ..Default::default()
+            };
+            let mut p = Perception::new(params, &paper_rig()).unwrap();
+            let mut odom = Pose2::default();
+            let mut truth = Pose2::default();
+            for _ in 0..30 {
+                let step = Pose2::new(0.08, 0.0, 0.01);
+                truth = truth.compose(&step);
+                // Odometry over-reads distance by 5 % and turns 0.4 degrees too much per step.
+                odom = odom.compose(&Pose2::new(0.084, 0.002, 0.01 + 0.4f64.to_radians()));
+                p.update(&paper_scans(&scene, truth), odom).unwrap();
+            }
+            let e = p.pose();
+            (
+                (e.x - truth.x).hypot(e.y - truth.y),
+                normalize(e.theta - truth.theta),
+            )
+        };
+        fn normalize(a: f64) -> f64 {
+            crate::scan::normalize_angle(a).abs().to_degrees()
+        }
+        let (d_odom, a_odom) = run(false);
+        let (d_icp, a_icp) = run(true);
+        assert!(d_odom > 0.2 && a_odom > 10.0, "{d_odom} {a_odom}");
+        // Matching each scan to the previous one leaves a small drift of its own.
+        assert!(d_icp < 0.03 && a_icp < 0.5, "{d_icp} {a_icp}");
+    }
+
+    #[test]
+    fn params_round_trip_and_reject_unknown_keys() {
+        let p = PerceptionParams::default();
+        let s = serde_json::to_string(&p).unwrap();
+        assert_eq!(serde_json::from_str::<PerceptionParams>(&s).unwrap(), p);
+        let partial: PerceptionParams = serde_json::from_str(r#"{"t_before": 4}"#).unwrap();
+        assert_eq!(partial.t_before, 4);
+        assert_eq!(partial.n_max, 5);
+        assert!(serde_json::from_str::<PerceptionParams>(r#"{"t_befor": 4}"#).is_err());
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        #[test]
+        fn any_readings_give_well_formed_patterns(
+            ranges in proptest::collection::vec(
+                prop_oneof![
+                    4 => 0.0f32..9.0,
+                    1 => Just(f32::NAN),
+                    1 => Just(f32::INFINITY),
+                    1 => Just(-1.0f32),
+                ],
+                722,
+            ),
+            x in -50.0f64..50.0, y in -50.0f64..50.0, th in -4.0f64..4.0,
+        ) {
+            let inc = 0.5f64.to_radians();
+            let mk = |l: usize, r: &[f32]| LaserScan {
+                laser: l, timestamp: 0.0, angle_min: -std::f64::consts::FRAC_PI_2,
+                angle_increment: inc, range_min: 0.02, range_max: 8.0, ranges: r.to_vec(),
+            };
+            let params = PerceptionParams { t_before: 3, n_max: 2, ..Default::default() };
+            let mut p = Perception::new(params, &paper_rig()).unwrap();
+            for k in 0..3 {
+                let odom = Pose2::new(x + 0.1 * k as f64, y, th);
+                p.update(&[mk(1, &ranges[361..]), mk(0, &ranges[..361])], odom).unwrap();
+                for q in p.patterns() {
+                    prop_assert_eq!(q.beams as usize, q.beam_ids.len());
+                    prop_assert!(q.gap > 0.0);
+                    prop_assert!(q.instants <= k && q.instants <= 3);
+                    prop_assert_eq!(q.p_new.len(), 3 * 3 * q.n_cells);
+                    prop_assert!(q.p_new.iter().all(|v| (0.0..=1.0).contains(v)));
+                    for b in &q.beam_ids {
+                        let r = ranges[b.laser as usize * 361 + b.beam as usize];
+                        prop_assert!(r.is_finite() && (0.02..8.0).contains(&r));
+                    }
+                }
+            }
+        }
+    }
+}
