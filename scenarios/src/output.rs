@@ -1,0 +1,349 @@
+//! `qftr simulate`'s folder: `scans.clf`, `truth.jsonl`, `manifest.json`, and on request
+//! `drow/` and `dataset.mcap`, written atomically.
+//!
+//! Everything is written into a hidden temporary folder beside the destination, which is
+//! renamed into place only when every file is complete: an interrupted or failed run leaves no
+//! partial dataset. An existing destination is replaced only when it is empty or a dataset
+//! (it has a `manifest.json`).
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use qftr_core::scan::{LaserMount, Pose2, normalize_angle};
+use qftr_sim::Simulation;
+use serde::{Deserialize, Serialize};
+
+use crate::carmen::CarmenWriter;
+use crate::dataset::expected_frames;
+use crate::drow::DrowWriter;
+use crate::error::ScenarioError;
+use crate::foxglove::McapExporter;
+use crate::scenario::{Scenario, effective_laser};
+use crate::truth::frame_lines;
+
+/// The output formats of `qftr simulate --format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Format {
+    /// `scans.clf` (CARMEN log) and `truth.jsonl` (the default).
+    Carmen,
+    /// `drow/`: DROW-style CSV scans and person annotations, one sequence per laser.
+    Drow,
+    /// `dataset.mcap`: Foxglove / ROS 2 MCAP with JSON-schema channels.
+    Mcap,
+}
+
+impl std::str::FromStr for Format {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "carmen" | "clf" => Ok(Format::Carmen),
+            "drow" | "csv" => Ok(Format::Drow),
+            "mcap" => Ok(Format::Mcap),
+            other => Err(format!("unknown format `{other}` (carmen, drow, mcap)")),
+        }
+    }
+}
+
+/// Parses a comma-separated list of formats (duplicates removed, sorted).
+pub fn parse_formats(list: &str) -> Result<Vec<Format>, String> {
+    let mut v = list
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(str::parse)
+        .collect::<Result<Vec<Format>, _>>()?;
+    if v.is_empty() {
+        return Err("no format given (carmen, drow, mcap)".into());
+    }
+    v.sort();
+    v.dedup();
+    Ok(v)
+}
+
+/// One laser of the rig, as the manifest records it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RigEntry {
+    /// Rig index.
+    pub index: usize,
+    /// The laser's name.
+    pub name: String,
+    /// Its CARMEN message type (`ROBOTLASER<index + 1>`).
+    pub message: String,
+    /// Its mounting on the robot.
+    pub mount: LaserMount,
+}
+
+/// `manifest.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// The scenario, resolved (every key).
+    pub scenario: Scenario,
+    /// The seed of the run.
+    pub seed: u64,
+    /// The program's version.
+    pub version: String,
+    /// Simulated time, seconds.
+    pub simulated_s: f64,
+    /// Wall-clock time of the run, seconds (the only field that differs between two runs).
+    pub wall_s: f64,
+    /// Laser scans written (laser lines of `scans.clf`, lines of `truth.jsonl`).
+    pub scans: usize,
+    /// Frames (instants at which one or more lasers sampled).
+    pub frames: usize,
+    /// The rig.
+    pub rig: Vec<RigEntry>,
+    /// The files written, relative to the folder.
+    pub files: Vec<String>,
+}
+
+/// The manifest's name in a dataset folder.
+pub const MANIFEST: &str = "manifest.json";
+
+fn werr(path: &Path) -> impl Fn(std::io::Error) -> ScenarioError + '_ {
+    move |source| ScenarioError::Write {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn create(path: &Path) -> Result<BufWriter<File>, ScenarioError> {
+    Ok(BufWriter::with_capacity(
+        1 << 16,
+        File::create(path).map_err(werr(path))?,
+    ))
+}
+
+/// Simulates `s` with `seed` and writes the dataset folder `out` in `formats`
+/// (`progress(done, total)` after every frame). Returns the manifest written.
+pub fn write_dataset_dir(
+    s: &Scenario,
+    seed: u64,
+    out: &Path,
+    formats: &[Format],
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Manifest, ScenarioError> {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "dataset".into());
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if out.exists() {
+        check_replaceable(out)?;
+    }
+    std::fs::create_dir_all(&parent).map_err(werr(&parent))?;
+    let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(werr(&tmp))?;
+    }
+    std::fs::create_dir(&tmp).map_err(werr(&tmp))?;
+    let result = write_into(s, seed, &tmp, formats, progress).and_then(|m| {
+        replace_dir(&tmp, out)?;
+        Ok(m)
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
+
+fn check_replaceable(out: &Path) -> Result<(), ScenarioError> {
+    let not_ours = |reason: &str| ScenarioError::BadDataset {
+        file: out.display().to_string(),
+        line: None,
+        reason: reason.into(),
+    };
+    if !out.is_dir() {
+        return Err(not_ours(
+            "exists and is not a folder; refusing to overwrite it",
+        ));
+    }
+    let empty = std::fs::read_dir(out).map_err(werr(out))?.next().is_none();
+    if !empty && !out.join(MANIFEST).is_file() {
+        return Err(not_ours(
+            "exists, is not empty and is not a qftr dataset (no manifest.json); refusing to overwrite it",
+        ));
+    }
+    Ok(())
+}
+
+/// Moves `tmp` to `out`, replacing an existing `out` (checked replaceable).
+fn replace_dir(tmp: &Path, out: &Path) -> Result<(), ScenarioError> {
+    if out.exists() {
+        let old = tmp.with_extension("old");
+        std::fs::rename(out, &old).map_err(werr(out))?;
+        std::fs::rename(tmp, out).map_err(werr(out))?;
+        std::fs::remove_dir_all(&old).map_err(werr(&old))?;
+    } else {
+        std::fs::rename(tmp, out).map_err(werr(out))?;
+    }
+    Ok(())
+}
+
+fn write_into(
+    s: &Scenario,
+    seed: u64,
+    dir: &Path,
+    formats: &[Format],
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Manifest, ScenarioError> {
+    let start = std::time::Instant::now();
+    let mut sim = Simulation::new(&s.sim, seed)?;
+    let rig_mounts = sim.rig();
+    let rig: Vec<RigEntry> = s
+        .sim
+        .rig
+        .iter()
+        .zip(&rig_mounts)
+        .enumerate()
+        .map(|(index, (r, &mount))| RigEntry {
+            index,
+            name: r.name.clone(),
+            message: format!("ROBOTLASER{}", index + 1),
+            mount,
+        })
+        .collect();
+    let accuracy: Vec<f64> = s
+        .sim
+        .rig
+        .iter()
+        .map(|r| effective_laser(&s.sim, r).range_noise_sd_m)
+        .collect();
+    let mut files = Vec::new();
+
+    let carmen = formats.contains(&Format::Carmen);
+    let clf_path = dir.join("scans.clf");
+    let truth_path = dir.join("truth.jsonl");
+    let mut clf = None;
+    let mut truth = None;
+    if carmen {
+        let mut w = CarmenWriter::new(create(&clf_path)?);
+        let mut header = format!(
+            "qftr simulate: scenario {} seed {seed} (qftr {})\n\
+             ROBOTLASERk is rig laser k-1 (CARMEN laser ids: 1 front, 2 rear); poses in the odometry frame; TRUEPOS: true pose (world) then odometry\n\
+             ranges >= max_range mean no return; readings below min_range are invalid (REP 117)",
+            s.name,
+            env!("CARGO_PKG_VERSION")
+        );
+        for (e, r) in rig.iter().zip(&s.sim.rig) {
+            let l = effective_laser(&s.sim, r);
+            header.push_str(&format!(
+                "\n{}: {} x {} y {} yaw_deg {} height {} fov_deg {} resolution_deg {} rate_hz {} min_range {} max_range {}",
+                e.message, e.name, r.x_m, r.y_m, r.yaw_deg, r.height_m, r.fov_deg, l.resolution_deg, l.rate_hz, l.min_range_m, l.max_range_m
+            ));
+        }
+        w.comment(&header).map_err(werr(&clf_path))?;
+        clf = Some(w);
+        truth = Some(create(&truth_path)?);
+        files.push("scans.clf".to_string());
+        files.push("truth.jsonl".to_string());
+    }
+    let mut drow = if formats.contains(&Format::Drow) {
+        let d = DrowWriter::create(&dir.join("drow"), &s.name, &rig)?;
+        files.extend(d.files());
+        Some(d)
+    } else {
+        None
+    };
+    let mut mcap = if formats.contains(&Format::Mcap) {
+        files.push("dataset.mcap".to_string());
+        Some(McapExporter::create(
+            &dir.join("dataset.mcap"),
+            &rig,
+            &sim.scene(),
+        )?)
+    } else {
+        None
+    };
+
+    let total = expected_frames(s);
+    let mut scans = 0;
+    let mut frames = 0;
+    let mut prev: Option<(f64, Pose2)> = None;
+    while let Some(frame) = sim.next_frame() {
+        let (tv, rv) = match prev {
+            Some((t0, p0)) if frame.time > t0 => {
+                let dt = frame.time - t0;
+                let (dx, dy) = (frame.odom.x - p0.x, frame.odom.y - p0.y);
+                let along = dx * p0.theta.cos() + dy * p0.theta.sin();
+                (
+                    along / dt,
+                    normalize_angle(frame.odom.theta - p0.theta) / dt,
+                )
+            }
+            _ => (0.0, 0.0),
+        };
+        prev = Some((frame.time, frame.odom));
+        if let (Some(w), Some(t)) = (clf.as_mut(), truth.as_mut()) {
+            let e = werr(&clf_path);
+            w.odom(frame.odom, tv, rv, frame.time).map_err(&e)?;
+            w.truepos(frame.true_pose, frame.odom, frame.time)
+                .map_err(&e)?;
+            for scan in &frame.scans {
+                let mount = rig_mounts.get(scan.laser).copied().unwrap_or_default();
+                let laser_pose = frame.odom.compose(&mount.pose());
+                let acc = accuracy.get(scan.laser).copied().unwrap_or(0.0);
+                w.robot_laser(scan, frame.odom, laser_pose, acc, tv, rv)
+                    .map_err(&e)?;
+            }
+            for line in frame_lines(&frame, scans) {
+                let json = serde_json::to_string(&line).map_err(|e| ScenarioError::Write {
+                    path: truth_path.clone(),
+                    source: std::io::Error::other(e),
+                })?;
+                writeln!(t, "{json}").map_err(werr(&truth_path))?;
+            }
+        }
+        if let Some(d) = drow.as_mut() {
+            d.frame(&frame, scans)?;
+        }
+        if let Some(m) = mcap.as_mut() {
+            m.frame(&frame, &rig)?;
+        }
+        scans += frame.scans.len();
+        frames += 1;
+        progress(frames, total.max(frames));
+    }
+    if let Some(w) = clf {
+        w.into_inner()
+            .map_err(werr(&clf_path))?
+            .into_inner()
+            .map_err(|e| werr(&clf_path)(e.into_error()))?
+            .sync_all()
+            .map_err(werr(&clf_path))?;
+    }
+    if let Some(t) = truth {
+        t.into_inner()
+            .map_err(|e| werr(&truth_path)(e.into_error()))?
+            .sync_all()
+            .map_err(werr(&truth_path))?;
+    }
+    if let Some(d) = drow {
+        d.finish()?;
+    }
+    if let Some(m) = mcap {
+        m.finish()?;
+    }
+    files.push(MANIFEST.to_string());
+    let manifest = Manifest {
+        scenario: s.clone(),
+        seed,
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        simulated_s: sim.duration_s(),
+        wall_s: start.elapsed().as_secs_f64(),
+        scans,
+        frames,
+        rig,
+        files,
+    };
+    let path = dir.join(MANIFEST);
+    let json = serde_json::to_string_pretty(&manifest).map_err(|e| ScenarioError::Write {
+        path: path.clone(),
+        source: std::io::Error::other(e),
+    })?;
+    std::fs::write(&path, json + "\n").map_err(werr(&path))?;
+    Ok(manifest)
+}
