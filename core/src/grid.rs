@@ -18,8 +18,25 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Log-odds of the clamp `P_occ = 0.99` (the grid keeps `P_occ` in `[0.01, 0.99]`).
-pub const L_CLAMP: f32 = 4.595_12;
+/// Log-odds of the clamp `P_occ = 0.99` (the grid keeps `P_occ` in `[0.01, 0.99]`), as
+/// stored: `4705 / 1024`, `P_occ` 0.98999.
+pub const L_CLAMP: f32 = 4.594_727;
+
+/// Log-odds are stored in fixed point, `1 / FIX_SCALE` log-odds units per step (so that a cell
+/// with its instant stamp fits in 4 bytes and the grid in the cache).
+pub const FIX_SCALE: f32 = 1024.0;
+
+const CLAMP_FIX: i32 = 4705;
+
+#[inline]
+fn to_fix(l: f32) -> i32 {
+    (l * FIX_SCALE).round().clamp(-32767.0, 32767.0) as i32
+}
+
+#[inline]
+fn from_fix(v: i16) -> f32 {
+    v as f32 / FIX_SCALE
+}
 
 /// Converts a log-odds value to a probability.
 #[inline]
@@ -63,19 +80,18 @@ pub struct GridConfig {
 /// A recorded change: a cell's log-odds before the change.
 #[derive(Clone, Copy, Debug)]
 struct Change {
-    old: f32,
+    old: i16,
     /// The previous change of the same cell, packed by [`pack`]; 0 = none.
     prev: u64,
 }
 
+/// The part of a cell the ray traversal reads (8 bytes; the change links live apart).
 #[derive(Clone, Copy, Debug, Default)]
 struct Cell {
-    /// Current log-odds.
-    l: f32,
-    /// The last instant that updated this cell (per-instant deduplication).
-    touched: u32,
-    /// Newest change, packed by [`pack`]; 0 = none.
-    last: u64,
+    /// Current log-odds, fixed point ([`FIX_SCALE`]).
+    l: i16,
+    /// The stamp of the last instant that updated this cell (per-instant deduplication).
+    touched: u16,
 }
 
 #[inline]
@@ -99,10 +115,19 @@ pub struct OccupancyGrid {
     /// Global cell coordinates of the window's lower-left cell.
     origin: [i64; 2],
     cells: Vec<Cell>,
+    /// Per cell: its newest change, packed by [`pack`]; 0 = none.
+    last: Vec<u64>,
     /// `changes[stamp % t_before]` holds the changes made at instant `stamp`.
     changes: Vec<Vec<Change>>,
-    /// Instants integrated so far (the current instant's stamp).
+    /// Instants integrated so far (the current instant's number).
     time: u32,
+    /// The current instant's deduplication stamp (1..=u16::MAX, wrapping with a reset).
+    stamp: u16,
+    /// `l_occ` and `l_free` in fixed point.
+    d_occ: i32,
+    d_free: i32,
+    /// This instant's changes before linking: (cell slot, old value).
+    changed: Vec<(u32, i16)>,
     /// Cells with an end point at the current instant, deduplicated (global coordinates).
     hit_cells: Vec<[i64; 2]>,
 }
@@ -133,9 +158,14 @@ impl OccupancyGrid {
             mask: side as i64 - 1,
             origin: [0, 0],
             cells: vec![Cell::default(); side * side],
+            last: vec![0; side * side],
             changes: (0..cfg.t_before).map(|_| Vec::new()).collect(),
             time: 0,
+            stamp: 0,
+            d_occ: to_fix(cfg.l_occ),
+            d_free: to_fix(cfg.l_free),
             hit_cells: Vec::new(),
+            changed: Vec::new(),
         };
         grid.origin = grid.desired_origin(centre);
         grid
@@ -216,7 +246,7 @@ impl OccupancyGrid {
     /// Current log-odds of a cell (0 = unknown outside the window).
     pub fn log_odds_at(&self, c: [i64; 2]) -> f32 {
         if self.contains(c) {
-            self.cells[self.index(c)].l
+            from_fix(self.cells[self.index(c)].l)
         } else {
             0.0
         }
@@ -236,9 +266,9 @@ impl OccupancyGrid {
             out.iter_mut().for_each(|v| *v = 0.0);
             return;
         }
-        let cell = &self.cells[self.index(c)];
-        let mut value = cell.l;
-        let mut link = cell.last;
+        let idx = self.index(c);
+        let mut value = self.cells[idx].l;
+        let mut link = self.last[idx];
         for (k, slot) in out.iter_mut().enumerate().take(n) {
             let t_b = k as u32 + 1;
             let target = self.time.saturating_sub(t_b);
@@ -252,7 +282,11 @@ impl OccupancyGrid {
                 value = ch.old;
                 link = ch.prev;
             }
-            *slot = if self.time > t_b { value } else { 0.0 };
+            *slot = if self.time > t_b {
+                from_fix(value)
+            } else {
+                0.0
+            };
         }
         out[n..].iter_mut().for_each(|v| *v = 0.0);
     }
@@ -264,6 +298,7 @@ impl OccupancyGrid {
         let side = self.side as i64;
         if d[0].abs() >= side || d[1].abs() >= side {
             self.cells.iter_mut().for_each(|c| *c = Cell::default());
+            self.last.iter_mut().for_each(|c| *c = 0);
             self.origin = new;
             return;
         }
@@ -277,6 +312,7 @@ impl OccupancyGrid {
             let col = (gx & self.mask) as usize;
             for row in 0..self.side {
                 self.cells[(row << self.shift) | col] = Cell::default();
+                self.last[(row << self.shift) | col] = 0;
             }
         }
         let (y_lo, y_hi) = if d[1] > 0 {
@@ -289,27 +325,11 @@ impl OccupancyGrid {
             self.cells[row..row + self.side]
                 .iter_mut()
                 .for_each(|c| *c = Cell::default());
+            self.last[row..row + self.side]
+                .iter_mut()
+                .for_each(|c| *c = 0);
         }
         self.origin = new;
-    }
-
-    #[inline]
-    fn apply(&mut self, idx: usize, delta: f32) {
-        let stamp = self.time;
-        let slot = stamp as usize % self.cfg.t_before;
-        let cell = &mut self.cells[idx];
-        cell.touched = stamp;
-        let old = cell.l;
-        let new = (old + delta).clamp(-L_CLAMP, L_CLAMP);
-        if new != old {
-            let list = &mut self.changes[slot];
-            list.push(Change {
-                old,
-                prev: cell.last,
-            });
-            cell.last = pack(stamp, list.len() - 1);
-            cell.l = new;
-        }
     }
 
     /// Integrates one instant: the rays of every laser sampled at it, with the robot at
@@ -317,139 +337,262 @@ impl OccupancyGrid {
     /// falls in it, else free. Non-finite rays are ignored.
     pub fn integrate(&mut self, centre: [f64; 2], rays: &[Ray]) {
         self.time += 1;
-        let slot = self.time as usize % self.cfg.t_before;
-        self.changes[slot].clear();
+        if self.stamp == u16::MAX {
+            self.cells.iter_mut().for_each(|c| c.touched = 0);
+            self.stamp = 0;
+        }
+        self.stamp += 1;
         self.hit_cells.clear();
         self.recentre(centre);
         let finite = |p: [f64; 2]| p[0].is_finite() && p[1].is_finite();
-        let (l_occ, l_free) = (self.cfg.l_occ, self.cfg.l_free);
+        let mut w = Writer {
+            cells: &mut self.cells,
+            changed: &mut self.changed,
+            stamp: self.stamp,
+        };
+        w.changed.clear();
         for r in rays
             .iter()
             .filter(|r| r.hit && finite(r.end) && finite(r.origin))
         {
-            let c = self.cell_of(r.end);
-            if self.contains(c) {
-                let idx = self.index(c);
-                if self.cells[idx].touched != self.time {
-                    self.apply(idx, l_occ);
+            let c = [
+                (r.end[0] * self.inv_cell).floor() as i64,
+                (r.end[1] * self.inv_cell).floor() as i64,
+            ];
+            let (lx, ly) = (c[0] - self.origin[0], c[1] - self.origin[1]);
+            if (lx as u64) < self.side as u64 && (ly as u64) < self.side as u64 {
+                let idx =
+                    (((c[1] & self.mask) as usize) << self.shift) | (c[0] & self.mask) as usize;
+                if w.apply(idx, self.d_occ) {
                     self.hit_cells.push(c);
                 }
             }
         }
+        let win = Window {
+            origin: self.origin,
+            side: self.side as u64,
+            mask: self.mask,
+            shift: self.shift,
+        };
         for r in rays.iter().filter(|r| finite(r.end) && finite(r.origin)) {
-            self.trace_free(r, l_free);
+            w.trace_free(&win, r, self.inv_cell, self.d_free);
         }
-    }
-
-    /// Amanatides-Woo traversal from the ray's origin to its end, updating free cells (the end
-    /// cell too for a "no return"). Stops where the ray leaves the window.
-    fn trace_free(&mut self, r: &Ray, l_free: f32) {
-        let x0 = r.origin[0] * self.inv_cell;
-        let y0 = r.origin[1] * self.inv_cell;
-        let x1 = r.end[0] * self.inv_cell;
-        let y1 = r.end[1] * self.inv_cell;
-        let (mut ix, mut iy) = (x0.floor() as i64, y0.floor() as i64);
-        let (ex, ey) = (x1.floor() as i64, y1.floor() as i64);
-        let (dx, dy) = (x1 - x0, y1 - y0);
-        let step_x: i64 = if dx > 0.0 { 1 } else { -1 };
-        let step_y: i64 = if dy > 0.0 { 1 } else { -1 };
-        let t_delta_x = if dx != 0.0 {
-            (1.0 / dx).abs()
-        } else {
-            f64::INFINITY
-        };
-        let t_delta_y = if dy != 0.0 {
-            (1.0 / dy).abs()
-        } else {
-            f64::INFINITY
-        };
-        let mut t_max_x = if dx > 0.0 {
-            (ix as f64 + 1.0 - x0) * t_delta_x
-        } else if dx < 0.0 {
-            (x0 - ix as f64) * t_delta_x
-        } else {
-            f64::INFINITY
-        };
-        let mut t_max_y = if dy > 0.0 {
-            (iy as f64 + 1.0 - y0) * t_delta_y
-        } else if dy < 0.0 {
-            (y0 - iy as f64) * t_delta_y
-        } else {
-            f64::INFINITY
-        };
-        let steps = (ex - ix).abs() + (ey - iy).abs();
-        let side = self.side as u64;
-        let stamp = self.time;
-        for k in 0..=steps {
-            if k == steps && r.hit {
-                break;
-            }
-            if ((ix - self.origin[0]) as u64) >= side || ((iy - self.origin[1]) as u64) >= side {
-                break;
-            }
-            let idx = (((iy & self.mask) as usize) << self.shift) | (ix & self.mask) as usize;
-            if self.cells[idx].touched != stamp {
-                self.apply(idx, l_free);
-            }
-            if t_max_x < t_max_y {
-                ix += step_x;
-                t_max_x += t_delta_x;
-            } else {
-                iy += step_y;
-                t_max_y += t_delta_y;
-            }
+        // Link the changes of this instant into the cells' histories.
+        let list = &mut self.changes[self.time as usize % self.cfg.t_before];
+        list.clear();
+        for &(idx, old) in self.changed.iter() {
+            let idx = idx as usize;
+            list.push(Change {
+                old,
+                prev: self.last[idx],
+            });
+            self.last[idx] = pack(self.time, list.len() - 1);
         }
     }
 
     /// The global cells an exact traversal from `a` to `b` visits, end cell included (for
     /// tests and tools; the update itself does not allocate).
     pub fn traversal(&self, a: [f64; 2], b: [f64; 2]) -> Vec<[i64; 2]> {
-        let mut out = Vec::new();
-        let x0 = a[0] * self.inv_cell;
-        let y0 = a[1] * self.inv_cell;
-        let x1 = b[0] * self.inv_cell;
-        let y1 = b[1] * self.inv_cell;
-        let (mut ix, mut iy) = (x0.floor() as i64, y0.floor() as i64);
-        let (ex, ey) = (x1.floor() as i64, y1.floor() as i64);
-        let (dx, dy) = (x1 - x0, y1 - y0);
-        let step_x: i64 = if dx > 0.0 { 1 } else { -1 };
-        let step_y: i64 = if dy > 0.0 { 1 } else { -1 };
-        let t_delta_x = if dx != 0.0 {
-            (1.0 / dx).abs()
-        } else {
-            f64::INFINITY
-        };
-        let t_delta_y = if dy != 0.0 {
-            (1.0 / dy).abs()
-        } else {
-            f64::INFINITY
-        };
-        let mut t_max_x = if dx > 0.0 {
-            (ix as f64 + 1.0 - x0) * t_delta_x
-        } else if dx < 0.0 {
-            (x0 - ix as f64) * t_delta_x
-        } else {
-            f64::INFINITY
-        };
-        let mut t_max_y = if dy > 0.0 {
-            (iy as f64 + 1.0 - y0) * t_delta_y
-        } else if dy < 0.0 {
-            (y0 - iy as f64) * t_delta_y
-        } else {
-            f64::INFINITY
-        };
-        let steps = (ex - ix).abs() + (ey - iy).abs();
-        for _ in 0..=steps {
-            out.push([ix, iy]);
-            if t_max_x < t_max_y {
-                ix += step_x;
-                t_max_x += t_delta_x;
-            } else {
-                iy += step_y;
-                t_max_y += t_delta_y;
-            }
+        let mut dda = Dda::new(a, b, self.inv_cell);
+        let mut out = Vec::with_capacity(dda.steps as usize + 1);
+        for _ in 0..=dda.steps {
+            out.push([dda.ix, dda.iy]);
+            dda.step();
         }
         out
+    }
+}
+
+/// The window's addressing, copied out of the grid for the traversal loop.
+struct Window {
+    origin: [i64; 2],
+    side: u64,
+    mask: i64,
+    shift: u32,
+}
+
+/// The cells and this instant's change list, borrowed apart from the rest of the grid so that
+/// the traversal loop keeps its state in registers.
+struct Writer<'a> {
+    cells: &'a mut [Cell],
+    changed: &'a mut Vec<(u32, i16)>,
+    stamp: u16,
+}
+
+impl Writer<'_> {
+    /// Updates cell `idx` by `delta` (fixed point) unless this instant already did; records the
+    /// old value if it changed. Branch-free but for the (rare, once saturated) change itself.
+    /// Returns whether this instant had not touched the cell yet.
+    #[inline(always)]
+    fn apply(&mut self, idx: usize, delta: i32) -> bool {
+        let Some(cell) = self.cells.get_mut(idx) else {
+            return false;
+        };
+        let fresh = cell.touched != self.stamp;
+        let old = cell.l;
+        let new = if fresh {
+            (old as i32 + delta).clamp(-CLAMP_FIX, CLAMP_FIX) as i16
+        } else {
+            old
+        };
+        *cell = Cell {
+            l: new,
+            touched: self.stamp,
+        };
+        if new != old {
+            self.changed.push((idx as u32, old));
+        }
+        fresh
+    }
+
+    /// Amanatides-Woo traversal from the ray's origin to its end, updating free cells (the end
+    /// cell too for a "no return"). Stops where the ray leaves the window.
+    #[inline]
+    fn trace_free(&mut self, win: &Window, r: &Ray, inv_cell: f64, d_free: i32) {
+        let o = [r.origin[0] * inv_cell, r.origin[1] * inv_cell];
+        let e = [r.end[0] * inv_cell, r.end[1] * inv_cell];
+        // The window in cell units, shrunk a little so that clipped points stay inside.
+        let lo = [win.origin[0] as f64 + 1e-6, win.origin[1] as f64 + 1e-6];
+        let hi = [
+            lo[0] + win.side as f64 - 2e-6,
+            lo[1] + win.side as f64 - 2e-6,
+        ];
+        let inside = |p: [f64; 2]| p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1];
+        if !inside(o) {
+            return self.trace_checked(win, o, e, r.hit, d_free);
+        }
+        // Clip the end to the window (Liang-Barsky exit): the loop then needs no window test,
+        // as a traversal never leaves the bounding box of its end cells.
+        let (end, include_end) = if inside(e) {
+            (e, !r.hit)
+        } else {
+            let d = [e[0] - o[0], e[1] - o[1]];
+            let mut t = 1.0f64;
+            for a in 0..2 {
+                if d[a] > 0.0 {
+                    t = t.min((hi[a] - o[a]) / d[a]);
+                } else if d[a] < 0.0 {
+                    t = t.min((lo[a] - o[a]) / d[a]);
+                }
+            }
+            ([o[0] + t * d[0], o[1] + t * d[1]], true)
+        };
+        let mut dda = Dda::new(o, end, 1.0);
+        let steps = dda.steps - !include_end as i64;
+        for _ in 0..=steps {
+            let idx = (((dda.iy & win.mask) as usize) << win.shift) | (dda.ix & win.mask) as usize;
+            self.apply(idx, d_free);
+            dda.step();
+        }
+    }
+
+    /// [`Writer::trace_free`] for a ray starting outside the window (cell units): tests the
+    /// window at every cell.
+    fn trace_checked(&mut self, win: &Window, o: [f64; 2], e: [f64; 2], hit: bool, d_free: i32) {
+        let mut dda = Dda::new(o, e, 1.0);
+        let steps = dda.steps - hit as i64;
+        for _ in 0..=steps {
+            let (ix, iy) = (dda.ix, dda.iy);
+            let inside = ((ix - win.origin[0]) as u64) < win.side
+                && ((iy - win.origin[1]) as u64) < win.side;
+            if inside {
+                let idx = (((iy & win.mask) as usize) << win.shift) | (ix & win.mask) as usize;
+                self.apply(idx, d_free);
+            }
+            dda.step();
+        }
+    }
+}
+
+/// Where each beam of one scan must start tracing free space, metres from the laser, so that
+/// the fan of beams still visits every cell it covers (near the laser, neighbouring beams cross
+/// the same cells; tracing all of them from the laser would visit most cells many times).
+///
+/// `ranges[i]` is how far beam `i` sees (its range, `range_max` for a "no return", 0 for an
+/// invalid reading); beams are consecutive, `increment` radians apart. Beams on a coarse
+/// lattice (every `2^k`-th, and the last) start at the laser; a beam halfway between two beams
+/// of the next coarser level starts where those two stop covering the sector between them:
+/// at the smaller of their ranges and of the distance where their spacing reaches one cell,
+/// less two cells of margin. Every cell the full fan visits within that distance touches one
+/// of the two bracketing rays, so the set of visited cells is unchanged (up to cells met only
+/// at a corner).
+pub fn fan_starts(ranges: &[f32], increment: f64, cell: f64, out: &mut Vec<f32>) {
+    let n = ranges.len();
+    out.clear();
+    out.resize(n, 0.0);
+    if n <= 2 || !(increment.is_finite() && increment > 0.0 && cell > 0.0) {
+        return;
+    }
+    let z_max = ((n - 1).ilog2()).min(8);
+    let margin = 2.0 * cell;
+    for z in (0..z_max).rev() {
+        let h = 1usize << z;
+        // Spacing of the bracketing level: 2h beams.
+        let reach = cell / ((2 * h) as f64 * increment);
+        let mut i = h;
+        while i < n - 1 {
+            let (j0, j1) = (i - h, (i + h).min(n - 1));
+            let cov = (ranges[j0].min(ranges[j1]) as f64).min(reach) - margin;
+            out[i] = cov.max(0.0) as f32;
+            i += 2 * h;
+        }
+    }
+}
+
+/// Amanatides & Woo's exact traversal of the cells a segment crosses, in cell units. The
+/// number of steps is fixed by the end cell (`|dx| + |dy|` cells), so it always terminates;
+/// stepping is branch-free (the x-or-y choice is a select, not a jump).
+struct Dda {
+    ix: i64,
+    iy: i64,
+    step_x: i64,
+    step_y: i64,
+    t_max_x: f64,
+    t_max_y: f64,
+    t_delta_x: f64,
+    t_delta_y: f64,
+    steps: i64,
+}
+
+impl Dda {
+    fn new(a: [f64; 2], b: [f64; 2], inv_cell: f64) -> Self {
+        let (x0, y0) = (a[0] * inv_cell, a[1] * inv_cell);
+        let (x1, y1) = (b[0] * inv_cell, b[1] * inv_cell);
+        let (ix, iy) = (x0.floor() as i64, y0.floor() as i64);
+        let (ex, ey) = (x1.floor() as i64, y1.floor() as i64);
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        let axis = |d: f64, p0: f64, i: i64| -> (i64, f64, f64) {
+            if d > 0.0 {
+                (1, (i as f64 + 1.0 - p0) / d, 1.0 / d)
+            } else if d < 0.0 {
+                (-1, (p0 - i as f64) / -d, -1.0 / d)
+            } else {
+                (1, f64::INFINITY, f64::INFINITY)
+            }
+        };
+        let (step_x, t_max_x, t_delta_x) = axis(dx, x0, ix);
+        let (step_y, t_max_y, t_delta_y) = axis(dy, y0, iy);
+        Self {
+            ix,
+            iy,
+            step_x,
+            step_y,
+            t_max_x,
+            t_max_y,
+            t_delta_x,
+            t_delta_y,
+            steps: (ex - ix).abs() + (ey - iy).abs(),
+        }
+    }
+
+    #[inline(always)]
+    fn step(&mut self) {
+        let go_x = self.t_max_x < self.t_max_y;
+        let (fx, fy) = (go_x as i64, !go_x as i64);
+        self.ix += fx * self.step_x;
+        self.iy += fy * self.step_y;
+        self.t_max_x += if go_x { self.t_delta_x } else { 0.0 };
+        self.t_max_y += if go_x { 0.0 } else { self.t_delta_y };
     }
 }
 
@@ -626,6 +769,26 @@ mod tests {
         for x in -12..0 {
             assert!((g.log_odds_at([x, 0]) + 0.5).abs() < 1e-6, "cell {x}");
         }
+    }
+
+    #[test]
+    fn instant_stamps_wrap_without_skipping_updates() {
+        let mut g = OccupancyGrid::new(cfg(2), [0.0, 0.0]);
+        let ray = [Ray {
+            origin: [0.01, 0.01],
+            end: [0.26, 0.01],
+            hit: true,
+        }];
+        // Instant 1 and instant 65536 (the first after the stamps wrap) both hit cell 5.
+        for t in 1..=65_540u32 {
+            let rays: &[Ray] = if t == 1 || t == 65_536 { &ray } else { &[] };
+            g.integrate([0.0, 0.0], rays);
+        }
+        assert!(
+            (g.log_odds_at([5, 0]) - 4.0).abs() < 1e-3,
+            "{}",
+            g.log_odds_at([5, 0])
+        );
     }
 
     #[test]

@@ -13,11 +13,11 @@
 //! [`Perception::patterns`] then segments the histogram into local minima and computes their
 //! `P_new` blocks (Eq. 2, [`crate::pnew`]): only on the instants the caller samples.
 
-use crate::grid::{GridConfig, OccupancyGrid, Ray};
+use crate::grid::{GridConfig, OccupancyGrid, Ray, fan_starts};
 use crate::icp::{self, IcpParams, IcpReference, IcpResult};
 use crate::pattern::Pattern;
 use crate::pnew::{PnewScratch, pnew_block};
-use crate::scan::{LaserMount, LaserScan, Pose2, ScanError};
+use crate::scan::{LaserMount, LaserScan, Pose2, Reading, ScanError, classify_range};
 use crate::segment::{Histogram, SegmentParams, local_minima};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -229,6 +229,8 @@ pub struct Perception {
     grid: Option<OccupancyGrid>,
     hist: Histogram,
     rays: Vec<Ray>,
+    /// Per laser: where each beam starts tracing free space.
+    starts: Vec<Vec<f32>>,
     scratch: PnewScratch,
     last_odom: Option<Pose2>,
     pose: Pose2,
@@ -256,6 +258,7 @@ impl Perception {
             grid: None,
             hist: Histogram::default(),
             rays: Vec::new(),
+            starts: Vec::new(),
             scratch: PnewScratch::default(),
             last_odom: None,
             pose: Pose2::default(),
@@ -369,12 +372,7 @@ impl Perception {
         self.last_odom = Some(odom);
 
         self.hist = Histogram::merge(&ordered, &self.rig, pose);
-        self.rays.clear();
-        self.rays.extend(self.hist.beams.iter().map(|b| Ray {
-            origin: b.origin,
-            end: b.end,
-            hit: b.hit,
-        }));
+        self.build_rays(&ordered);
         let grid = match &mut self.grid {
             Some(g) => g,
             None => {
@@ -414,15 +412,50 @@ impl Perception {
         Ok(())
     }
 
+    /// The rays of the histogram's beams for the grid, each starting where the fan of its
+    /// scan stops covering it ([`fan_starts`]).
+    fn build_rays(&mut self, scans: &[&LaserScan]) {
+        let cell = self.params.cell_size_m as f64;
+        self.starts.resize(self.rig.len(), Vec::new());
+        for s in scans {
+            let seen: Vec<f32> = s
+                .ranges
+                .iter()
+                .map(|&r| match classify_range(r, s.range_min, s.range_max) {
+                    Reading::Hit(r) => r,
+                    Reading::NoReturn => s.range_max,
+                    Reading::Invalid => 0.0,
+                })
+                .collect();
+            fan_starts(&seen, s.angle_increment, cell, &mut self.starts[s.laser]);
+        }
+        self.rays.clear();
+        for b in &self.hist.beams {
+            let start = self.starts[b.id.laser as usize][b.id.beam as usize] as f64;
+            let f = if b.range > 0.0 {
+                (start / b.range as f64).min(1.0)
+            } else {
+                0.0
+            };
+            let origin = [
+                b.origin[0] + f * (b.end[0] - b.origin[0]),
+                b.origin[1] + f * (b.end[1] - b.origin[1]),
+            ];
+            self.rays.push(Ray {
+                origin,
+                end: b.end,
+                hit: b.hit,
+            });
+        }
+    }
+
     /// Obstacle end points of the scans in the robot's frame (for ICP).
     fn robot_frame_points(&self, scans: &[&LaserScan]) -> Vec<[f64; 2]> {
         let mut out = Vec::new();
         for s in scans {
             let mount = self.rig[s.laser].pose();
             for (i, &r) in s.ranges.iter().enumerate() {
-                if let crate::scan::Reading::Hit(r) =
-                    crate::scan::classify_range(r, s.range_min, s.range_max)
-                {
+                if let Reading::Hit(r) = classify_range(r, s.range_min, s.range_max) {
                     let a = s.angle(i);
                     let p = [r as f64 * a.cos(), r as f64 * a.sin()];
                     out.push(mount.transform_point(p));
@@ -807,6 +840,44 @@ mod tests {
             .find(|q| near(q.odom_xy, [1.97, 0.99]))
             .expect("post");
         assert!(mean(post, 0, 1) < 0.02);
+    }
+
+    #[test]
+    fn fan_starts_leave_the_grid_as_tracing_every_beam_from_the_laser() {
+        let mut scene = hall_with_posts();
+        scene.circles.extend([([1.0, 0.3], 0.06), ([1.1, 0.5], 0.06), ([-0.6, -0.4], 0.07)]);
+        for (robot, rig) in [
+            (Pose2::new(0.1, -0.2, 0.3), paper_rig()),
+            (Pose2::new(-2.0, 1.0, -2.0), paper_rig()),
+        ] {
+            let scans = paper_scans(&scene, robot);
+            let mut p = Perception::new(PerceptionParams::default(), &rig).unwrap();
+            p.update(&scans, robot).unwrap();
+            let fast = p.grid().unwrap();
+            let mut full = OccupancyGrid::new(*fast.config(), [robot.x, robot.y]);
+            let rays: Vec<Ray> = p
+                .histogram()
+                .beams
+                .iter()
+                .map(|b| Ray { origin: b.origin, end: b.end, hit: b.hit })
+                .collect();
+            full.integrate([robot.x, robot.y], &rays);
+            let (o, side) = full.window();
+            let (mut touched, mut differ) = (0, 0);
+            for y in 0..side as i64 {
+                for x in 0..side as i64 {
+                    let c = [o[0] + x, o[1] + y];
+                    let (a, b) = (full.log_odds_at(c), fast.log_odds_at(c));
+                    touched += (a != 0.0) as usize;
+                    differ += (a != b) as usize;
+                    // Never an occupied cell in one and not in the other.
+                    assert_eq!(a > 0.0, b > 0.0, "cell {c:?}");
+                }
+            }
+            assert!(touched > 5000, "{touched}");
+            // Cells met only at a corner may differ.
+            assert!(differ * 1000 <= touched, "{differ} of {touched}");
+        }
     }
 
     #[test]

@@ -26,6 +26,24 @@ pub fn window_minima(patch: &[f32], w: usize, cx: usize, cy: usize, out: &mut [f
         return;
     }
     let h = patch.len() / w;
+    let n = out.len() - 1;
+    if cx < w && cy < h && cx >= n && cy >= n && cx + n < w && cy + n < h {
+        // Every window inside the patch: rows are slices, no bounds tests per cell.
+        let mut m = patch[cy * w + cx];
+        out[0] = m;
+        for (r, slot) in out.iter_mut().enumerate().skip(1) {
+            let top = &patch[(cy - r) * w + cx - r..=(cy - r) * w + cx + r];
+            let bottom = &patch[(cy + r) * w + cx - r..=(cy + r) * w + cx + r];
+            for (&a, &b) in top.iter().zip(bottom) {
+                m = m.min(a.min(b));
+            }
+            for y in cy - r + 1..cy + r {
+                m = m.min(patch[y * w + cx - r].min(patch[y * w + cx + r]));
+            }
+            *slot = m;
+        }
+        return;
+    }
     let at = |x: i64, y: i64| -> f32 {
         if x < 0 || y < 0 || x as usize >= w || y as usize >= h {
             f32::INFINITY
@@ -96,7 +114,8 @@ pub fn pnew_block(
     let w = (x1 + n - x0 + 1) as usize;
     let h = (y1 + n - y0 + 1) as usize;
     let plane = w * h;
-    // free[t_b - 1][y][x] = 1 - P_occ(t - t_b) over the patch.
+    // free[t_b - 1][y][x] = -L(t - t_b) over the patch. 1 - P_occ = sigmoid(-L) is monotonic
+    // in -L, so the window minimum is taken on -L and one sigmoid is applied to it.
     scratch.free.clear();
     scratch.free.resize(plane * instants, 0.0);
     scratch.hist.resize(instants, 0.0);
@@ -104,7 +123,7 @@ pub fn pnew_block(
         for px in 0..w {
             grid.history([x0 + px as i64, y0 + py as i64], &mut scratch.hist);
             for (k, &l) in scratch.hist.iter().enumerate() {
-                scratch.free[k * plane + py * w + px] = 1.0 - probability(l);
+                scratch.free[k * plane + py * w + px] = -l;
             }
         }
     }
@@ -122,7 +141,7 @@ pub fn pnew_block(
                 &mut scratch.mins,
             );
             for (nn, &m) in scratch.mins.iter().enumerate() {
-                p_new[nn * block + k * n_cells + ci] = p_now * m;
+                p_new[nn * block + k * n_cells + ci] = p_now * probability(m);
             }
         }
     }
