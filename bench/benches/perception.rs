@@ -107,8 +107,7 @@ fn perception(c: &mut Criterion) {
     let rays: Vec<Vec<Ray>> = frames
         .iter()
         .map(|(scans, pose)| {
-            let refs: Vec<&LaserScan> = scans.iter().collect();
-            Histogram::merge(&refs, &rig, *pose)
+            Histogram::merge(scans, &rig, *pose)
                 .beams
                 .iter()
                 .map(|b| Ray {
@@ -174,8 +173,7 @@ fn perception(c: &mut Criterion) {
 
     // ICP for one scan pair: frame 1 against frame 0, odometry off by 0.2 m and 3 degrees.
     let ends = |k: usize| -> Vec<[f64; 2]> {
-        let refs: Vec<&LaserScan> = frames[k].0.iter().collect();
-        Histogram::merge(&refs, &rig, frames[k].1)
+        Histogram::merge(&frames[k].0, &rig, frames[k].1)
             .beams
             .iter()
             .filter(|b| b.hit)

@@ -5,10 +5,11 @@
 
 use serde::{Deserialize, Serialize};
 
-/// One beam of the rig: which laser, which beam of that laser's scan.
+/// One beam of an instant: which scan, which beam of that scan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct BeamId {
-    /// Index of the laser in the rig.
+    /// Position of the scan in the slice given to `Perception::update` (the rig index when
+    /// every laser is sampled at every instant, in rig order, as in the simulator's frames).
     pub laser: u16,
     /// Index of the beam in that laser's scan.
     pub beam: u16,
@@ -31,7 +32,11 @@ impl<'a> PnewView<'a> {
     /// If `values.len() != instants * cells`.
     pub fn new(values: &'a [f32], cells: usize, instants: usize) -> Self {
         assert_eq!(values.len(), cells * instants, "P_new view size mismatch");
-        Self { values, cells, instants }
+        Self {
+            values,
+            cells,
+            instants,
+        }
     }
 
     /// Number of cells of the pattern (the `w` index of Eq. 6).
@@ -76,7 +81,7 @@ pub struct Pattern {
     /// `P_new[n][t_b - 1][cell]` (Eq. 2), flattened; rows beyond `instants` are zero and
     /// never read.
     pub p_new: Vec<f32>,
-    /// Laser whose beams make most of the run.
+    /// Rig index of the laser whose beams make most of the run (ties: the smaller index).
     pub laser: u16,
     /// Centre of the run's end points in that laser's frame (x forward, y left), metres.
     pub laser_xy: [f64; 2],

@@ -229,7 +229,7 @@ pub struct Perception {
     grid: Option<OccupancyGrid>,
     hist: Histogram,
     rays: Vec<Ray>,
-    /// Per laser: where each beam starts tracing free space.
+    /// Per scan of the update: where each beam starts tracing free space.
     starts: Vec<Vec<f32>>,
     scratch: PnewScratch,
     last_odom: Option<Pose2>,
@@ -371,8 +371,8 @@ impl Perception {
         self.pose = pose;
         self.last_odom = Some(odom);
 
-        self.hist = Histogram::merge(&ordered, &self.rig, pose);
-        self.build_rays(&ordered);
+        self.hist = Histogram::merge(scans, &self.rig, pose);
+        self.build_rays(scans);
         let grid = match &mut self.grid {
             Some(g) => g,
             None => {
@@ -414,10 +414,10 @@ impl Perception {
 
     /// The rays of the histogram's beams for the grid, each starting where the fan of its
     /// scan stops covering it ([`fan_starts`]).
-    fn build_rays(&mut self, scans: &[&LaserScan]) {
+    fn build_rays(&mut self, scans: &[LaserScan]) {
         let cell = self.params.cell_size_m as f64;
-        self.starts.resize(self.rig.len(), Vec::new());
-        for s in scans {
+        self.starts.resize(scans.len(), Vec::new());
+        for (slot, s) in scans.iter().enumerate() {
             let seen: Vec<f32> = s
                 .ranges
                 .iter()
@@ -427,7 +427,7 @@ impl Perception {
                     Reading::Invalid => 0.0,
                 })
                 .collect();
-            fan_starts(&seen, s.angle_increment, cell, &mut self.starts[s.laser]);
+            fan_starts(&seen, s.angle_increment, cell, &mut self.starts[slot]);
         }
         self.rays.clear();
         for b in &self.hist.beams {
@@ -500,7 +500,7 @@ impl Perception {
             for i in run.indices(n) {
                 let b = &beams[i];
                 beam_ids.push(b.id);
-                votes[b.id.laser as usize] += 1;
+                votes[b.rig_laser] += 1;
                 centre[0] += b.end[0];
                 centre[1] += b.end[1];
                 let c = grid.cell_of(b.end);
@@ -845,7 +845,9 @@ mod tests {
     #[test]
     fn fan_starts_leave_the_grid_as_tracing_every_beam_from_the_laser() {
         let mut scene = hall_with_posts();
-        scene.circles.extend([([1.0, 0.3], 0.06), ([1.1, 0.5], 0.06), ([-0.6, -0.4], 0.07)]);
+        scene
+            .circles
+            .extend([([1.0, 0.3], 0.06), ([1.1, 0.5], 0.06), ([-0.6, -0.4], 0.07)]);
         for (robot, rig) in [
             (Pose2::new(0.1, -0.2, 0.3), paper_rig()),
             (Pose2::new(-2.0, 1.0, -2.0), paper_rig()),
@@ -859,7 +861,11 @@ mod tests {
                 .histogram()
                 .beams
                 .iter()
-                .map(|b| Ray { origin: b.origin, end: b.end, hit: b.hit })
+                .map(|b| Ray {
+                    origin: b.origin,
+                    end: b.end,
+                    hit: b.hit,
+                })
                 .collect();
             full.integrate([robot.x, robot.y], &rays);
             let (o, side) = full.window();
@@ -1101,8 +1107,10 @@ mod tests {
                     prop_assert!(q.instants <= k && q.instants <= 3);
                     prop_assert_eq!(q.p_new.len(), 3 * 3 * q.n_cells);
                     prop_assert!(q.p_new.iter().all(|v| (0.0..=1.0).contains(v)));
+                    // beam_ids name the position in the slice given: rear first here.
+                    let given = [&ranges[361..], &ranges[..361]];
                     for b in &q.beam_ids {
-                        let r = ranges[b.laser as usize * 361 + b.beam as usize];
+                        let r = given[b.laser as usize][b.beam as usize];
                         prop_assert!(r.is_finite() && (0.02..8.0).contains(&r));
                     }
                 }

@@ -18,8 +18,11 @@ use serde::{Deserialize, Serialize};
 /// One valid beam of the merged histogram.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HistBeam {
-    /// Which laser and beam.
+    /// Which scan of the merged slice (`id.laser` is the scan's position in the slice given to
+    /// [`Histogram::merge`]) and which beam of it.
     pub id: BeamId,
+    /// The rig index of the beam's laser (`scan.laser`).
+    pub rig_laser: usize,
     /// Range, metres (`range_max` for a "no return").
     pub range: f32,
     /// `true` for an obstacle return; `false` for "no return".
@@ -33,7 +36,7 @@ pub struct HistBeam {
 /// The merged range histogram of one instant.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Histogram {
-    /// The valid beams in histogram order (scans in the order given, beams in scan order).
+    /// The valid beams in histogram order (scans by rig index, beams in scan order).
     pub beams: Vec<HistBeam>,
     /// Whether the last beam neighbours the first (the rig covers about 360 degrees).
     pub circular: bool,
@@ -43,8 +46,10 @@ pub struct Histogram {
 
 impl Histogram {
     /// Merges `scans` (already validated; `scan.laser` indexes `rig`) taken with the robot at
-    /// `robot` (odometry frame). Scans whose laser is not in the rig are skipped.
-    pub fn merge(scans: &[&LaserScan], rig: &[LaserMount], robot: Pose2) -> Self {
+    /// `robot` (odometry frame), in rig order whatever their order in the slice. Each beam's
+    /// `id.laser` is its scan's position in `scans`. Scans whose laser is not in the rig are
+    /// skipped.
+    pub fn merge(scans: &[LaserScan], rig: &[LaserMount], robot: Pose2) -> Self {
         let mut h = Histogram {
             beams: Vec::with_capacity(scans.iter().map(|s| s.ranges.len()).sum()),
             circular: false,
@@ -52,7 +57,10 @@ impl Histogram {
         };
         let mut coverage = 0.0f64;
         let mut max_inc = 0.0f64;
-        for scan in scans {
+        let mut order: Vec<usize> = (0..scans.len()).collect();
+        order.sort_by_key(|&k| scans[k].laser);
+        for slot in order {
+            let scan = &scans[slot];
             let Some(mount) = rig.get(scan.laser) else {
                 continue;
             };
@@ -76,9 +84,10 @@ impl Histogram {
                     let rr = range as f64;
                     h.beams.push(HistBeam {
                         id: BeamId {
-                            laser: scan.laser as u16,
+                            laser: slot as u16,
                             beam: i as u16,
                         },
+                        rig_laser: scan.laser,
                         range,
                         hit,
                         origin: [pose.x, pose.y],
@@ -303,7 +312,7 @@ mod tests {
             height: 0.4,
         };
         let robot = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
-        let h = Histogram::merge(&[&scan], &[mount], robot);
+        let h = Histogram::merge(std::slice::from_ref(&scan), &[mount], robot);
         assert!(!h.circular);
         assert_eq!(h.beams.len(), 2);
         // Laser at (1, 2.2) facing +y: beam 0 (its right) points along +x, beam 2 along -x.
@@ -347,10 +356,13 @@ mod tests {
                 height: 0.6,
             },
         ];
-        let h = Histogram::merge(&[&f, &b], &rig, Pose2::default());
+        let h = Histogram::merge(&[b.clone(), f.clone()], &rig, Pose2::default());
         assert!(h.circular);
         assert_eq!(h.beams.len(), 722);
-        let h = Histogram::merge(&[&f], &rig, Pose2::default());
+        // Rig order whatever the slice order; ids name the slice position.
+        assert_eq!((h.beams[0].rig_laser, h.beams[0].id.laser), (0, 1));
+        assert_eq!((h.beams[361].rig_laser, h.beams[361].id.laser), (1, 0));
+        let h = Histogram::merge(std::slice::from_ref(&f), &rig, Pose2::default());
         assert!(!h.circular);
     }
 }
