@@ -7,8 +7,11 @@
 //! starting from the odometry prediction. Each iteration pairs every point with the nearest
 //! reference point within a distance (a bucket grid, no allocation per query) and solves the
 //! linearised 3x3 least-squares problem of the point-to-line distances (Censi's PL-ICP without
-//! the exact solver). Directions the scene does not constrain (a bare corridor's axis) are held
-//! at the prediction by a small damping term.
+//! the exact solver). A prior pulls the pose towards the prediction with stiffness
+//! `prior_weight` (per metre squared, as if that many points constrained each axis), so that
+//! directions the scene does not constrain (a bare corridor's axis, a scene crossed by people)
+//! stay at the odometry prediction instead of drifting. Pairs are weighted by a Cauchy kernel
+//! of their distance so that people and clutter pull little.
 
 use crate::scan::{Pose2, normalize_angle};
 use serde::{Deserialize, Serialize};
@@ -27,6 +30,10 @@ pub struct IcpParams {
     pub min_correspondences: usize,
     /// Reference points further than this from both neighbours get no normal, metres.
     pub normal_neighbour_m: f64,
+    /// Stiffness of the prior towards the initial pose (see the module docs; 0 = none).
+    pub prior_weight: f64,
+    /// Scale of the Cauchy weight of a pair, `1 / (1 + (e / scale)^2)`, metres.
+    pub robust_scale_m: f64,
 }
 
 impl Default for IcpParams {
@@ -37,6 +44,8 @@ impl Default for IcpParams {
             final_correspondence_m: 0.1,
             min_correspondences: 20,
             normal_neighbour_m: 0.3,
+            prior_weight: 2.0,
+            robust_scale_m: 0.05,
         }
     }
 }
@@ -263,6 +272,7 @@ pub fn align(
     let mut last = (0usize, f64::INFINITY);
     let mut iterations = 0;
     let mut converged = false;
+    let inv_scale = 1.0 / p.robust_scale_m.max(1e-6);
     while iterations < p.max_iterations {
         iterations += 1;
         let mut a = [[0.0f64; 3]; 3];
@@ -282,11 +292,13 @@ pub fn align(
             let (r, n) = (reference.points[i], reference.normals[i]);
             let e = (w[0] - r[0]) * n[0] + (w[1] - r[1]) * n[1];
             let j = [n[0], n[1], -rel[1] * n[0] + rel[0] * n[1]];
+            // Cauchy weight: pairs far off their line (people, clutter) count little.
+            let wt = 1.0 / (1.0 + (e * inv_scale).powi(2));
             for u in 0..3 {
                 for v in 0..3 {
-                    a[u][v] += j[u] * j[v];
+                    a[u][v] += wt * j[u] * j[v];
                 }
-                b[u] -= j[u] * e;
+                b[u] -= wt * j[u] * e;
             }
             pairs += 1;
             sq += e * e;
@@ -295,9 +307,17 @@ pub fn align(
             return Err(IcpError::TooFewCorrespondences { got: pairs, need });
         }
         last = (pairs, (sq / pairs as f64).sqrt());
-        let damping = 1e-6 * (a[0][0] + a[1][1] + a[2][2]).max(1e-12);
+        // Prior: prior_weight * |pose + d - initial|^2, plus a tiny damping for conditioning.
+        let damping = 1e-9 * (a[0][0] + a[1][1] + a[2][2]).max(1e-12);
+        let lambda = p.prior_weight.max(0.0);
+        let off = [
+            initial.x - pose.x,
+            initial.y - pose.y,
+            normalize_angle(initial.theta - pose.theta),
+        ];
         for (u, row) in a.iter_mut().enumerate() {
-            row[u] += damping;
+            row[u] += lambda + damping;
+            b[u] += lambda * off[u];
         }
         let Some(d) = solve3(a, b) else { break };
         pose = Pose2::new(

@@ -59,6 +59,14 @@ pub struct PerceptionParams {
     pub icp_final_correspondence_m: f64,
     /// ICP: fewest pairs for a correction; fewer keep the odometry prediction (default 20).
     pub icp_min_correspondences: usize,
+    /// ICP: stiffness of the prior towards the odometry prediction (default 2.0; see
+    /// [`crate::icp`]).
+    pub icp_prior_weight: f64,
+    /// ICP: a correction moving the pose further than this from the odometry prediction is
+    /// rejected (the prediction is kept), metres (default 0.3).
+    pub icp_max_correction_m: f64,
+    /// ICP: likewise for heading, degrees (default 10).
+    pub icp_max_correction_deg: f64,
 }
 
 impl Default for PerceptionParams {
@@ -80,6 +88,9 @@ impl Default for PerceptionParams {
             icp_max_correspondence_m: icp.max_correspondence_m,
             icp_final_correspondence_m: icp.final_correspondence_m,
             icp_min_correspondences: icp.min_correspondences,
+            icp_prior_weight: icp.prior_weight,
+            icp_max_correction_m: 0.3,
+            icp_max_correction_deg: 10.0,
         }
     }
 }
@@ -161,7 +172,9 @@ impl PerceptionParams {
         if self.n_max > 20 {
             return Err(param("n_max", format!("must be <= 20, got {}", self.n_max)));
         }
-        let positive: [(&'static str, f64); 5] = [
+        let positive: [(&'static str, f64); 7] = [
+            ("icp_max_correction_m", self.icp_max_correction_m),
+            ("icp_max_correction_deg", self.icp_max_correction_deg),
             ("jump_m", self.jump_m as f64),
             ("max_width_m", self.max_width_m as f64),
             ("l_occ", self.l_occ as f64),
@@ -194,6 +207,13 @@ impl PerceptionParams {
                 format!("must be 0 (auto) or in [1, 500] m, got {s}"),
             ));
         }
+        let w = self.icp_prior_weight;
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(param(
+                "icp_prior_weight",
+                format!("must be finite and >= 0, got {w}"),
+            ));
+        }
         if self.icp_max_iterations == 0 {
             return Err(param("icp_max_iterations", "must be > 0"));
         }
@@ -216,6 +236,7 @@ impl PerceptionParams {
             max_correspondence_m: self.icp_max_correspondence_m,
             final_correspondence_m: self.icp_final_correspondence_m,
             min_correspondences: self.icp_min_correspondences,
+            prior_weight: self.icp_prior_weight,
             ..IcpParams::default()
         }
     }
@@ -356,11 +377,11 @@ impl Perception {
                 Some(reference) => {
                     let pts = self.robot_frame_points(&ordered);
                     match icp::align(reference, &pts, predicted, &self.params.icp()) {
-                        Ok(r) => {
+                        Ok(r) if self.plausible(&r.pose, &predicted) => {
                             self.last_icp = Some(r);
                             r.pose
                         }
-                        Err(_) => predicted,
+                        _ => predicted,
                     }
                 }
                 None => predicted,
@@ -402,9 +423,10 @@ impl Perception {
                 .filter(|b| b.hit)
                 .map(|b| b.end)
                 .collect();
+            // Buckets of half the pairing distance: 5 x 5 buckets per first-stage query.
             self.reference = Some(IcpReference::new(
                 &pts,
-                self.params.icp_max_correspondence_m,
+                self.params.icp_max_correspondence_m / 2.0,
                 IcpParams::default().normal_neighbour_m,
             ));
         }
@@ -447,6 +469,15 @@ impl Perception {
                 hit: b.hit,
             });
         }
+    }
+
+    /// Whether an ICP pose stays within the allowed correction of the odometry prediction.
+    fn plausible(&self, pose: &Pose2, predicted: &Pose2) -> bool {
+        let d = (pose.x - predicted.x).hypot(pose.y - predicted.y);
+        let a = crate::scan::normalize_angle(pose.theta - predicted.theta)
+            .abs()
+            .to_degrees();
+        d <= self.params.icp_max_correction_m && a <= self.params.icp_max_correction_deg
     }
 
     /// Obstacle end points of the scans in the robot's frame (for ICP).
@@ -790,6 +821,31 @@ mod tests {
         assert!(cells.len() > 300);
         let (_, block) = crate::pnew::pnew_block(grid, &cells, 0, 1, &mut Default::default());
         assert!(block.iter().all(|&v| v < 0.02));
+    }
+
+    #[test]
+    fn static_objects_stay_old_while_the_robot_drives_and_the_grid_scrolls() {
+        let scene = hall_with_posts();
+        let mut p = Perception::new(PerceptionParams::default(), &paper_rig()).unwrap();
+        let mut last = Vec::new();
+        // 3 m at 0.21 m/s and 10 Hz: the window scrolls by 60 cells.
+        for k in 0..143 {
+            let robot = Pose2::new(-1.5 + 0.021 * k as f64, 0.1, 0.02 * (k as f64 * 0.05).sin());
+            p.update(&paper_scans(&scene, robot), robot).unwrap();
+            if k >= 133 {
+                last = p.patterns();
+                assert!(!last.is_empty());
+                for q in &last {
+                    assert_eq!(q.instants, 10);
+                    for t_b in 1..=10 {
+                        let r = q.view(1).row(t_b);
+                        let mean = r.iter().sum::<f32>() / r.len() as f32;
+                        assert!(mean < 0.05, "k {k} at {:?} t_b {t_b}: {mean}", q.odom_xy);
+                    }
+                }
+            }
+        }
+        assert!(last.len() >= 3);
     }
 
     #[test]
