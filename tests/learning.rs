@@ -1,1 +1,316 @@
 //! End-to-end tests of learning and the accuracy gates (issue 6).
+//!
+//! One `qftr paper --quick` run (the `quick` scenario, fixed seed, reduced GA, 5 folds) is
+//! shared by the tests of this module: it must keep learning (test % correct and F1 above
+//! gates set a few points below what it measured), its report must satisfy the contract, and
+//! `qftr gate` must pass and fail on it with a sentence. Input errors must exit 2 naming the
+//! file.
+
+use crate::util::{qftr, qftr_in, shared_dir};
+use std::path::{Path, PathBuf};
+use std::process::Output;
+use std::sync::OnceLock;
+
+/// Seed of the shared quick run.
+const SEED: &str = "7";
+
+/// The gates. Measured on seed 7 (see the comments at the asserts): the thresholds sit a few
+/// points below, so a change that breaks learning fails, while noise does not.
+// Measured (seed 7, 5 folds, --quick GA): test % correct 94.80 +- 3.03, F1 0.9742.
+const MIN_TEST_PERCENT_CORRECT: f64 = 90.0;
+const MIN_TEST_F1: f64 = 0.93;
+
+struct Run {
+    _dir: tempfile::TempDir,
+    out: PathBuf,
+    stdout: String,
+    report: serde_json::Value,
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn quick_run() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let (dir, o) = qftr(&[
+            "paper", "--quick", "--seed", SEED, "--out", "out", "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let out = dir.path().join("out");
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
+                .unwrap();
+        Run {
+            stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
+            _dir: dir,
+            out,
+            report,
+        }
+    })
+}
+
+fn num(v: &serde_json::Value, pointer: &str) -> f64 {
+    v.pointer(pointer)
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or_else(|| panic!("report.json has no number at {pointer}"))
+}
+
+#[test]
+fn quick_cross_validation_keeps_learning() {
+    let r = &quick_run().report;
+    let pc = num(r, "/test/percent_correct/mean");
+    let f1 = num(r, "/test_detection/f1");
+    assert!(
+        pc >= MIN_TEST_PERCENT_CORRECT,
+        "test % correct {pc:.2} fell below the gate {MIN_TEST_PERCENT_CORRECT}"
+    );
+    assert!(
+        f1 >= MIN_TEST_F1,
+        "test F1 {f1:.4} fell below the gate {MIN_TEST_F1}"
+    );
+    // Table I arithmetic holds fold by fold.
+    for f in r["per_fold"].as_array().unwrap() {
+        let (fp, fn_, n) = (num(f, "/test/fp"), num(f, "/test/fn"), num(f, "/test/n_ex"));
+        let expect = 100.0 * (1.0 - (fp + fn_) / n);
+        assert!((num(f, "/test/percent_correct") - expect).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn quick_report_follows_the_contract() {
+    let run = quick_run();
+    let r = &run.report;
+    assert_eq!(r["scenario"], "quick");
+    assert_eq!(r["seed"], 7);
+    assert_eq!(r["folds"], 5);
+    assert_eq!(r["per_fold"].as_array().unwrap().len(), 5);
+    let moving = num(r, "/examples/moving");
+    assert!(moving > 0.0);
+    // Every moving example is tested exactly once across the folds.
+    let tested: f64 = r["per_fold"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| num(f, "/test/n_ex"))
+        .sum();
+    assert_eq!(tested, moving);
+    let d = &r["test_detection"];
+    assert_eq!(
+        num(d, "/tp") + num(d, "/fn"),
+        moving,
+        "detection counts every test pattern"
+    );
+    for k in ["simulate", "examples", "learn", "total"] {
+        assert!(num(r, &format!("/timing_s/{k}")) >= 0.0);
+    }
+    for k in 0..5 {
+        let kb = run.out.join(format!("kb-fold-{k}.json"));
+        assert!(kb.is_file(), "missing {}", kb.display());
+        assert!(run.out.join(format!("rules-fold-{k}.png")).is_file());
+    }
+    for f in ["report.md", "pr.png", "kb-all.json"] {
+        assert!(run.out.join(f).is_file(), "missing {f}");
+    }
+    let md = std::fs::read_to_string(run.out.join("report.md")).unwrap();
+    assert!(
+        md.contains("IF gap is"),
+        "report.md lists the rules as sentences"
+    );
+    // Table I beside the paper's row on stdout.
+    assert!(run.stdout.contains("96.10 ± 1.74"), "{}", run.stdout);
+    assert!(run.stdout.contains("precision"));
+}
+
+#[test]
+fn gate_passes_and_fails_with_a_sentence() {
+    let run = quick_run();
+    let report = run.out.join("report.json");
+    let report = report.to_str().unwrap();
+    let pc = num(&run.report, "/test/percent_correct/mean");
+    let o = crate::util::qftr_in(
+        Path::new("."),
+        &["gate", "--report", report, "--min-accuracy", "50"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let bar = format!("{:.2}", pc + 0.5);
+    let o = qftr_in(
+        Path::new("."),
+        &["gate", "--report", report, "--min-accuracy", &bar],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("0.50 points below the bar"), "{s}");
+}
+
+#[test]
+fn gate_on_a_report_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = dir.path().join("report.json");
+    std::fs::write(
+        &r,
+        r#"{"test": {"percent_correct": {"mean": 96.5, "sd": 1.0}}}"#,
+    )
+    .unwrap();
+    let o = qftr_in(
+        dir.path(),
+        &["gate", "--report", "report.json", "--min-accuracy", "99.9"],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        s.contains("96.50") && s.contains("3.40 points below the bar 99.90"),
+        "{s}"
+    );
+    let o = qftr_in(
+        dir.path(),
+        &["gate", "--report", "report.json", "--min-accuracy", "50"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+}
+
+fn assert_input_error(args: &[&str], dir: &Path, names: &str) {
+    let o = qftr_in(dir, args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(names),
+        "{args:?}: stderr should name {names}: {err}"
+    );
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("bad.json"), "{ not json").unwrap();
+    std::fs::write(d.join("nofield.json"), r#"{"test": {}}"#).unwrap();
+    std::fs::write(d.join("kb.json"), r#"{"rules": 3}"#).unwrap();
+    assert_input_error(
+        &["gate", "--report", "missing.json", "--min-accuracy", "50"],
+        d,
+        "missing.json",
+    );
+    assert_input_error(
+        &["gate", "--report", "bad.json", "--min-accuracy", "50"],
+        d,
+        "bad.json",
+    );
+    assert_input_error(
+        &["gate", "--report", "nofield.json", "--min-accuracy", "50"],
+        d,
+        "percent_correct",
+    );
+    assert_input_error(
+        &["eval", "--kb", "missing-kb.json", "--scenario", "quick"],
+        d,
+        "missing-kb.json",
+    );
+    assert_input_error(
+        &["eval", "--kb", "kb.json", "--scenario", "quick"],
+        d,
+        "kb.json",
+    );
+    assert_input_error(
+        &["detect", "--kb", "kb.json", "--log", "none.clf"],
+        d,
+        "kb.json",
+    );
+    assert_input_error(
+        &["paper", "--scenario", "no-such-scenario", "--quiet"],
+        d,
+        "no-such-scenario",
+    );
+    assert_input_error(
+        &["paper", "--quick", "--folds", "1", "--quiet"],
+        d,
+        "--folds",
+    );
+    assert_input_error(
+        &["train", "--scenario", "nope.toml", "--out", "kb.json"],
+        d,
+        "nope.toml",
+    );
+    // A scenario with no moving object has nothing to learn from.
+    assert_input_error(
+        &[
+            "train",
+            "--scenario",
+            "empty-hall",
+            "--out",
+            "kb.json",
+            "--quiet",
+        ],
+        d,
+        "empty-hall",
+    );
+    // Bad usage is clap's exit 2 too.
+    let o = qftr_in(d, &["gate", "--min-accuracy", "50"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+#[test]
+fn eval_and_detect_use_a_learned_knowledge_base() {
+    let run = quick_run();
+    let kb = run.out.join("kb-all.json");
+    let kb = kb.to_str().unwrap();
+    let o = qftr_in(
+        &run.out,
+        &[
+            "eval",
+            "--kb",
+            kb,
+            "--scenario",
+            "quick",
+            "--seed",
+            SEED,
+            "--json",
+            "--quiet",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["folds"], 1);
+    assert_eq!(num(&r, "/test/percent_correct/sd"), 0.0);
+    // The knowledge base learned on all of seed 7 evaluated on seed 7 is its training fit.
+    let fresh_train = num(&run.report, "/test_fresh_seed/train/percent_correct");
+    assert!((num(&r, "/test/percent_correct/mean") - fresh_train).abs() < 1e-9);
+
+    let log = shared_dir().join("data/real/leigh-moving-1/scans.clf");
+    if !log.is_file() {
+        return;
+    }
+    let o = qftr_in(
+        &run.out,
+        &[
+            "detect",
+            "--kb",
+            kb,
+            "--log",
+            log.to_str().unwrap(),
+            "--json",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(lines.len() > 100);
+    for (i, l) in lines.iter().enumerate() {
+        assert_eq!(
+            l["scan"], i,
+            "scan counts laser messages from 0 in log order"
+        );
+        for d in l["detections"].as_array().unwrap() {
+            assert!(num(d, "/dof") >= 0.5);
+            assert_eq!(d["laser_xy"].as_array().unwrap().len(), 2);
+        }
+    }
+}

@@ -1,6 +1,8 @@
 //! qftr-bench: cross-validation runs, reports, plots and sweeps on top of the simulator and
 //! the detector.
 //!
+//! - [`cv`]: [`cv::cross_validate`], the GA over k folds with Table I and detection
+//!   figures per fold.
 //! - [`folds`]: k folds over scans, balanced by moving examples (static patterns follow their
 //!   scan).
 //! - [`report`]: `report.json` (the contract's schema) and its parts; [`markdown`] writes
@@ -10,6 +12,7 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
+pub mod cv;
 pub mod folds;
 pub mod markdown;
 pub mod plots;

@@ -1,12 +1,196 @@
-//! `qftr detect`.
+//! `qftr detect`: run the detector over a CARMEN log in time order and print, per laser
+//! message, the detected moving objects (position in the laser and odometry frames, DOF,
+//! firing rule), as text or JSON Lines (contract: `qftr detect --json`).
 
-use super::{CmdResult, not_implemented};
+use super::eval::{read_kb, resolve_scenario};
+use super::{CmdResult, InputError, Outcome};
+use qftr_core::perception::{Perception, PerceptionParams};
+use qftr_core::scan::LaserMount;
+use serde::Serialize;
+use std::io::Write;
+use std::path::PathBuf;
 
 /// Arguments of `qftr detect`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// The knowledge base.
+    #[arg(long, value_name = "KB.json")]
+    pub kb: PathBuf,
+    /// A CARMEN log (`ROBOTLASERk` lines give the scans and poses).
+    #[arg(long, value_name = "FILE.clf")]
+    pub log: PathBuf,
+    /// Take the perception settings (grid, `P_new`, segmentation) from this scenario
+    /// (default: the built-in defaults, which `qftr train` and `qftr paper` use).
+    #[arg(long, value_name = "S")]
+    pub scenario: Option<String>,
+    /// Print one JSON object per laser message instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One detected moving object.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DetectionOut {
+    /// Centre in the laser's frame (x forward, y left), metres.
+    pub laser_xy: [f64; 2],
+    /// Centre in the odometry frame, metres.
+    pub odom_xy: [f64; 2],
+    /// The knowledge base's largest DOF.
+    pub dof: f32,
+    /// Index of the rule that gave it.
+    pub rule: Option<usize>,
+}
+
+/// The output line of one laser message.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ScanOut {
+    /// Laser messages counted from 0, in log order.
+    pub scan: usize,
+    /// The laser's index in the rig.
+    pub laser: usize,
+    /// The message's timestamp.
+    pub timestamp: f64,
+    /// Detections at or above the classification threshold.
+    pub detections: Vec<DetectionOut>,
+}
+
+fn r3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}
 
 /// Runs `qftr detect`.
-pub fn run(_args: Args) -> CmdResult {
-    not_implemented("detect")
+pub fn run(args: Args) -> CmdResult {
+    let kb = read_kb(&args.kb)?;
+    let params = match &args.scenario {
+        Some(s) => resolve_scenario(s)?.perception,
+        None => PerceptionParams::default(),
+    };
+    let log = qftr_scenarios::carmen::read_log(&args.log).map_err(|e| InputError(e.to_string()))?;
+    if log.lasers.is_empty() {
+        return Err(InputError(format!(
+            "{}: no laser message (ROBOTLASERk lines)",
+            args.log.display()
+        ))
+        .into());
+    }
+    // The rig from the first message of each laser: its pose relative to the robot's.
+    let n_lasers = log.lasers.iter().map(|m| m.laser).max().unwrap_or(0) + 1;
+    let mut rig: Vec<Option<LaserMount>> = vec![None; n_lasers];
+    for m in &log.lasers {
+        if rig[m.laser].is_none() {
+            let rel = m.robot_pose.inverse().compose(&m.laser_pose);
+            rig[m.laser] = Some(LaserMount {
+                x: rel.x,
+                y: rel.y,
+                yaw: rel.theta,
+                height: 0.4,
+            });
+        }
+    }
+    let rig: Vec<LaserMount> = rig.into_iter().map(Option::unwrap_or_default).collect();
+    let mut perception = Perception::new(params, &rig)
+        .map_err(|e| InputError(format!("{}: {e}", args.log.display())))?;
+
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let (mut detections, mut failed, mut first_failure) = (0usize, 0usize, None);
+    for inst in log.instants() {
+        let mut per_msg: Vec<ScanOut> = inst
+            .scans
+            .iter()
+            .enumerate()
+            .map(|(i, s)| ScanOut {
+                scan: inst.first_message + i,
+                laser: s.laser,
+                timestamp: s.timestamp,
+                detections: Vec::new(),
+            })
+            .collect();
+        match perception.update(&inst.scans, inst.odom) {
+            Ok(()) => {
+                for p in perception.patterns() {
+                    let (dof, rule) = kb.best(&p);
+                    if dof < kb.threshold || dof <= 0.0 {
+                        continue;
+                    }
+                    // A pattern belongs to the laser whose beams make most of it.
+                    let target = per_msg.iter_mut().find(|m| m.laser == p.laser as usize);
+                    if let Some(m) = target {
+                        m.detections.push(DetectionOut {
+                            laser_xy: p.laser_xy.map(r3),
+                            odom_xy: p.odom_xy.map(r3),
+                            dof,
+                            rule,
+                        });
+                        detections += 1;
+                    }
+                }
+            }
+            Err(e) => {
+                failed += 1;
+                if first_failure.is_none() {
+                    let line = log.lasers.get(inst.first_message).map_or(0, |m| m.line);
+                    first_failure = Some(format!("{}:{line}: {e}", args.log.display()));
+                }
+            }
+        }
+        for m in &per_msg {
+            let written = if args.json {
+                serde_json::to_string(m)
+                    .map_err(std::io::Error::other)
+                    .and_then(|s| writeln!(out, "{s}"))
+            } else {
+                let items: Vec<String> = m
+                    .detections
+                    .iter()
+                    .map(|d| {
+                        format!(
+                            "({:.2}, {:.2}) laser / ({:.2}, {:.2}) odom, DOF {:.2}, rule {}",
+                            d.laser_xy[0],
+                            d.laser_xy[1],
+                            d.odom_xy[0],
+                            d.odom_xy[1],
+                            d.dof,
+                            d.rule.map_or("-".to_owned(), |r| r.to_string())
+                        )
+                    })
+                    .collect();
+                writeln!(
+                    out,
+                    "scan {} laser {} t {:.3}: {} moving{}{}",
+                    m.scan,
+                    m.laser,
+                    m.timestamp,
+                    m.detections.len(),
+                    if items.is_empty() { "" } else { ": " },
+                    items.join("; ")
+                )
+            };
+            if let Err(e) = written {
+                if e.kind() == std::io::ErrorKind::BrokenPipe {
+                    return Ok(Outcome::Ok);
+                }
+                return Err(e.into());
+            }
+        }
+    }
+    if let Err(e) = out.flush()
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        return Err(e.into());
+    }
+    drop(out);
+    if let Some(skipped) = log.skipped_summary() {
+        eprintln!("{}: {skipped}", args.log.display());
+    }
+    if let Some(f) = first_failure {
+        eprintln!("warning: {failed} instant(s) could not be processed; first: {f}");
+    }
+    if !args.json {
+        eprintln!(
+            "{} laser messages, {detections} detections",
+            log.lasers.len()
+        );
+    }
+    Ok(Outcome::Ok)
 }

@@ -1,12 +1,265 @@
-//! `qftr eval`.
+//! `qftr eval`: evaluate a knowledge base on a data folder or a simulated scenario: Table-I
+//! figures and detection metrics. Also the helpers the other learning commands share
+//! (reading a knowledge base, resolving a scenario, building a data set with a progress bar).
 
-use super::{CmdResult, not_implemented};
+use super::{CmdResult, InputError, Outcome};
+use qftr_bench::cv::{detection_figures, dofs, figures, pr_curve, pr_thresholds};
+use qftr_bench::progress;
+use qftr_bench::report::{Examples, Report, ScanCounts, Stat, TableStats, Timing};
+use qftr_core::metrics::{detection, table_figures};
+use qftr_core::rule::KnowledgeBase;
+use qftr_scenarios::dataset::expected_frames;
+use qftr_scenarios::{BuiltDataset, DatasetBuilder, Scenario, ScenarioError};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Arguments of `qftr eval`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+#[command(group(clap::ArgGroup::new("input").required(true).args(["data", "scenario"])))]
+pub struct Args {
+    /// The knowledge base (written by `qftr train` or `qftr paper`).
+    #[arg(long, value_name = "KB.json")]
+    pub kb: PathBuf,
+    /// A folder written by `qftr simulate`.
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// A scenario (built-in name or TOML file) to simulate.
+    #[arg(long, value_name = "S")]
+    pub scenario: Option<String>,
+    /// Seed of the simulation (default: the scenario's).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Print report.json on stdout instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Hide progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Reads a knowledge base; any failure is an input error naming the file.
+pub fn read_kb(path: &Path) -> anyhow::Result<KnowledgeBase> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
+    KnowledgeBase::from_json(&text)
+        .map_err(|e| InputError(format!("{}: not a knowledge base: {e}", path.display())).into())
+}
+
+/// Maps a scenario-crate error to the CLI's error (input errors exit 2).
+pub fn scenario_error(e: ScenarioError) -> anyhow::Error {
+    if e.is_input() {
+        InputError(e.to_string()).into()
+    } else {
+        anyhow::Error::new(e)
+    }
+}
+
+/// Resolves a built-in name or a TOML file.
+pub fn resolve_scenario(name_or_path: &str) -> anyhow::Result<Scenario> {
+    qftr_scenarios::resolve(name_or_path).map_err(scenario_error)
+}
+
+/// A data set built by simulation, with the time of each stage.
+pub struct Timed {
+    /// The data set.
+    pub built: BuiltDataset,
+    /// Seconds in the simulator.
+    pub simulate_s: f64,
+    /// Seconds in perception and labelling.
+    pub examples_s: f64,
+}
+
+/// Simulates `s` with `seed` and builds its labelled patterns (what
+/// [`qftr_scenarios::build_dataset`] does, timing the simulator and the examples apart), with
+/// a progress bar.
+pub fn build_timed(s: &Scenario, seed: u64, quiet: bool) -> anyhow::Result<Timed> {
+    let t0 = Instant::now();
+    let mut sim = qftr_sim::Simulation::new(&s.sim, seed)
+        .map_err(|e| scenario_error(ScenarioError::from(e)))?;
+    let mut builder = DatasetBuilder::new(s, &sim.rig()).map_err(scenario_error)?;
+    let total = expected_frames(s);
+    let bar = progress::bar("simulate", total as u64, quiet);
+    let (mut simulate_s, mut examples_s) = (t0.elapsed().as_secs_f64(), 0.0);
+    loop {
+        let t = Instant::now();
+        let Some(frame) = sim.next_frame() else {
+            simulate_s += t.elapsed().as_secs_f64();
+            break;
+        };
+        let t1 = Instant::now();
+        simulate_s += (t1 - t).as_secs_f64();
+        builder
+            .push(
+                frame.index,
+                &frame.scans,
+                frame.odom,
+                &frame.labels,
+                &frame.people,
+            )
+            .map_err(scenario_error)?;
+        examples_s += t1.elapsed().as_secs_f64();
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(Timed {
+        built: builder.finish(sim.duration_s()),
+        simulate_s,
+        examples_s,
+    })
+}
+
+/// Simulates `s` with `seed` and builds its labelled patterns, with a progress bar.
+pub fn build(s: &Scenario, seed: u64, quiet: bool) -> anyhow::Result<BuiltDataset> {
+    Ok(build_timed(s, seed, quiet)?.built)
+}
+
+/// Reads the labelled patterns of a `qftr simulate` folder, with a progress bar.
+pub fn load_dir(dir: &Path, quiet: bool) -> anyhow::Result<BuiltDataset> {
+    if !dir.is_dir() {
+        return Err(InputError(format!("{} is not a folder", dir.display())).into());
+    }
+    let bar = progress::bar("read", 0, quiet);
+    let built = qftr_scenarios::dataset_from_dir(dir, &mut |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })
+    .map_err(scenario_error)?;
+    bar.finish_and_clear();
+    Ok(built)
+}
+
+/// Scenario name and seed recorded in a `qftr simulate` folder's `manifest.json`.
+pub fn manifest_name_seed(dir: &Path) -> anyhow::Result<(String, u64)> {
+    let m = qftr_scenarios::dataset::read_manifest(dir).map_err(scenario_error)?;
+    Ok((m.scenario.name, m.seed))
+}
+
+/// Labelled patterns from `--data DIR` or `--scenario S [--seed N]`, with the scenario's
+/// name, the seed and the seconds it took.
+pub struct Loaded {
+    /// Scenario name.
+    pub name: String,
+    /// Seed of the simulation.
+    pub seed: u64,
+    /// The data set.
+    pub built: BuiltDataset,
+    /// Wall-clock seconds to simulate or read it.
+    pub seconds: f64,
+}
+
+/// Loads the data of `--data` or `--scenario`.
+pub fn load(
+    data: Option<&Path>,
+    scenario: Option<&str>,
+    seed: Option<u64>,
+    quiet: bool,
+) -> anyhow::Result<Loaded> {
+    let t0 = Instant::now();
+    match (data, scenario) {
+        (Some(dir), _) => {
+            let built = load_dir(dir, quiet)?;
+            let (name, s) = manifest_name_seed(dir)?;
+            Ok(Loaded {
+                name,
+                seed: seed.unwrap_or(s),
+                built,
+                seconds: t0.elapsed().as_secs_f64(),
+            })
+        }
+        (None, Some(s)) => {
+            let scen = resolve_scenario(s)?;
+            let seed = seed.unwrap_or(scen.seed);
+            let built = build(&scen, seed, quiet)?;
+            Ok(Loaded {
+                name: scen.name.clone(),
+                seed,
+                built,
+                seconds: t0.elapsed().as_secs_f64(),
+            })
+        }
+        (None, None) => Err(InputError("give --data DIR or --scenario S".into()).into()),
+    }
+}
+
+fn one(x: f64) -> Stat {
+    Stat { mean: x, sd: 0.0 }
+}
+
+/// The report of `kb` on `loaded` (folds 1, sd 0; `train` and `test` both hold the figures
+/// on the evaluated data).
+pub fn evaluate(kb: &KnowledgeBase, loaded: &Loaded, started: Instant) -> Report {
+    let refs: Vec<_> = loaded.built.dataset.patterns.iter().collect();
+    let t0 = Instant::now();
+    let f = figures(&table_figures(kb, &refs));
+    let d = detection_figures(&detection(kb, &refs));
+    let pr = pr_curve(&dofs(kb, &refs), &pr_thresholds());
+    let stats = TableStats {
+        rules: one(f.rules as f64),
+        fp: one(f.fp as f64),
+        fn_: one(f.fn_ as f64),
+        percent_correct: one(f.percent_correct),
+    };
+    Report {
+        scenario: loaded.name.clone(),
+        seed: loaded.seed,
+        folds: 1,
+        examples: Examples {
+            moving: loaded.built.dataset.moving(),
+            static_: loaded.built.dataset.static_count(),
+        },
+        train: stats,
+        test: stats,
+        test_detection: d,
+        simulated_s: loaded.built.simulated_s,
+        timing_s: Timing {
+            simulate: loaded.seconds,
+            examples: 0.0,
+            learn: t0.elapsed().as_secs_f64(),
+            fresh_seed: 0.0,
+            total: started.elapsed().as_secs_f64(),
+        },
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+        scans: ScanCounts {
+            total: loaded.built.scans,
+            sampled: loaded.built.sampled_scans,
+        },
+        pr_curve: pr,
+        ..Default::default()
+    }
+}
 
 /// Runs `qftr eval`.
-pub fn run(_args: Args) -> CmdResult {
-    not_implemented("eval")
+pub fn run(args: Args) -> CmdResult {
+    let started = Instant::now();
+    let kb = read_kb(&args.kb)?;
+    let loaded = load(
+        args.data.as_deref(),
+        args.scenario.as_deref(),
+        args.seed,
+        args.quiet,
+    )?;
+    let report = evaluate(&kb, &loaded, started);
+    if args.json {
+        print!("{}", report.to_json());
+    } else {
+        let t = &report.test;
+        println!(
+            "{} on `{}` (seed {}): {} rules, {} moving / {} static patterns",
+            args.kb.display(),
+            report.scenario,
+            report.seed,
+            kb.rules.len(),
+            report.examples.moving,
+            report.examples.static_
+        );
+        println!(
+            "Table I figures: fp {:.0} fn {:.0} % correct {:.2} (paper's test: fp 2.20 fn 7.40 96.10 per fold of 246 examples)",
+            t.fp.mean, t.fn_.mean, t.percent_correct.mean
+        );
+        println!(
+            "{}",
+            qftr_bench::table::detection_line("detection (all patterns)", &report.test_detection)
+        );
+    }
+    Ok(Outcome::Ok)
 }

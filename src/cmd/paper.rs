@@ -1,19 +1,481 @@
-//! `qftr paper`: the paper's experiment in simulation (the default command).
+//! `qftr paper`: the paper's experiment in simulation (the default command). Simulates the
+//! scenario, builds the examples, runs k-fold cross-validation with the paper's GA
+//! parameters, prints Table I beside the paper's row with the detection metrics and the
+//! timing of each stage, and writes `report.json`, `report.md`, `kb-fold-K.json` and PNG
+//! figures. Optionally the fresh-seed test (on by default) and the *measure* table.
 
-use super::{CmdResult, not_implemented};
+use super::eval::{build, build_timed, resolve_scenario};
+use super::{CmdResult, InputError, Outcome};
+use qftr_bench::atomic::write_atomic;
+use qftr_bench::cv::{
+    CvError, CvResult, cross_validate, detection_figures, domains, examples_of, figures, fold_seed,
+    pr_thresholds, rule_labels,
+};
+use qftr_bench::folds::FoldError;
+use qftr_bench::markdown::report_md;
+use qftr_bench::plots::{membership_png, pr_png};
+use qftr_bench::progress;
+use qftr_bench::report::{Examples, FreshSeed, MeasureRow, Report, ScanCounts, Stat, Timing};
+use qftr_bench::table::summary;
+use qftr_core::dataset::Dataset;
+use qftr_core::learner::{Confidence, ExampleValues, GaParams, LearnerError, ValidGaParams, learn};
+use qftr_core::metrics::{detection, table_figures};
+use qftr_scenarios::Scenario;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Arguments of `qftr paper`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario: a built-in name or a TOML file (default `paper-hall`; `quick` with --quick).
+    #[arg(long, value_name = "S")]
+    pub scenario: Option<String>,
+    /// Seed of the run (default: the scenario's).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Folds of the cross-validation.
+    #[arg(long, value_name = "K", default_value_t = 5)]
+    pub folds: usize,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "out/paper")]
+    pub out: PathBuf,
+    /// Smoke check: the `quick` scenario (unless --scenario) and a reduced GA.
+    #[arg(long)]
+    pub quick: bool,
+    /// Print report.json on stdout instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Hide progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Skip the fresh-seed test (train on all, test on a new simulation).
+    #[arg(long)]
+    pub no_fresh_seed: bool,
+    /// Also run the *measure* table of paper-notes.md (Eq. 11 reading, example values, scan
+    /// matching) by cross-validation on each of --measure-scenarios.
+    #[arg(long)]
+    pub measure: bool,
+    /// Scenarios of --measure (comma-separated).
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        default_value = "paper-hall,corridor"
+    )]
+    pub measure_scenarios: Vec<String>,
+    /// GA iterations (default: the paper's 50; 15 with --quick).
+    #[arg(long, value_name = "N")]
+    pub max_iterations: Option<usize>,
+    /// GA population size (default: the paper's 50; 30 with --quick).
+    #[arg(long, value_name = "N")]
+    pub pop_size: Option<usize>,
+}
 
 impl Args {
     /// The arguments of a bare `qftr`.
     pub fn default_args() -> Self {
-        Self {}
+        Self {
+            scenario: None,
+            seed: None,
+            folds: 5,
+            out: PathBuf::from("out/paper"),
+            quick: false,
+            json: false,
+            quiet: false,
+            no_fresh_seed: false,
+            measure: false,
+            measure_scenarios: vec!["paper-hall".into(), "corridor".into()],
+            max_iterations: None,
+            pop_size: None,
+        }
+    }
+
+    /// The GA's parameters: the paper's, reduced with --quick, then the overrides.
+    pub fn ga_params(&self) -> anyhow::Result<ValidGaParams> {
+        let mut ga = GaParams::default();
+        if self.quick {
+            ga.max_iterations = 15;
+            ga.pop_size = 30;
+        }
+        if let Some(n) = self.max_iterations {
+            ga.max_iterations = n;
+        }
+        if let Some(n) = self.pop_size {
+            ga.pop_size = n;
+        }
+        ga.check().map_err(|e| InputError(e.to_string()).into())
     }
 }
 
+/// Seed of the fresh-seed test's simulation.
+pub fn fresh_seed_of(seed: u64) -> u64 {
+    seed.wrapping_add(1000)
+}
+
+/// Maps a cross-validation error: too many folds or no example is the user's input.
+fn cv_error(e: CvError, scenario: &str) -> anyhow::Error {
+    match e {
+        CvError::Folds(f @ (FoldError::TooFewFolds(_) | FoldError::TooFewScans { .. })) => {
+            InputError(format!("scenario `{scenario}`: {f}")).into()
+        }
+        CvError::Learner {
+            source: source @ LearnerError::NoExamples { .. },
+            fold,
+        } => InputError(format!("scenario `{scenario}`, fold {fold}: {source}")).into(),
+        other => anyhow::Error::new(other),
+    }
+}
+
+/// Cross-validates with a progress bar of folds x iterations.
+fn run_cv(
+    data: &Dataset,
+    folds: usize,
+    params: &ValidGaParams,
+    seed: u64,
+    stage: &str,
+    quiet: bool,
+    scenario: &str,
+) -> anyhow::Result<CvResult> {
+    let bar = progress::bar(stage, (folds * params.max_iterations) as u64, quiet);
+    let cv = cross_validate(data, folds, params, seed, &mut |k, s| {
+        bar.set_message(format!("fold {} best fitness {:.3}", k + 1, s.best_fitness));
+        bar.inc(1);
+    })
+    .map_err(|e| cv_error(e, scenario))?;
+    bar.finish_and_clear();
+    Ok(cv)
+}
+
+/// The fresh-seed test: learn on all of `data`, test on a new simulation of `scen`.
+fn fresh_seed_test(
+    scen: &Scenario,
+    data: &Dataset,
+    params: &ValidGaParams,
+    seed: u64,
+    folds: usize,
+    quiet: bool,
+) -> anyhow::Result<(FreshSeed, qftr_core::rule::KnowledgeBase)> {
+    let all: Vec<_> = data.patterns.iter().collect();
+    let bar = progress::bar("learn all", params.max_iterations as u64, quiet);
+    let kb = learn(&all, params, fold_seed(seed, folds), &mut |_| bar.inc(1))
+        .map_err(|e| InputError(format!("scenario `{}`: {e}", scen.name)))?;
+    bar.finish_and_clear();
+    let fresh = fresh_seed_of(seed);
+    let built = build(scen, fresh, quiet)?;
+    let test: Vec<_> = built.dataset.patterns.iter().collect();
+    Ok((
+        FreshSeed {
+            seed: fresh,
+            examples: examples_of(&test),
+            train: figures(&table_figures(&kb, &all)),
+            test: figures(&table_figures(&kb, &test)),
+            detection: detection_figures(&detection(&kb, &test)),
+        },
+        kb,
+    ))
+}
+
+fn measure_row(
+    scenario: &str,
+    choice: &str,
+    variant: &str,
+    default: bool,
+    cv: &CvResult,
+    seconds: f64,
+) -> MeasureRow {
+    let pcs: Vec<f64> = cv.folds.iter().map(|f| f.test.percent_correct).collect();
+    let rules: Vec<f64> = cv.folds.iter().map(|f| f.kb.rules.len() as f64).collect();
+    MeasureRow {
+        scenario: scenario.to_owned(),
+        choice: choice.to_owned(),
+        variant: variant.to_owned(),
+        default,
+        test_percent_correct: Stat::of(&pcs),
+        rules: Stat::of(&rules),
+        test_detection: detection_figures(&cv.test_detection()),
+        seconds,
+    }
+}
+
+fn confidence_name(c: Confidence) -> &'static str {
+    match c {
+        Confidence::FpOverTp => "1/(1+k*fp/tp)",
+        Confidence::Fp => "1/(1+k*fp)",
+    }
+}
+
+fn example_values_name(e: ExampleValues) -> &'static str {
+    match e {
+        ExampleValues::Random => "random draw",
+        ExampleValues::BestAveragePnew => "best average_pnew",
+    }
+}
+
+/// The *measure* table (paper-notes.md): for each scenario, the default settings and one
+/// alternative per choice, each by `folds`-fold cross-validation.
+fn measure(
+    scenarios: &[String],
+    params: &ValidGaParams,
+    folds: usize,
+    seed: Option<u64>,
+    quiet: bool,
+) -> anyhow::Result<Vec<MeasureRow>> {
+    let mut rows = Vec::new();
+    let base = params.params().clone();
+    for name in scenarios {
+        let scen = resolve_scenario(name)?;
+        let seed = seed.unwrap_or(scen.seed);
+        let built = build(&scen, seed, quiet)?;
+        let t = Instant::now();
+        let cv = run_cv(&built.dataset, folds, params, seed, "measure", quiet, name)?;
+        let default_s = t.elapsed().as_secs_f64();
+        // Eq. (11) reading.
+        let mut alt = base.clone();
+        alt.confidence = match base.confidence {
+            Confidence::FpOverTp => Confidence::Fp,
+            Confidence::Fp => Confidence::FpOverTp,
+        };
+        let t = Instant::now();
+        let alt_cv = run_cv(
+            &built.dataset,
+            folds,
+            &alt.check()?,
+            seed,
+            "measure",
+            quiet,
+            name,
+        )?;
+        let alt_s = t.elapsed().as_secs_f64();
+        rows.push(measure_row(
+            name,
+            "Eq. 11",
+            confidence_name(base.confidence),
+            true,
+            &cv,
+            default_s,
+        ));
+        rows.push(measure_row(
+            name,
+            "Eq. 11",
+            confidence_name(alt.confidence),
+            false,
+            &alt_cv,
+            alt_s,
+        ));
+        // Example values.
+        let mut alt = base.clone();
+        alt.example_values = match base.example_values {
+            ExampleValues::Random => ExampleValues::BestAveragePnew,
+            ExampleValues::BestAveragePnew => ExampleValues::Random,
+        };
+        let t = Instant::now();
+        let alt_cv = run_cv(
+            &built.dataset,
+            folds,
+            &alt.check()?,
+            seed,
+            "measure",
+            quiet,
+            name,
+        )?;
+        let alt_s = t.elapsed().as_secs_f64();
+        rows.push(measure_row(
+            name,
+            "example values",
+            example_values_name(base.example_values),
+            true,
+            &cv,
+            default_s,
+        ));
+        rows.push(measure_row(
+            name,
+            "example values",
+            example_values_name(alt.example_values),
+            false,
+            &alt_cv,
+            alt_s,
+        ));
+        // Scan matching: a new data set with the front end's setting flipped.
+        let mut flipped = scen.clone();
+        flipped.perception.scan_matching = !scen.perception.scan_matching;
+        let t = Instant::now();
+        let built_alt = build(&flipped, seed, quiet)?;
+        let alt_cv = run_cv(
+            &built_alt.dataset,
+            folds,
+            params,
+            seed,
+            "measure",
+            quiet,
+            name,
+        )?;
+        let alt_s = t.elapsed().as_secs_f64();
+        let on_off = |b: bool| if b { "on" } else { "off" };
+        rows.push(measure_row(
+            name,
+            "scan matching",
+            on_off(scen.perception.scan_matching),
+            true,
+            &cv,
+            default_s,
+        ));
+        rows.push(measure_row(
+            name,
+            "scan matching",
+            on_off(flipped.perception.scan_matching),
+            false,
+            &alt_cv,
+            alt_s,
+        ));
+    }
+    Ok(rows)
+}
+
+/// Writes the run's files into `out`: `report.json`, `report.md`, `kb-fold-K.json`
+/// (and `kb-all.json` from the fresh-seed test), `rules-fold-K.png`, `pr.png`.
+fn write_outputs(
+    out: &Path,
+    report: &Report,
+    cv: &CvResult,
+    kb_all: Option<&qftr_core::rule::KnowledgeBase>,
+    data: &Dataset,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| InputError(format!("cannot create {}: {e}", out.display())))?;
+    let mut figures = Vec::new();
+    let dom = domains(data);
+    for f in &cv.folds {
+        write_atomic(
+            &out.join(format!("kb-fold-{}.json", f.fold)),
+            f.kb.to_json().as_bytes(),
+        )?;
+        let name = format!("rules-fold-{}.png", f.fold);
+        let labels: Vec<_> = f.kb.rules.iter().map(rule_labels).collect();
+        membership_png(
+            &out.join(&name),
+            &format!(
+                "Membership functions of the {} rules learned in fold {} ({})",
+                labels.len(),
+                f.fold,
+                report.scenario
+            ),
+            &labels,
+            dom,
+        )?;
+        figures.push(name);
+    }
+    if let Some(kb) = kb_all {
+        write_atomic(&out.join("kb-all.json"), kb.to_json().as_bytes())?;
+    }
+    let threshold = cv.folds.first().map(|f| f.kb.threshold).unwrap_or(0.5);
+    pr_png(
+        &out.join("pr.png"),
+        &format!(
+            "Precision-recall over the threshold, test folds ({})",
+            report.scenario
+        ),
+        &report.pr_curve,
+        threshold,
+    )?;
+    figures.insert(0, "pr.png".into());
+    let names: Vec<&str> = figures.iter().map(String::as_str).collect();
+    write_atomic(&out.join("report.md"), report_md(report, &names).as_bytes())?;
+    write_atomic(&out.join("report.json"), report.to_json().as_bytes())?;
+    Ok(())
+}
+
 /// Runs `qftr paper`.
-pub fn run(_args: Args) -> CmdResult {
-    not_implemented("paper")
+pub fn run(args: Args) -> CmdResult {
+    let started = Instant::now();
+    if args.folds < 2 {
+        return Err(InputError(format!("--folds must be at least 2, got {}", args.folds)).into());
+    }
+    let params = args.ga_params()?;
+    let name = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| if args.quick { "quick" } else { "paper-hall" }.to_owned());
+    let scen = resolve_scenario(&name)?;
+    let seed = args.seed.unwrap_or(scen.seed);
+
+    let timed = build_timed(&scen, seed, args.quiet)?;
+    let built = &timed.built;
+
+    let t = Instant::now();
+    let cv = run_cv(
+        &built.dataset,
+        args.folds,
+        &params,
+        seed,
+        "learn",
+        args.quiet,
+        &scen.name,
+    )?;
+    let learn_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let (fresh, kb_all) = if args.no_fresh_seed {
+        (None, None)
+    } else {
+        let (f, kb) =
+            fresh_seed_test(&scen, &built.dataset, &params, seed, args.folds, args.quiet)?;
+        (Some(f), Some(kb))
+    };
+    let fresh_s = if fresh.is_some() {
+        t.elapsed().as_secs_f64()
+    } else {
+        0.0
+    };
+
+    let measure_rows = if args.measure {
+        measure(
+            &args.measure_scenarios,
+            &params,
+            args.folds,
+            args.seed,
+            args.quiet,
+        )?
+    } else {
+        Vec::new()
+    };
+
+    let mut report = Report {
+        scenario: scen.name.clone(),
+        seed,
+        folds: args.folds,
+        examples: Examples {
+            moving: built.dataset.moving(),
+            static_: built.dataset.static_count(),
+        },
+        simulated_s: built.simulated_s,
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+        scans: ScanCounts {
+            total: built.scans,
+            sampled: built.sampled_scans,
+        },
+        ga: serde_json::to_value(params.params()).unwrap_or_default(),
+        per_fold: cv.fold_reports(),
+        pr_curve: cv.pr_curve(&pr_thresholds()),
+        test_fresh_seed: fresh,
+        measure: measure_rows,
+        ..Default::default()
+    };
+    report.summarise_folds();
+    report.timing_s = Timing {
+        simulate: timed.simulate_s,
+        examples: timed.examples_s,
+        learn: learn_s,
+        fresh_seed: fresh_s,
+        total: 0.0,
+    };
+    report.timing_s.total = started.elapsed().as_secs_f64();
+    write_outputs(&args.out, &report, &cv, kb_all.as_ref(), &built.dataset)?;
+    report.timing_s.total = started.elapsed().as_secs_f64();
+    if args.json {
+        print!("{}", report.to_json());
+    } else {
+        print!("{}", summary(&report));
+        println!("wrote {}", args.out.join("report.json").display());
+    }
+    Ok(Outcome::Ok)
 }

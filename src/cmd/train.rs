@@ -1,12 +1,92 @@
-//! `qftr train`.
+//! `qftr train`: learn a knowledge base on every example of a data folder or a simulated
+//! scenario, and write it as JSON.
 
-use super::{CmdResult, not_implemented};
+use super::eval::load;
+use super::{CmdResult, InputError, Outcome};
+use qftr_bench::atomic::write_atomic;
+use qftr_bench::cv::figures;
+use qftr_bench::progress;
+use qftr_core::learner::{GaParams, LearnerError, learn};
+use qftr_core::metrics::table_figures;
+use std::path::PathBuf;
+use std::time::Instant;
 
 /// Arguments of `qftr train`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+#[command(group(clap::ArgGroup::new("input").required(true).args(["data", "scenario"])))]
+pub struct Args {
+    /// A folder written by `qftr simulate`.
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// A scenario (built-in name or TOML file) to simulate.
+    #[arg(long, value_name = "S")]
+    pub scenario: Option<String>,
+    /// Seed of the simulation and of the GA (default: the scenario's; 1 for a folder).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Where to write the knowledge base.
+    #[arg(long, value_name = "KB.json")]
+    pub out: PathBuf,
+    /// GA iterations (default: the paper's 50).
+    #[arg(long, value_name = "N")]
+    pub max_iterations: Option<usize>,
+    /// GA population size (default: the paper's 50).
+    #[arg(long, value_name = "N")]
+    pub pop_size: Option<usize>,
+    /// Hide progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
 /// Runs `qftr train`.
-pub fn run(_args: Args) -> CmdResult {
-    not_implemented("train")
+pub fn run(args: Args) -> CmdResult {
+    let t0 = Instant::now();
+    let mut ga = GaParams::default();
+    if let Some(n) = args.max_iterations {
+        ga.max_iterations = n;
+    }
+    if let Some(n) = args.pop_size {
+        ga.pop_size = n;
+    }
+    let params = ga.check().map_err(|e| InputError(e.to_string()))?;
+    let loaded = load(
+        args.data.as_deref(),
+        args.scenario.as_deref(),
+        args.seed,
+        args.quiet,
+    )?;
+    let seed = if args.data.is_some() {
+        args.seed.unwrap_or(1)
+    } else {
+        loaded.seed
+    };
+    let refs: Vec<_> = loaded.built.dataset.patterns.iter().collect();
+    let bar = progress::bar("learn", params.max_iterations as u64, args.quiet);
+    let kb = learn(&refs, &params, seed, &mut |_| bar.inc(1)).map_err(|e| match e {
+        // Data with nothing to learn from (e.g. `empty-hall`) is the user's input.
+        LearnerError::NoExamples { .. } | LearnerError::InconsistentPatterns { .. } => {
+            anyhow::Error::new(InputError(format!("`{}`: {e}", loaded.name)))
+        }
+        other => anyhow::Error::new(other),
+    })?;
+    bar.finish_and_clear();
+    write_atomic(&args.out, kb.to_json().as_bytes())?;
+    let f = figures(&table_figures(&kb, &refs));
+    println!(
+        "learned {} rules on {} moving / {} static patterns of `{}` (seed {seed}) in {:.1} s: \
+         training fp {} fn {} % correct {:.2}; wrote {}",
+        kb.rules.len(),
+        loaded.built.dataset.moving(),
+        loaded.built.dataset.static_count(),
+        loaded.name,
+        t0.elapsed().as_secs_f64(),
+        f.fp,
+        f.fn_,
+        f.percent_correct,
+        args.out.display()
+    );
+    for (i, r) in kb.rules.iter().enumerate() {
+        println!("{i}. {r}");
+    }
+    Ok(Outcome::Ok)
 }
