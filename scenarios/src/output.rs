@@ -347,3 +347,122 @@ fn write_into(
     std::fs::write(&path, json + "\n").map_err(werr(&path))?;
     Ok(manifest)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{build_dataset, builtin, dataset_from_dir};
+
+    fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+        let mut out = Vec::new();
+        let mut stack = vec![dir.to_path_buf()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.file_name().unwrap() != MANIFEST {
+                    out.push((
+                        p.strip_prefix(dir).unwrap().display().to_string(),
+                        std::fs::read(&p).unwrap(),
+                    ));
+                }
+            }
+        }
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn same_seed_same_bytes_and_the_folder_gives_the_in_memory_dataset() {
+        let s = builtin("quick").unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let all = [Format::Carmen, Format::Drow, Format::Mcap];
+        let (a, b, c) = (
+            tmp.path().join("a"),
+            tmp.path().join("b"),
+            tmp.path().join("c"),
+        );
+        let ma = write_dataset_dir(&s, 3, &a, &all, &mut |_, _| {}).unwrap();
+        let mb = write_dataset_dir(&s, 3, &b, &all, &mut |_, _| {}).unwrap();
+        write_dataset_dir(&s, 4, &c, &[Format::Carmen], &mut |_, _| {}).unwrap();
+        assert_eq!(files(&a), files(&b));
+        assert_eq!(
+            Manifest {
+                wall_s: 0.0,
+                ..ma.clone()
+            },
+            Manifest { wall_s: 0.0, ..mb }
+        );
+        assert_ne!(
+            std::fs::read(a.join("scans.clf")).unwrap(),
+            std::fs::read(c.join("scans.clf")).unwrap()
+        );
+        // Nothing but the destinations is left in the parent.
+        let names: Vec<String> = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names.len(), 3, "{names:?}");
+        // Every file the manifest lists exists.
+        for f in &ma.files {
+            assert!(a.join(f).is_file(), "{f}");
+        }
+        let from_dir = dataset_from_dir(&a, &mut |_, _| {}).unwrap();
+        let in_memory = build_dataset(&s, 3, &mut |_, _| {}).unwrap();
+        assert!(in_memory.dataset.moving() > 0 && in_memory.dataset.static_count() > 0);
+        assert_eq!(from_dir, in_memory);
+        // Rewriting an existing dataset replaces it.
+        write_dataset_dir(&s, 4, &a, &[Format::Carmen], &mut |_, _| {}).unwrap();
+        assert_eq!(
+            std::fs::read(a.join("scans.clf")).unwrap(),
+            std::fs::read(c.join("scans.clf")).unwrap()
+        );
+        assert!(!a.join("dataset.mcap").exists());
+    }
+
+    #[test]
+    fn a_folder_that_is_not_a_dataset_is_never_overwritten() {
+        let s = builtin("quick").unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path().join("precious");
+        std::fs::create_dir(&d).unwrap();
+        std::fs::write(d.join("thesis.tex"), "x").unwrap();
+        let e = write_dataset_dir(&s, 1, &d, &[Format::Carmen], &mut |_, _| {}).unwrap_err();
+        assert!(e.is_input() && e.to_string().contains("refusing"), "{e}");
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+        assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn the_mcap_file_has_every_channel() {
+        let s = builtin("quick").unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path().join("m");
+        let m = write_dataset_dir(&s, 1, &d, &[Format::Mcap], &mut |_, _| {}).unwrap();
+        let summary = crate::foxglove::summarize(&d.join("dataset.mcap")).unwrap();
+        let topics: Vec<&str> = summary.iter().map(|(t, _, _)| t.as_str()).collect();
+        assert_eq!(
+            topics,
+            [
+                "/laser/front",
+                "/laser/rear",
+                "/tf",
+                "/robot/true_pose",
+                "/robot/odom_pose",
+                "/people",
+                "/scene"
+            ]
+        );
+        for (topic, schema, n) in &summary {
+            let expected = match topic.as_str() {
+                "/scene" => 1,
+                t if t.starts_with("/laser/") => m.scans / 2,
+                _ => m.frames,
+            };
+            assert_eq!(*n, expected, "{topic}");
+            assert!(schema.starts_with("foxglove."), "{schema}");
+        }
+        assert!(!d.join("scans.clf").exists());
+    }
+}

@@ -63,7 +63,7 @@ impl Default for DatasetConfig {
 }
 
 /// `sample_every` of `paper-hall`, calibrated so that its moving examples land near 1232.
-pub const PAPER_HALL_SAMPLE_EVERY: usize = 4;
+pub const PAPER_HALL_SAMPLE_EVERY: usize = 5;
 
 /// The names of the built-in scenarios.
 pub const BUILTIN_NAMES: [&str; 5] = [
