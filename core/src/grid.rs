@@ -477,12 +477,24 @@ impl Writer<'_> {
             }
             ([o[0] + t * d[0], o[1] + t * d[1]], true)
         };
-        let mut dda = Dda::new(o, end, 1.0);
+        let dda = Dda::new(o, end, 1.0);
         let steps = dda.steps - !include_end as i64;
+        // The slot is kept as (row offset, column) and stepped with wrap-around masks.
+        let mask = win.mask as usize;
+        let row_mask = mask << win.shift;
+        let mut col = (dda.ix & win.mask) as usize;
+        let mut row = ((dda.iy & win.mask) as usize) << win.shift;
+        let dcol = (dda.step_x as usize) & mask;
+        let drow = ((dda.step_y as usize) << win.shift) & row_mask;
+        let (mut tx, mut ty) = (dda.t_max_x, dda.t_max_y);
+        let (dx, dy) = (dda.t_delta_x, dda.t_delta_y);
         for _ in 0..=steps {
-            let idx = (((dda.iy & win.mask) as usize) << win.shift) | (dda.ix & win.mask) as usize;
-            self.apply(idx, d_free);
-            dda.step();
+            self.apply(row | col, d_free);
+            let go_x = tx < ty;
+            col = (col + if go_x { dcol } else { 0 }) & mask;
+            row = (row + if go_x { 0 } else { drow }) & row_mask;
+            tx += if go_x { dx } else { 0.0 };
+            ty += if go_x { 0.0 } else { dy };
         }
     }
 
