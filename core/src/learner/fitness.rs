@@ -8,6 +8,7 @@
 use super::LearnerError;
 use crate::dataset::LabeledPattern;
 use crate::pattern::PnewView;
+use crate::qftp::Persistence;
 use crate::rule::Rule;
 
 /// The training patterns in the layout the evaluation reads.
@@ -27,6 +28,9 @@ pub struct PatternTable {
     /// `offset + n * instants * cells`.
     offset: Vec<usize>,
     values: Vec<f32>,
+    /// Largest `P_new` of each pattern's block `n` (row-major, `n_max + 1` per pattern; 0
+    /// for an empty block).
+    block_max: Vec<f32>,
 }
 
 /// What a rule does on the training patterns: Eq. (11)-(13)'s inputs.
@@ -65,6 +69,7 @@ impl PatternTable {
             instants: Vec::with_capacity(data.len()),
             offset: Vec::with_capacity(data.len()),
             values: Vec::new(),
+            block_max: Vec::with_capacity(data.len() * (n_max + 1)),
         };
         for (index, lp) in order {
             let p = &lp.pattern;
@@ -111,6 +116,7 @@ impl PatternTable {
                     return Err(malformed(format!("P_new value {v}")));
                 }
                 t.values.extend_from_slice(block);
+                t.block_max.push(block.iter().copied().fold(0.0, f32::max));
             }
         }
         Ok(t)
@@ -143,8 +149,12 @@ impl PatternTable {
 
     /// The DOF of `rule` on row `i`: the same value as [`Rule::dof`] on that pattern.
     /// The fuzzy labels on `gap` and `beams` are tried first; the QFTP is evaluated only
-    /// when both are > 0.
+    /// when both are > 0 and the pattern's `P_new` block can fulfil it ([`LowPnewBound`]).
     pub fn dof(&self, rule: &Rule, i: usize) -> f32 {
+        self.dof_bounded(rule, LowPnewBound::of(rule), i)
+    }
+
+    fn dof_bounded(&self, rule: &Rule, bound: Option<f32>, i: usize) -> f32 {
         if rule.n_neighbors > self.n_max {
             return 0.0;
         }
@@ -156,18 +166,25 @@ impl PatternTable {
         if b <= 0.0 {
             return 0.0;
         }
+        let n = rule.n_neighbors;
+        if let Some(bound) = bound
+            && self.block_max[i * (self.n_max + 1) + n] <= bound
+        {
+            return 0.0;
+        }
         let (cells, instants) = (self.cells[i] as usize, self.instants[i] as usize);
         let used = cells * instants;
-        let start = self.offset[i] + rule.n_neighbors * used;
+        let start = self.offset[i] + n * used;
         let view = PnewView::new(&self.values[start..start + used], cells, instants);
         b.min(rule.qftp.dof(view))
     }
 
     /// tp, fp and the covered examples of `rule` over every pattern, summed in row order.
     pub fn evaluate(&self, rule: &Rule) -> Evaluation {
+        let bound = LowPnewBound::of(rule);
         let mut e = Evaluation::default();
         for i in 0..self.len() {
-            let dof = self.dof(rule, i);
+            let dof = self.dof_bounded(rule, bound, i);
             if dof > 0.0 {
                 if i < self.n_ex {
                     e.tp += f64::from(dof);
@@ -178,6 +195,30 @@ impl PatternTable {
             }
         }
         e
+    }
+}
+
+/// A shortcut that is exact: when `high_new` is a right shoulder (never decreasing) with
+/// degree 0 at `x`, every `P_new <= x` has degree 0, so every `sc(tau_p)` of Eq. (6) is
+/// `mu_Qs(0)`. If that is 0, Eq. (7) gives 0 and Eq. (9) gives `mu_Qt(0)`; if that is 0 too,
+/// a pattern whose largest `P_new` (for the rule's `n_neighbors`) is `<= x` has DOF 0 and its
+/// QFTP need not be evaluated. Eq. (8) has no such shortcut (`1 - mu_St` may be > 0).
+pub struct LowPnewBound;
+
+impl LowPnewBound {
+    /// The largest `P_new` at or below which `rule`'s QFTP is certainly 0, if there is one
+    /// (`high_new`'s `a`).
+    pub fn of(rule: &Rule) -> Option<f32> {
+        let q = &rule.qftp;
+        let a = q.high_new.a();
+        let zero_sc = q.high_new.is_right_shoulder() && q.high_new.label(a) == 0.0;
+        let zero_sc = zero_sc && q.q_s.label(0.0) == 0.0;
+        let zero_dof = match q.persistence {
+            Persistence::NonPersistence => true,
+            Persistence::PartialPersistence => q.q_t.label(0.0) == 0.0,
+            Persistence::Persistence => false,
+        };
+        (zero_sc && zero_dof).then_some(a)
     }
 }
 

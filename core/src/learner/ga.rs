@@ -330,12 +330,15 @@ impl<'a> Ga<'a> {
 
     /// Resize (ii)'s refill up to `pop_size`: first rules of the examples population that
     /// cover an example no individual covers yet (each added rule's examples then count as
-    /// covered), then mutated copies of the best individuals, best first.
+    /// covered), then mutated copies (one `mutate` each) of the survivors of the resize, best
+    /// first and cycling (of the added example rules if nothing survived).
     fn refill(&mut self, population: &mut Vec<Individual>) {
         let pop_size = self.params.pop_size;
         if population.len() >= pop_size {
             return;
         }
+        // The survivors of the resize, fittest first: the "best individuals" to copy.
+        let survivors = population.len();
         let mut covered = vec![false; self.table.n_ex()];
         for i in population.iter() {
             for &e in i.covered.iter() {
@@ -354,12 +357,13 @@ impl<'a> Ga<'a> {
             }
         }
         let kept = population.len();
-        if kept == 0 {
+        let best = if survivors > 0 { survivors } else { kept };
+        if best == 0 {
             return;
         }
         let copies: Vec<Chromosome> = (0..pop_size - kept)
             .map(|k| {
-                let mut c = population[k % kept].chromosome.clone();
+                let mut c = population[k % best].chromosome.clone();
                 c.mutate(self.params.p_rm, &self.ranges, &mut self.rng);
                 c
             })

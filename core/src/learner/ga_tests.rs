@@ -8,6 +8,7 @@ use crate::learner::{Confidence, GaParams};
 use crate::metrics::{detection, table_figures};
 use crate::pattern::Pattern;
 use crate::qftp::{Persistence, Qftp};
+use proptest::prelude::*;
 
 /// A pattern of 2 cells, 2 instants, n_max 0, every P_new value `v`.
 fn flat(gap: f32, beams: u32, v: f32, moving: bool) -> LabeledPattern {
@@ -119,15 +120,51 @@ fn table_dof_is_rule_dof() {
         .chain(refs.iter().filter(|p| !p.moving))
         .copied()
         .collect();
+    let mut skipped = 0;
     for ind in ga
         .population()
         .iter()
         .chain(ga.examples_population().iter().take(20))
     {
-        for (i, p) in rows.iter().enumerate() {
-            assert_eq!(ga.table.dof(&ind.rule, i), ind.rule.dof(&p.pattern));
+        for persistence in [
+            Persistence::PartialPersistence,
+            Persistence::NonPersistence,
+            Persistence::Persistence,
+        ] {
+            let mut rule = ind.rule.clone();
+            rule.qftp.persistence = persistence;
+            skipped += usize::from(fitness::LowPnewBound::of(&rule).is_some());
+            for (i, p) in rows.iter().enumerate() {
+                assert_eq!(ga.table.dof(&rule, i), rule.dof(&p.pattern));
+            }
         }
     }
+    // The shortcut was exercised.
+    assert!(skipped > 0);
+}
+
+/// The invariants of a GA state: population size, valid genes, Eq. (14), and every covered
+/// example's token seized by exactly one individual.
+fn check_state(ga: &Ga<'_>, pop_size: usize) -> Result<(), TestCaseError> {
+    let pop = ga.population();
+    prop_assert!(pop.len() <= pop_size);
+    let mut covered = vec![false; ga.table.n_ex()];
+    for i in pop {
+        prop_assert!(i.chromosome.is_valid(ga.ranges()));
+        for &e in i.covered.iter() {
+            covered[e as usize] = true;
+        }
+        let f = i.fitness_raw * i.seized as f64 / i.covered().max(1) as f64;
+        prop_assert!((i.fitness - f).abs() < 1e-12);
+        prop_assert!(i.seized <= i.covered());
+        prop_assert!((0.0..=1.0).contains(&i.fitness_raw));
+    }
+    let n_covered = covered.iter().filter(|&&c| c).count();
+    prop_assert_eq!(pop.iter().map(|i| i.seized).sum::<usize>(), n_covered);
+    prop_assert_eq!(ga.stats().covered, n_covered);
+    // The population is never empty while the examples population is not.
+    prop_assert_eq!(pop.is_empty(), ga.examples_population().is_empty());
+    Ok(())
 }
 
 #[test]
@@ -138,29 +175,54 @@ fn token_competition_holds_after_every_step() {
     let mut ga = Ga::init(&refs, &p, 11).unwrap();
     assert!(!ga.examples_population().is_empty());
     assert!(ga.examples_population().iter().all(|i| i.fitness > 0.0));
-    loop {
-        let pop = ga.population();
-        assert!(pop.len() <= p.pop_size);
-        let mut covered = vec![false; ga.table.n_ex()];
-        for i in pop {
-            assert!(i.chromosome.is_valid(ga.ranges()));
-            for &e in i.covered.iter() {
-                covered[e as usize] = true;
-            }
-            let f = i.fitness_raw * i.seized as f64 / i.covered().max(1) as f64;
-            assert!((i.fitness - f).abs() < 1e-12);
-            assert!(i.seized <= i.covered());
-        }
-        // Every covered example's token is seized by exactly one individual.
-        let n_covered = covered.iter().filter(|&&c| c).count();
-        assert_eq!(pop.iter().map(|i| i.seized).sum::<usize>(), n_covered);
-        assert_eq!(ga.stats().covered, n_covered);
-        if ga.is_done() {
-            break;
-        }
+    check_state(&ga, p.pop_size).unwrap();
+    while !ga.is_done() {
         let s = ga.next_iter();
         assert_eq!(s.population, p.pop_size);
         assert_eq!(s.iteration, ga.iteration());
+        check_state(&ga, p.pop_size).unwrap();
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+    #[test]
+    fn invariants_hold_for_any_settings(
+        seed in any::<u64>(),
+        pop_size in 1usize..12,
+        p_c in 0.0f64..=1.0,
+        p_m in 0.0f64..=1.0,
+        p_rm in 0.0f64..=1.0,
+        fp_reading in any::<bool>(),
+        best_values in any::<bool>(),
+        evolve_persistence in any::<bool>(),
+    ) {
+        let spec = SyntheticSpec { moving: 40, statics: 120, occluded: 0.1, ..SyntheticSpec::default() };
+        let data = synthetic(&spec, seed);
+        let refs: Vec<&LabeledPattern> = data.iter().collect();
+        let p = GaParams {
+            max_iterations: 4,
+            pop_size,
+            p_c,
+            p_m,
+            p_rm,
+            confidence: if fp_reading { Confidence::Fp } else { Confidence::FpOverTp },
+            example_values: if best_values { ExampleValues::BestAveragePnew } else { ExampleValues::Random },
+            evolve_persistence,
+            ..GaParams::default()
+        }
+        .check()
+        .unwrap();
+        let mut ga = Ga::init(&refs, &p, seed).unwrap();
+        check_state(&ga, pop_size)?;
+        while !ga.is_done() {
+            ga.next_iter();
+            check_state(&ga, pop_size)?;
+        }
+        let selected: Vec<Rule> =
+            ga.population().iter().filter(|i| i.is_selected()).map(|i| i.rule.clone()).collect();
+        let kb = ga.finish();
+        prop_assert_eq!(kb.rules, selected);
     }
 }
 
