@@ -269,6 +269,13 @@ impl OccupancyGrid {
         let idx = self.index(c);
         let mut value = self.cells[idx].l;
         let mut link = self.last[idx];
+        let newest = unpack(link).0;
+        if (link == 0 || newest + n as u32 <= self.time) && self.time > n as u32 {
+            // No change within the history asked for: every instant reads the current value.
+            out[..n].iter_mut().for_each(|v| *v = from_fix(value));
+            out[n..].iter_mut().for_each(|v| *v = 0.0);
+            return;
+        }
         for (k, slot) in out.iter_mut().enumerate().take(n) {
             let t_b = k as u32 + 1;
             let target = self.time.saturating_sub(t_b);

@@ -34,11 +34,15 @@ pub fn window_minima(patch: &[f32], w: usize, cx: usize, cy: usize, out: &mut [f
         for (r, slot) in out.iter_mut().enumerate().skip(1) {
             let top = &patch[(cy - r) * w + cx - r..=(cy - r) * w + cx + r];
             let bottom = &patch[(cy + r) * w + cx - r..=(cy + r) * w + cx + r];
+            // `if a < m` rather than f32::min: the values are finite, and this is one `minss`.
             for (&a, &b) in top.iter().zip(bottom) {
-                m = m.min(a.min(b));
+                let ab = if a < b { a } else { b };
+                m = if ab < m { ab } else { m };
             }
             for y in cy - r + 1..cy + r {
-                m = m.min(patch[y * w + cx - r].min(patch[y * w + cx + r]));
+                let (a, b) = (patch[y * w + cx - r], patch[y * w + cx + r]);
+                let ab = if a < b { a } else { b };
+                m = if ab < m { ab } else { m };
             }
             *slot = m;
         }
