@@ -966,7 +966,17 @@ mod tests {
             ranges,
         };
         let mut p = Perception::new(PerceptionParams::default(), &front_only()).unwrap();
-        for _ in 0..3 {
+        for k in 0..4 {
+            // The last instants with range_min = 0 (and -0.0 for 0.01): a zero range is still
+            // no obstacle.
+            let mut scan = scan.clone();
+            if k >= 2 {
+                scan.range_min = 0.0;
+                scan.ranges
+                    .iter_mut()
+                    .filter(|r| **r == 0.01)
+                    .for_each(|r| *r = -0.0);
+            }
             p.update(std::slice::from_ref(&scan), Pose2::default())
                 .unwrap();
             assert!(p.patterns().is_empty());

@@ -27,10 +27,7 @@ impl Pose2 {
     /// Maps a point given in this pose's frame into the parent frame.
     pub fn transform_point(&self, p: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.theta.sin_cos();
-        [
-            self.x + c * p[0] - s * p[1],
-            self.y + s * p[0] + c * p[1],
-        ]
+        [self.x + c * p[0] - s * p[1], self.y + s * p[0] + c * p[1]]
     }
 
     /// Maps a point given in the parent frame into this pose's frame.
@@ -96,7 +93,7 @@ pub enum Reading {
     Hit(f32),
     /// No return within range (`+inf` or `>= range_max`): the beam saw free space up to max range.
     NoReturn,
-    /// An error reading (NaN) or a range below `range_min`: tells nothing.
+    /// An error reading (NaN), a range below `range_min`, or a range `<= 0`: tells nothing.
     Invalid,
 }
 
@@ -158,7 +155,10 @@ impl LaserScan {
         ranges: Vec<f32>,
     ) -> Result<Self, ScanError> {
         if !(fov.is_finite() && fov > 0.0) {
-            return Err(ScanError::BadParameter { field: "fov", value: fov });
+            return Err(ScanError::BadParameter {
+                field: "fov",
+                value: fov,
+            });
         }
         if !(angle_increment.is_finite() && angle_increment > 0.0) {
             return Err(ScanError::BadParameter {
@@ -170,7 +170,10 @@ impl LaserScan {
         // Some drivers report fov as n * increment rather than (n - 1) * increment.
         let alt = (fov / angle_increment).round() as usize;
         if ranges.len() != expected && ranges.len() != alt {
-            return Err(ScanError::CountMismatch { expected, got: ranges.len() });
+            return Err(ScanError::CountMismatch {
+                expected,
+                got: ranges.len(),
+            });
         }
         let scan = Self {
             laser,
@@ -233,7 +236,8 @@ pub fn classify_range(r: f32, range_min: f32, range_max: f32) -> Reading {
         Reading::Invalid
     } else if r >= range_max {
         Reading::NoReturn
-    } else if r < range_min {
+    } else if r < range_min || r <= 0.0 {
+        // A zero range is invalid even when `range_min` is 0: it never marks an obstacle.
         Reading::Invalid
     } else {
         Reading::Hit(r)
@@ -262,18 +266,30 @@ mod tests {
         assert_eq!(classify_range(8.0, 0.03, 8.0), Reading::NoReturn);
         assert_eq!(classify_range(0.0, 0.03, 8.0), Reading::Invalid);
         assert_eq!(classify_range(-1.0, 0.03, 8.0), Reading::Invalid);
-        assert_eq!(classify_range(f32::NEG_INFINITY, 0.03, 8.0), Reading::Invalid);
+        assert_eq!(
+            classify_range(f32::NEG_INFINITY, 0.03, 8.0),
+            Reading::Invalid
+        );
         assert_eq!(classify_range(2.5, 0.03, 8.0), Reading::Hit(2.5));
+        // range_min = 0 does not make a zero range a return.
+        assert_eq!(classify_range(0.0, 0.0, 8.0), Reading::Invalid);
+        assert_eq!(classify_range(-0.0, 0.0, 8.0), Reading::Invalid);
+        assert_eq!(classify_range(0.01, 0.0, 8.0), Reading::Hit(0.01));
     }
 
     #[test]
     fn count_mismatch_is_rejected() {
         let inc = 0.5f64.to_radians();
         let fov = std::f64::consts::PI;
-        assert!(LaserScan::from_fov(0, 0.0, -fov / 2.0, fov, inc, 0.0, 8.0, vec![1.0; 361]).is_ok());
+        assert!(
+            LaserScan::from_fov(0, 0.0, -fov / 2.0, fov, inc, 0.0, 8.0, vec![1.0; 361]).is_ok()
+        );
         assert_eq!(
             LaserScan::from_fov(0, 0.0, -fov / 2.0, fov, inc, 0.0, 8.0, vec![1.0; 300]),
-            Err(ScanError::CountMismatch { expected: 361, got: 300 })
+            Err(ScanError::CountMismatch {
+                expected: 361,
+                got: 300
+            })
         );
     }
 }
