@@ -12,6 +12,30 @@
 //!
 //! [`Perception::patterns`] then segments the histogram into local minima and computes their
 //! `P_new` blocks (Eq. 2, [`crate::pnew`]): only on the instants the caller samples.
+//!
+//! The settings ([`PerceptionParams`]) deserialise from a scenario's `[perception]` table with
+//! defaults for every key; [`PerceptionParams::check`] names a bad one.
+//!
+//! # Example
+//! ```
+//! use qftr_core::perception::synthetic::{Scene, paper_rig, paper_scans};
+//! use qftr_core::perception::{Perception, PerceptionParams};
+//! use qftr_core::scan::Pose2;
+//!
+//! let mut hall = Scene::hall(-5.0, -3.0, 5.0, 3.0);
+//! let robot = Pose2::default();
+//! let mut p = Perception::new(PerceptionParams::default(), &paper_rig())?;
+//! for _ in 0..5 {
+//!     p.update(&paper_scans(&hall, robot), robot)?;
+//! }
+//! hall.circles.push(([1.5, 0.5], 0.06)); // a leg appears in free space
+//! p.update(&paper_scans(&hall, robot), robot)?;
+//! let patterns = p.patterns();
+//! let leg = patterns.iter().find(|q| (q.odom_xy[0] - 1.45).abs() < 0.1).expect("a minimum");
+//! // P_new(t, t_b = 1, n_neighbors = 0) is high on every cell of the leg.
+//! assert!(leg.view(0).row(1).iter().all(|&v| v > 0.5));
+//! # Ok::<(), qftr_core::perception::PerceptionError>(())
+//! ```
 
 use crate::grid::{GridConfig, OccupancyGrid, Ray, fan_starts};
 use crate::icp::{self, IcpParams, IcpReference, IcpResult};
