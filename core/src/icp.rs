@@ -325,7 +325,7 @@ pub fn align(
             pose.y + d[1],
             normalize_angle(pose.theta + d[2]),
         );
-        if d[0].abs() < 1e-6 && d[1].abs() < 1e-6 && d[2].abs() < 1e-7 {
+        if d[0].abs() < 1e-5 && d[1].abs() < 1e-5 && d[2].abs() < 1e-5 {
             if thr > p.final_correspondence_m {
                 thr = p.final_correspondence_m;
             } else {
@@ -383,6 +383,7 @@ mod tests {
         );
         assert!(dth.abs() < 0.2, "heading error {dth} degrees");
         assert!(r.converged);
+        assert!(r.iterations < 30, "{} iterations", r.iterations);
     }
 
     #[test]
