@@ -250,6 +250,19 @@ fn bad_input_exits_2_naming_the_file() {
         d,
         "empty-hall",
     );
+    assert_input_error(
+        &[
+            "eval",
+            "--kb",
+            "kb.json",
+            "--log",
+            "a.clf",
+            "--truth",
+            "missing-truth.csv",
+        ],
+        d,
+        "kb.json",
+    );
     // Bad usage is clap's exit 2 too.
     let o = qftr_in(d, &["gate", "--min-accuracy", "50"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
@@ -303,6 +316,29 @@ fn eval_and_detect_use_a_learned_knowledge_base() {
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
     assert!(lines.len() > 100);
+    // Person level against the annotations (DROW convention).
+    let truth = shared_dir().join("data/real/leigh-moving-1/truth.csv");
+    let o = qftr_in(
+        &run.out,
+        &[
+            "eval",
+            "--kb",
+            kb,
+            "--log",
+            log.to_str().unwrap(),
+            "--truth",
+            truth.to_str().unwrap(),
+            "--json",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(num(&p, "/person_level/scans") as usize, lines.len());
+    let ann = &p["person_level"]["annotated"];
+    // 153 annotations, some outside the scored window.
+    let people = num(ann, "/tp") + num(ann, "/fn");
+    assert!(people > 50.0 && people <= 153.0, "{people}");
+    assert!(num(&p, "/person_level/all/fp") >= num(ann, "/fp"));
     for (i, l) in lines.iter().enumerate() {
         assert_eq!(
             l["scan"], i,
@@ -313,4 +349,40 @@ fn eval_and_detect_use_a_learned_knowledge_base() {
             assert_eq!(d["laser_xy"].as_array().unwrap().len(), 2);
         }
     }
+}
+
+#[test]
+fn learning_does_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut kbs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = format!("out-{threads}");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_qftr"))
+            .args([
+                "paper",
+                "--quick",
+                "--seed",
+                "3",
+                "--no-fresh-seed",
+                "--quiet",
+                "--out",
+                &out,
+            ])
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let kb: Vec<String> = (0..5)
+            .map(|k| {
+                std::fs::read_to_string(dir.path().join(&out).join(format!("kb-fold-{k}.json")))
+                    .unwrap()
+            })
+            .collect();
+        kbs.push(kb);
+    }
+    assert_eq!(
+        kbs[0], kbs[1],
+        "same seed, different thread counts, different rules"
+    );
 }

@@ -5,7 +5,9 @@
 use super::eval::{read_kb, resolve_scenario};
 use super::{CmdResult, InputError, Outcome};
 use qftr_core::perception::{Perception, PerceptionParams};
+use qftr_core::rule::KnowledgeBase;
 use qftr_core::scan::LaserMount;
+use qftr_scenarios::carmen::CarmenLog;
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
@@ -58,21 +60,36 @@ fn r3(x: f64) -> f64 {
     (x * 1000.0).round() / 1000.0
 }
 
-/// Runs `qftr detect`.
-pub fn run(args: Args) -> CmdResult {
-    let kb = read_kb(&args.kb)?;
-    let params = match &args.scenario {
-        Some(s) => resolve_scenario(s)?.perception,
-        None => PerceptionParams::default(),
-    };
-    let log = qftr_scenarios::carmen::read_log(&args.log).map_err(|e| InputError(e.to_string()))?;
+/// The detector's output over a whole log.
+pub struct DetectRun {
+    /// One entry per laser message, in log order.
+    pub scans: Vec<ScanOut>,
+    /// Instants perception refused.
+    pub failed: usize,
+    /// The first refusal, with the file and line.
+    pub first_failure: Option<String>,
+}
+
+/// Reads a CARMEN log; failures are input errors naming the file (and line).
+pub fn read_log(path: &std::path::Path) -> anyhow::Result<qftr_scenarios::carmen::CarmenLog> {
+    let log = qftr_scenarios::carmen::read_log(path).map_err(|e| InputError(e.to_string()))?;
     if log.lasers.is_empty() {
         return Err(InputError(format!(
             "{}: no laser message (ROBOTLASERk lines)",
-            args.log.display()
+            path.display()
         ))
         .into());
     }
+    Ok(log)
+}
+
+/// Runs perception and `kb` over every instant of `log` in time order.
+pub fn detect_log(
+    kb: &KnowledgeBase,
+    log: &CarmenLog,
+    path: &std::path::Path,
+    params: PerceptionParams,
+) -> anyhow::Result<DetectRun> {
     // The rig from the first message of each laser: its pose relative to the robot's.
     let n_lasers = log.lasers.iter().map(|m| m.laser).max().unwrap_or(0) + 1;
     let mut rig: Vec<Option<LaserMount>> = vec![None; n_lasers];
@@ -89,11 +106,12 @@ pub fn run(args: Args) -> CmdResult {
     }
     let rig: Vec<LaserMount> = rig.into_iter().map(Option::unwrap_or_default).collect();
     let mut perception = Perception::new(params, &rig)
-        .map_err(|e| InputError(format!("{}: {e}", args.log.display())))?;
-
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
-    let (mut detections, mut failed, mut first_failure) = (0usize, 0usize, None);
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    let mut run = DetectRun {
+        scans: Vec::with_capacity(log.lasers.len()),
+        failed: 0,
+        first_failure: None,
+    };
     for inst in log.instants() {
         let mut per_msg: Vec<ScanOut> = inst
             .scans
@@ -114,64 +132,80 @@ pub fn run(args: Args) -> CmdResult {
                         continue;
                     }
                     // A pattern belongs to the laser whose beams make most of it.
-                    let target = per_msg.iter_mut().find(|m| m.laser == p.laser as usize);
-                    if let Some(m) = target {
+                    if let Some(m) = per_msg.iter_mut().find(|m| m.laser == p.laser as usize) {
                         m.detections.push(DetectionOut {
                             laser_xy: p.laser_xy.map(r3),
                             odom_xy: p.odom_xy.map(r3),
                             dof,
                             rule,
                         });
-                        detections += 1;
                     }
                 }
             }
             Err(e) => {
-                failed += 1;
-                if first_failure.is_none() {
+                run.failed += 1;
+                if run.first_failure.is_none() {
                     let line = log.lasers.get(inst.first_message).map_or(0, |m| m.line);
-                    first_failure = Some(format!("{}:{line}: {e}", args.log.display()));
+                    run.first_failure = Some(format!("{}:{line}: {e}", path.display()));
                 }
             }
         }
-        for m in &per_msg {
-            let written = if args.json {
-                serde_json::to_string(m)
-                    .map_err(std::io::Error::other)
-                    .and_then(|s| writeln!(out, "{s}"))
-            } else {
-                let items: Vec<String> = m
-                    .detections
-                    .iter()
-                    .map(|d| {
-                        format!(
-                            "({:.2}, {:.2}) laser / ({:.2}, {:.2}) odom, DOF {:.2}, rule {}",
-                            d.laser_xy[0],
-                            d.laser_xy[1],
-                            d.odom_xy[0],
-                            d.odom_xy[1],
-                            d.dof,
-                            d.rule.map_or("-".to_owned(), |r| r.to_string())
-                        )
-                    })
-                    .collect();
-                writeln!(
-                    out,
-                    "scan {} laser {} t {:.3}: {} moving{}{}",
-                    m.scan,
-                    m.laser,
-                    m.timestamp,
-                    m.detections.len(),
-                    if items.is_empty() { "" } else { ": " },
-                    items.join("; ")
-                )
-            };
-            if let Err(e) = written {
-                if e.kind() == std::io::ErrorKind::BrokenPipe {
-                    return Ok(Outcome::Ok);
-                }
-                return Err(e.into());
+        run.scans.extend(per_msg);
+    }
+    Ok(run)
+}
+
+fn text_line(m: &ScanOut) -> String {
+    let items: Vec<String> = m
+        .detections
+        .iter()
+        .map(|d| {
+            format!(
+                "({:.2}, {:.2}) laser / ({:.2}, {:.2}) odom, DOF {:.2}, rule {}",
+                d.laser_xy[0],
+                d.laser_xy[1],
+                d.odom_xy[0],
+                d.odom_xy[1],
+                d.dof,
+                d.rule.map_or("-".to_owned(), |r| r.to_string())
+            )
+        })
+        .collect();
+    format!(
+        "scan {} laser {} t {:.3}: {} moving{}{}",
+        m.scan,
+        m.laser,
+        m.timestamp,
+        m.detections.len(),
+        if items.is_empty() { "" } else { ": " },
+        items.join("; ")
+    )
+}
+
+/// Runs `qftr detect`.
+pub fn run(args: Args) -> CmdResult {
+    let kb = read_kb(&args.kb)?;
+    let params = match &args.scenario {
+        Some(s) => resolve_scenario(s)?.perception,
+        None => PerceptionParams::default(),
+    };
+    let log = read_log(&args.log)?;
+    let run = detect_log(&kb, &log, &args.log, params)?;
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut detections = 0;
+    for m in &run.scans {
+        detections += m.detections.len();
+        let line = if args.json {
+            serde_json::to_string(m)?
+        } else {
+            text_line(m)
+        };
+        if let Err(e) = writeln!(out, "{line}") {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                return Ok(Outcome::Ok);
             }
+            return Err(e.into());
         }
     }
     if let Err(e) = out.flush()
@@ -183,8 +217,11 @@ pub fn run(args: Args) -> CmdResult {
     if let Some(skipped) = log.skipped_summary() {
         eprintln!("{}: {skipped}", args.log.display());
     }
-    if let Some(f) = first_failure {
-        eprintln!("warning: {failed} instant(s) could not be processed; first: {f}");
+    if let Some(f) = &run.first_failure {
+        eprintln!(
+            "warning: {} instant(s) could not be processed; first: {f}",
+            run.failed
+        );
     }
     if !args.json {
         eprintln!(

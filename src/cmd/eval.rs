@@ -4,18 +4,21 @@
 
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::cv::{detection_figures, dofs, figures, pr_curve, pr_thresholds};
+use qftr_bench::person::{PersonLevel, Window, parse_truth, score};
 use qftr_bench::progress;
 use qftr_bench::report::{Examples, Report, ScanCounts, Stat, TableStats, Timing};
 use qftr_core::metrics::{detection, table_figures};
+use qftr_core::perception::PerceptionParams;
 use qftr_core::rule::KnowledgeBase;
 use qftr_scenarios::dataset::expected_frames;
 use qftr_scenarios::{BuiltDataset, DatasetBuilder, Scenario, ScenarioError};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Arguments of `qftr eval`.
 #[derive(clap::Args, Debug)]
-#[command(group(clap::ArgGroup::new("input").required(true).args(["data", "scenario"])))]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["data", "scenario", "log"])))]
 pub struct Args {
     /// The knowledge base (written by `qftr train` or `qftr paper`).
     #[arg(long, value_name = "KB.json")]
@@ -29,6 +32,16 @@ pub struct Args {
     /// Seed of the simulation (default: the scenario's).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+    /// A real CARMEN log to score at person level against `--truth` (DROW convention, see
+    /// the data set's README).
+    #[arg(long, value_name = "FILE.clf", requires = "truth")]
+    pub log: Option<PathBuf>,
+    /// Annotated people of `--log` (`scan_index,timestamp,person_id,x,y`, laser frame).
+    #[arg(long, value_name = "truth.csv", requires = "log")]
+    pub truth: Option<PathBuf>,
+    /// Bearing window scored with `--log`, degrees (default: the benchmark's -80,12).
+    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, default_values_t = [-80.0, 12.0])]
+    pub window_deg: Vec<f64>,
     /// Print report.json on stdout instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -228,10 +241,87 @@ pub fn evaluate(kb: &KnowledgeBase, loaded: &Loaded, started: Instant) -> Report
     }
 }
 
+/// `qftr eval --log --truth --json`.
+#[derive(Serialize)]
+struct PersonReport<'a> {
+    kb: String,
+    log: String,
+    truth: String,
+    window_deg: [f64; 2],
+    laser_messages: usize,
+    person_level: &'a PersonLevel,
+}
+
+/// Person-level evaluation on a real log.
+fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path) -> CmdResult {
+    let text = std::fs::read_to_string(truth_path)
+        .map_err(|e| InputError(format!("cannot read {}: {e}", truth_path.display())))?;
+    let truth = parse_truth(&text, &truth_path.display().to_string())
+        .map_err(|e| InputError(e.to_string()))?;
+    let (lo, hi) = match args.window_deg[..] {
+        [lo, hi] if lo.is_finite() && hi.is_finite() && lo < hi => (lo, hi),
+        _ => {
+            return Err(InputError(format!(
+                "--window-deg needs MIN,MAX with MIN < MAX, got {:?}",
+                args.window_deg
+            ))
+            .into());
+        }
+    };
+    let log = super::detect::read_log(log_path)?;
+    let run = super::detect::detect_log(kb, &log, log_path, PerceptionParams::default())?;
+    let dets: Vec<Vec<[f64; 2]>> = run
+        .scans
+        .iter()
+        .map(|s| s.detections.iter().map(|d| d.laser_xy).collect())
+        .collect();
+    let window = Window {
+        min: lo.to_radians(),
+        max: hi.to_radians(),
+    };
+    let pl = score(&dets, &truth, window);
+    if args.json {
+        let r = PersonReport {
+            kb: args.kb.display().to_string(),
+            log: log_path.display().to_string(),
+            truth: truth_path.display().to_string(),
+            window_deg: [lo, hi],
+            laser_messages: log.lasers.len(),
+            person_level: &pl,
+        };
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        println!(
+            "{} on {}: {} scans ({} with people annotated in the {lo}..{hi} degree window)",
+            args.kb.display(),
+            log_path.display(),
+            pl.scans,
+            pl.annotated_scans
+        );
+        println!(
+            "person level, all scans: tp {} fp {} fn {}  precision {:.4} recall {:.4} F1 {:.4}",
+            pl.all.tp, pl.all.fp, pl.all.fn_, pl.all.precision, pl.all.recall, pl.all.f1
+        );
+        println!(
+            "person level, annotated scans: tp {} fp {} fn {}  precision {:.4} recall {:.4} F1 {:.4}",
+            pl.annotated.tp,
+            pl.annotated.fp,
+            pl.annotated.fn_,
+            pl.annotated.precision,
+            pl.annotated.recall,
+            pl.annotated.f1
+        );
+    }
+    Ok(Outcome::Ok)
+}
+
 /// Runs `qftr eval`.
 pub fn run(args: Args) -> CmdResult {
     let started = Instant::now();
     let kb = read_kb(&args.kb)?;
+    if let (Some(log), Some(truth)) = (&args.log, &args.truth) {
+        return eval_log(&args, &kb, log, truth);
+    }
     let loaded = load(
         args.data.as_deref(),
         args.scenario.as_deref(),
