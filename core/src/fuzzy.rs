@@ -126,32 +126,65 @@ impl Trapezoid {
         Self::new(x, x, x, x)
     }
 
-    /// Degree of membership of `x`, in `[0, 1]` (0 for NaN).
+    /// The rising side at `x`: 0 up to `a`, linear to 1 at `b`, 1 from `b` on (a crisp step
+    /// at `a` when `a == b`); NaN gives 0. Branch-free on `x` (selects only), and the slope's
+    /// reciprocal is loop-invariant, so evaluating a row of cells costs no division per cell.
     #[inline]
-    pub fn membership(&self, x: f32) -> f32 {
-        if x >= self.b && x <= self.c {
-            1.0
-        } else if x > self.a && x < self.b {
-            // a < b here, so the division is safe.
-            (x - self.a) / (self.b - self.a)
-        } else if x > self.c && x < self.d {
-            (self.d - x) / (self.d - self.c)
+    fn rise(&self, x: f32) -> f32 {
+        if self.a < self.b {
+            let r = ((x - self.a) * (1.0 / (self.b - self.a))).clamp(0.0, 1.0);
+            // Both compares are false for NaN: 0.
+            if x >= self.b {
+                1.0
+            } else if x > self.a {
+                r
+            } else {
+                0.0
+            }
         } else {
-            0.0
+            f32::from(x >= self.a)
         }
     }
 
+    /// The falling side at `x`: 1 up to `c`, linear to 0 at `d`, 0 beyond (a crisp step at
+    /// `d` when `c == d`); NaN gives 0. Branch-free on `x`.
+    #[inline]
+    fn fall(&self, x: f32) -> f32 {
+        if self.c < self.d {
+            let r = ((self.d - x) * (1.0 / (self.d - self.c))).clamp(0.0, 1.0);
+            if x <= self.c {
+                1.0
+            } else if x < self.d {
+                r
+            } else {
+                0.0
+            }
+        } else {
+            f32::from(x <= self.d)
+        }
+    }
+
+    /// Degree of membership of `x`, in `[0, 1]` (0 for NaN): the smaller of the rising and
+    /// the falling side.
+    #[inline]
+    pub fn membership(&self, x: f32) -> f32 {
+        self.rise(x).min(self.fall(x))
+    }
+
     /// Degree of `x` under a linguistic label or quantifier whose universe tops out at `d`:
-    /// a value beyond the universe counts as its top, so a right shoulder (`c == d`) keeps
-    /// degree 1 beyond `d` (a gap wider than any seen in training is still "big"). Used for
-    /// `big_gap`, `high_new`, `Q_s`, `Q_t` and `high_beams`; for a right shoulder it never
-    /// decreases as `x` grows. NaN gives 0.
+    /// a value beyond the universe counts as its top (`mu(min(x, d))`), so a right shoulder
+    /// (`c == d`) keeps degree 1 beyond `d` (a gap wider than any seen in training is still
+    /// "big"). Used for `big_gap`, `high_new`, `Q_s`, `Q_t` and `high_beams`; for a right
+    /// shoulder it never decreases as `x` grows. NaN gives 0.
     #[inline]
     pub fn label(&self, x: f32) -> f32 {
-        if x.is_nan() {
-            0.0
+        if self.c == self.d {
+            // mu(min(x, d)): the falling side is 1 up to d, and the rising side is 1 from
+            // b <= d on, so only the rising side remains.
+            self.rise(x)
         } else {
-            self.membership(x.min(self.d))
+            // Beyond d both mu(x) and mu(d) are 0.
+            self.membership(x)
         }
     }
 

@@ -46,7 +46,21 @@ pub fn spatial(row: &[f32], high_new: &Trapezoid, q_s: &Trapezoid) -> f32 {
     if row.is_empty() {
         return 0.0;
     }
-    let sum: f32 = row.iter().map(|&x| high_new.label(x)).sum();
+    // Four interleaved partial sums (a fixed order: reproducible) shorten the chain of
+    // dependent additions.
+    let quads = row.chunks_exact(4);
+    let rest = quads.remainder();
+    let mut s = [0.0f32; 4];
+    for c in quads {
+        s[0] += high_new.label(c[0]);
+        s[1] += high_new.label(c[1]);
+        s[2] += high_new.label(c[2]);
+        s[3] += high_new.label(c[3]);
+    }
+    let mut sum = (s[0] + s[1]) + (s[2] + s[3]);
+    for &x in rest {
+        sum += high_new.label(x);
+    }
     q_s.label(sum / row.len() as f32)
 }
 
