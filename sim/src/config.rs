@@ -5,6 +5,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::SimError;
+use qftr_core::scan::LaserMount;
+
 /// Everything the simulator needs to build and run a world.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -137,6 +140,9 @@ pub struct OdometryConfig {
     /// Per-step noise, standard deviation as a fraction of the step's rotation, plus a
     /// small term proportional to distance.
     pub noise_heading: f64,
+    /// Largest per-run heading bias per metre travelled, radians per metre (drawn uniformly
+    /// within +-): the slow turn of a robot whose wheels differ slightly.
+    pub bias_heading_per_m: f64,
 }
 
 /// Physics stepping.
@@ -153,8 +159,16 @@ impl Default for SimConfig {
             hall: HallConfig::default(),
             crowd: CrowdConfig::default(),
             phase: vec![
-                PhaseConfig { duration_s: 45.0, robot_speed_mps: 0.0, motion: RobotMotion::Straight },
-                PhaseConfig { duration_s: 22.0, robot_speed_mps: 0.21, motion: RobotMotion::Straight },
+                PhaseConfig {
+                    duration_s: 45.0,
+                    robot_speed_mps: 0.0,
+                    motion: RobotMotion::Straight,
+                },
+                PhaseConfig {
+                    duration_s: 22.0,
+                    robot_speed_mps: 0.21,
+                    motion: RobotMotion::Straight,
+                },
             ],
             laser: LaserConfig::default(),
             rig: vec![
@@ -181,19 +195,34 @@ impl Default for SimConfig {
 
 impl Default for HallConfig {
     fn default() -> Self {
-        Self { length_m: 20.0, width_m: 10.0, opening_m: 3.0, clutter_per_100m2: 3.0 }
+        Self {
+            length_m: 20.0,
+            width_m: 10.0,
+            opening_m: 3.0,
+            clutter_per_100m2: 3.0,
+        }
     }
 }
 
 impl Default for CrowdConfig {
     fn default() -> Self {
-        Self { people: 10, max_group_size: 6, standing: 0, speed_mean_mps: 1.3, speed_sd_mps: 0.2 }
+        Self {
+            people: 10,
+            max_group_size: 6,
+            standing: 0,
+            speed_mean_mps: 1.3,
+            speed_sd_mps: 0.2,
+        }
     }
 }
 
 impl Default for PhaseConfig {
     fn default() -> Self {
-        Self { duration_s: 30.0, robot_speed_mps: 0.0, motion: RobotMotion::Straight }
+        Self {
+            duration_s: 30.0,
+            robot_speed_mps: 0.0,
+            motion: RobotMotion::Straight,
+        }
     }
 }
 
@@ -235,6 +264,7 @@ impl Default for OdometryConfig {
             bias_heading: 0.025,
             noise_distance: 0.01,
             noise_heading: 0.01,
+            bias_heading_per_m: 0.01,
         }
     }
 }
@@ -249,5 +279,301 @@ impl SimConfig {
     /// Total simulated time: the sum of the phases' durations, seconds.
     pub fn duration_s(&self) -> f64 {
         self.phase.iter().map(|p| p.duration_s).sum()
+    }
+}
+
+/// One laser of the rig with every setting resolved (the rig entry's overrides applied over
+/// `[laser]`), angles in radians.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LaserSpec {
+    /// Name from the rig entry.
+    pub name: String,
+    /// Mounting on the robot.
+    pub mount: LaserMount,
+    /// Field of view, first to last beam, radians.
+    pub fov: f64,
+    /// Angle between beams, radians.
+    pub increment: f64,
+    /// Number of beams: `round(fov / increment) + 1`.
+    pub beams: usize,
+    /// Scans per second.
+    pub rate_hz: f64,
+    /// Maximum range, metres.
+    pub max_range: f64,
+    /// Minimum range, metres.
+    pub min_range: f64,
+    /// Range noise standard deviation, metres.
+    pub noise_sd: f64,
+}
+
+impl LaserSpec {
+    /// Bearing of the first beam in the laser's frame: the field of view is centred on x.
+    pub fn angle_min(&self) -> f64 {
+        -self.fov / 2.0
+    }
+}
+
+/// Most lasers a rig may carry (each needs its own collision-group layer).
+pub const MAX_LASERS: usize = 30;
+
+fn need(ok: bool, field: impl Into<String>, reason: impl Into<String>) -> Result<(), SimError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(SimError::config(field, reason))
+    }
+}
+
+fn positive(v: f64, field: &str) -> Result<(), SimError> {
+    need(
+        v.is_finite() && v > 0.0,
+        field,
+        format!("must be a finite number > 0, got {v}"),
+    )
+}
+
+fn non_negative(v: f64, field: &str) -> Result<(), SimError> {
+    need(
+        v.is_finite() && v >= 0.0,
+        field,
+        format!("must be a finite number >= 0, got {v}"),
+    )
+}
+
+impl SimConfig {
+    /// Checks every value; the error names the scenario key at fault.
+    pub fn check(&self) -> Result<(), SimError> {
+        let h = &self.hall;
+        positive(h.length_m, "hall.length_m")?;
+        need(
+            h.length_m >= 4.0 && h.length_m <= 1000.0,
+            "hall.length_m",
+            format!("must be in [4, 1000] m, got {}", h.length_m),
+        )?;
+        positive(h.width_m, "hall.width_m")?;
+        need(
+            h.width_m >= 2.0 && h.width_m <= 1000.0,
+            "hall.width_m",
+            format!("must be in [2, 1000] m, got {}", h.width_m),
+        )?;
+        positive(h.opening_m, "hall.opening_m")?;
+        need(
+            h.opening_m >= 0.8,
+            "hall.opening_m",
+            format!(
+                "must be at least 0.8 m so people can pass, got {}",
+                h.opening_m
+            ),
+        )?;
+        non_negative(h.clutter_per_100m2, "hall.clutter_per_100m2")?;
+        need(
+            h.clutter_per_100m2 <= 50.0,
+            "hall.clutter_per_100m2",
+            format!("must be at most 50, got {}", h.clutter_per_100m2),
+        )?;
+
+        let c = &self.crowd;
+        let area = h.length_m * h.width_m;
+        // A person needs about 1 m^2 to walk; standing people take room too.
+        let capacity = (area / 1.5).floor() as u64;
+        need(
+            u64::from(c.people) + u64::from(c.standing) <= capacity,
+            "crowd.people",
+            format!(
+                "{} walking and {} standing people do not fit a {:.0} m^2 hall (at most {capacity})",
+                c.people, c.standing, area
+            ),
+        )?;
+        need(
+            c.max_group_size >= 1,
+            "crowd.max_group_size",
+            "must be at least 1",
+        )?;
+        need(
+            c.max_group_size <= 12,
+            "crowd.max_group_size",
+            format!("must be at most 12, got {}", c.max_group_size),
+        )?;
+        positive(c.speed_mean_mps, "crowd.speed_mean_mps")?;
+        need(
+            c.speed_mean_mps <= 3.0,
+            "crowd.speed_mean_mps",
+            format!("must be at most 3 m/s, got {}", c.speed_mean_mps),
+        )?;
+        non_negative(c.speed_sd_mps, "crowd.speed_sd_mps")?;
+        need(
+            c.speed_sd_mps <= 1.0,
+            "crowd.speed_sd_mps",
+            format!("must be at most 1 m/s, got {}", c.speed_sd_mps),
+        )?;
+
+        need(!self.phase.is_empty(), "phase", "needs at least one phase")?;
+        for (i, p) in self.phase.iter().enumerate() {
+            positive(p.duration_s, &format!("phase[{i}].duration_s"))?;
+            need(
+                p.duration_s <= 1.0e6,
+                format!("phase[{i}].duration_s"),
+                "must be at most 1e6 s",
+            )?;
+            non_negative(p.robot_speed_mps, &format!("phase[{i}].robot_speed_mps"))?;
+            need(
+                p.robot_speed_mps <= 3.0,
+                format!("phase[{i}].robot_speed_mps"),
+                format!("must be at most 3 m/s, got {}", p.robot_speed_mps),
+            )?;
+        }
+
+        let phys = self.physics.rate_hz;
+        positive(phys, "physics.rate_hz")?;
+        need(
+            (5.0..=2000.0).contains(&phys),
+            "physics.rate_hz",
+            format!("must be in [5, 2000] Hz, got {phys}"),
+        )?;
+
+        need(!self.rig.is_empty(), "rig", "needs at least one laser")?;
+        need(
+            self.rig.len() <= MAX_LASERS,
+            "rig",
+            format!("at most {MAX_LASERS} lasers, got {}", self.rig.len()),
+        )?;
+        // Checks [laser] itself, then each resolved rig entry.
+        self.check_laser_values(None)?;
+        for i in 0..self.rig.len() {
+            self.check_laser_values(Some(i))?;
+        }
+
+        let o = &self.odometry;
+        for (v, f, max) in [
+            (o.bias_distance, "odometry.bias_distance", 0.5),
+            (o.bias_heading, "odometry.bias_heading", 0.5),
+            (o.noise_distance, "odometry.noise_distance", 0.5),
+            (o.noise_heading, "odometry.noise_heading", 0.5),
+            (o.bias_heading_per_m, "odometry.bias_heading_per_m", 0.5),
+        ] {
+            non_negative(v, f)?;
+            need(v <= max, f, format!("must be at most {max}, got {v}"))?;
+        }
+        Ok(())
+    }
+
+    fn check_laser_values(&self, rig: Option<usize>) -> Result<(), SimError> {
+        let l = &self.laser;
+        let (prefix, res, rate, max, min, sd) = match rig {
+            None => (
+                "laser".to_string(),
+                l.resolution_deg,
+                l.rate_hz,
+                l.max_range_m,
+                l.min_range_m,
+                l.range_noise_sd_m,
+            ),
+            Some(i) => {
+                let r = &self.rig[i];
+                (
+                    format!("rig[{i}]"),
+                    r.resolution_deg.unwrap_or(l.resolution_deg),
+                    r.rate_hz.unwrap_or(l.rate_hz),
+                    r.max_range_m.unwrap_or(l.max_range_m),
+                    r.min_range_m.unwrap_or(l.min_range_m),
+                    r.range_noise_sd_m.unwrap_or(l.range_noise_sd_m),
+                )
+            }
+        };
+        positive(res, &format!("{prefix}.resolution_deg"))?;
+        need(
+            res >= 0.01,
+            format!("{prefix}.resolution_deg"),
+            format!("must be at least 0.01 degrees, got {res}"),
+        )?;
+        positive(rate, &format!("{prefix}.rate_hz"))?;
+        need(
+            rate <= self.physics.rate_hz,
+            format!("{prefix}.rate_hz"),
+            format!(
+                "must not exceed physics.rate_hz ({}), got {rate}",
+                self.physics.rate_hz
+            ),
+        )?;
+        positive(max, &format!("{prefix}.max_range_m"))?;
+        need(
+            max <= 100.0,
+            format!("{prefix}.max_range_m"),
+            format!("must be at most 100 m, got {max}"),
+        )?;
+        non_negative(min, &format!("{prefix}.min_range_m"))?;
+        need(
+            min < max,
+            format!("{prefix}.min_range_m"),
+            format!("must be below max_range_m ({max}), got {min}"),
+        )?;
+        non_negative(sd, &format!("{prefix}.range_noise_sd_m"))?;
+        need(
+            sd <= 1.0,
+            format!("{prefix}.range_noise_sd_m"),
+            format!("must be at most 1 m, got {sd}"),
+        )?;
+        if let Some(i) = rig {
+            let r = &self.rig[i];
+            positive(r.fov_deg, &format!("rig[{i}].fov_deg"))?;
+            need(
+                r.fov_deg <= 360.0,
+                format!("rig[{i}].fov_deg"),
+                format!("must be at most 360 degrees, got {}", r.fov_deg),
+            )?;
+            need(
+                r.fov_deg / res <= 20_000.0,
+                format!("rig[{i}].resolution_deg"),
+                "gives more than 20000 beams",
+            )?;
+            positive(r.height_m, &format!("rig[{i}].height_m"))?;
+            need(
+                r.height_m <= 3.0,
+                format!("rig[{i}].height_m"),
+                format!("must be at most 3 m, got {}", r.height_m),
+            )?;
+            for (v, f) in [(r.x_m, "x_m"), (r.y_m, "y_m"), (r.yaw_deg, "yaw_deg")] {
+                need(
+                    v.is_finite(),
+                    format!("rig[{i}].{f}"),
+                    format!("must be finite, got {v}"),
+                )?;
+            }
+            need(
+                r.x_m.abs() <= 2.0 && r.y_m.abs() <= 2.0,
+                format!("rig[{i}].x_m"),
+                "the laser must sit within 2 m of the robot's centre",
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The rig with every laser's settings resolved. Call [`SimConfig::check`] first: the
+    /// values are not checked here.
+    pub fn laser_specs(&self) -> Vec<LaserSpec> {
+        let l = &self.laser;
+        self.rig
+            .iter()
+            .map(|r| {
+                let inc = r.resolution_deg.unwrap_or(l.resolution_deg).to_radians();
+                let fov = r.fov_deg.to_radians();
+                LaserSpec {
+                    name: r.name.clone(),
+                    mount: LaserMount {
+                        x: r.x_m,
+                        y: r.y_m,
+                        yaw: r.yaw_deg.to_radians(),
+                        height: r.height_m,
+                    },
+                    fov,
+                    increment: inc,
+                    beams: (fov / inc).round() as usize + 1,
+                    rate_hz: r.rate_hz.unwrap_or(l.rate_hz),
+                    max_range: r.max_range_m.unwrap_or(l.max_range_m),
+                    min_range: r.min_range_m.unwrap_or(l.min_range_m),
+                    noise_sd: r.range_noise_sd_m.unwrap_or(l.range_noise_sd_m),
+                }
+            })
+            .collect()
     }
 }

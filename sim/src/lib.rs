@@ -1,5 +1,45 @@
 //! qftr-sim: a rapier2d hallway with people walking as leg pairs, a robot with lasers,
 //! odometry drift and ground truth for every beam. It knows nothing of QFTR.
+//!
+//! - [`SimConfig`] (module [`config`]): the resolved scenario; its defaults are `paper-hall`.
+//! - [`Simulation`]: built from a configuration and a seed; [`Simulation::next_frame`] steps
+//!   the physics to the next laser sample and returns a [`Frame`]: the scans taken at that
+//!   instant, per-beam [`BeamLabel`]s, odometry and true pose, and every person's
+//!   [`PersonTruth`].
+//! - [`Scene`]: the static geometry (walls, clutter) for rendering and export.
+//!
+//! Inside, rapier2d holds the bodies (torsos, robot, walls, clutter) and the leg colliders
+//! (one collision-group layer per laser); a hall-specialised caster computes the scans and is
+//! tested beam for beam against rapier's own ray casts. One seed drives everything, and the
+//! simulator runs on one thread, so the same configuration and seed give identical frames on
+//! every run and with any rayon pool.
+//!
+//! ```
+//! use qftr_sim::{SimConfig, Simulation};
+//! let mut cfg = SimConfig::default();
+//! cfg.phase.truncate(1);
+//! cfg.phase[0].duration_s = 0.5;
+//! let mut sim = Simulation::new(&cfg, 7).unwrap();
+//! let frame = sim.next_frame().unwrap();
+//! assert_eq!(frame.scans.len(), 2);
+//! assert_eq!(frame.scans[0].ranges.len(), 361);
+//! ```
 #![warn(missing_docs)]
 
+mod caster;
 pub mod config;
+mod crowd;
+mod error;
+mod frame;
+pub mod geom;
+mod robot;
+mod scene;
+mod simulation;
+mod world;
+
+pub use config::*;
+pub use error::SimError;
+pub use frame::{BeamLabel, Frame, LegTruth, PersonTruth};
+pub use geom::Shape2;
+pub use scene::{Part, Scene, StaticKind, StaticObject};
+pub use simulation::{BeamHit, Caster, Simulation};

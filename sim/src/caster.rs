@@ -1,0 +1,146 @@
+//! A laser caster specialised for the hall: each target (a leg disc, a clutter part, a wall
+//! face) is intersected only with the beams inside the angular span it covers from the
+//! laser, analytically in `f64`. It sees the same scene as rapier's query pipeline with the
+//! laser's layer filter (tests compare the two beam for beam) at a fraction of the cost.
+
+use std::f64::consts::TAU;
+
+use crate::frame::BeamLabel;
+use crate::geom::Shape2;
+
+/// Something a laser can hit, with the label its beams get.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Target {
+    pub(crate) shape: Shape2,
+    pub(crate) label: BeamLabel,
+}
+
+/// The beams of one scan: origin, unit directions (world frame) and range limit.
+pub(crate) struct Beams<'a> {
+    pub(crate) origin: [f64; 2],
+    /// World bearing of beam 0.
+    pub(crate) first: f64,
+    pub(crate) increment: f64,
+    pub(crate) dirs: &'a [[f64; 2]],
+    pub(crate) max_range: f64,
+}
+
+/// Casts every beam against `targets`; `hits[i]` becomes the nearest hit of beam `i` within
+/// `max_range` (or `None`). Targets are visited in order and a later target wins only when
+/// strictly nearer.
+pub(crate) fn cast<'t>(
+    beams: &Beams<'_>,
+    targets: impl IntoIterator<Item = &'t Target>,
+    hits: &mut Vec<Option<(f64, BeamLabel)>>,
+) {
+    let n = beams.dirs.len();
+    hits.clear();
+    hits.resize(n, None);
+    if n == 0 {
+        return;
+    }
+    let inc = beams.increment;
+    let last = (n - 1) as i64;
+    let test = |i: usize, t: &Target, hits: &mut Vec<Option<(f64, BeamLabel)>>| {
+        let best = hits[i].map_or(beams.max_range, |h| h.0);
+        if let Some(d) = t.shape.ray(beams.origin, beams.dirs[i], best)
+            && hits[i].is_none_or(|h| d < h.0)
+        {
+            hits[i] = Some((d, t.label));
+        }
+    };
+    for t in targets {
+        match t.shape.angular_span(beams.origin) {
+            None => (0..n).for_each(|i| test(i, t, hits)),
+            Some((lo, hi)) => {
+                let start = (lo - beams.first).rem_euclid(TAU);
+                let width = hi - lo;
+                for s in [start, start - TAU] {
+                    let i0 = ((s / inc).floor() as i64).max(0);
+                    let i1 = (((s + width) / inc).ceil() as i64).min(last);
+                    for i in i0..=i1 {
+                        test(i as usize, t, hits);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dirs(first: f64, inc: f64, n: usize) -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|i| {
+                let a = first + i as f64 * inc;
+                [a.cos(), a.sin()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn span_culling_equals_brute_force() {
+        let inc = 0.5f64.to_radians();
+        let first = 2.5; // wraps past pi
+        let d = dirs(first, inc, 721);
+        let beams = Beams {
+            origin: [0.3, -0.2],
+            first,
+            increment: inc,
+            dirs: &d,
+            max_range: 8.0,
+        };
+        let targets = [
+            Target {
+                shape: Shape2::Circle {
+                    center: [-2.0, 0.1],
+                    radius: 0.07,
+                },
+                label: BeamLabel::Leg { person: 1, leg: 0 },
+            },
+            Target {
+                shape: Shape2::Segment {
+                    a: [-5.0, -3.0],
+                    b: [-5.0, 3.0],
+                },
+                label: BeamLabel::Wall,
+            },
+            Target {
+                shape: Shape2::Box {
+                    center: [1.0, 2.0],
+                    half: [0.4, 0.2],
+                    yaw: 0.3,
+                },
+                label: BeamLabel::Static(2),
+            },
+            Target {
+                shape: Shape2::Circle {
+                    center: [3.0, 0.0],
+                    radius: 0.3,
+                },
+                label: BeamLabel::Static(3),
+            },
+        ];
+        let mut fast = Vec::new();
+        cast(&beams, &targets, &mut fast);
+        for (i, dir) in d.iter().enumerate() {
+            let mut best: Option<(f64, BeamLabel)> = None;
+            for t in &targets {
+                if let Some(r) = t.shape.ray(beams.origin, *dir, 8.0)
+                    && best.is_none_or(|b| r < b.0)
+                {
+                    best = Some((r, t.label));
+                }
+            }
+            assert_eq!(fast[i], best, "beam {i}");
+        }
+        assert!(
+            fast.iter()
+                .flatten()
+                .any(|h| h.1 == BeamLabel::Leg { person: 1, leg: 0 })
+        );
+        assert!(fast.iter().flatten().any(|h| h.1 == BeamLabel::Static(2)));
+    }
+}

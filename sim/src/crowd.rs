@@ -1,0 +1,742 @@
+//! People: groups that enter at one end of the hall and leave at the other, driven by a social
+//! force model (goal, repulsion from people and obstacles, group coherence) whose velocities
+//! rapier integrates with contacts; and a gait model that places the legs' cross-sections at
+//! each laser's height every step.
+//!
+//! Gait: one leg in stance (its foot still on the floor) while the other swings from where it
+//! lifted to ahead of the hip; the step frequency is f = 0.87 + 0.74 v Hz; the cross-section
+//! at height z moves (H - z) / H of the foot's excursion from the hip (H: hip height).
+
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+use crate::config::CrowdConfig;
+use crate::frame::{LegTruth, PersonTruth};
+use crate::geom::{Shape2, add, dot, norm, rotate, scale, sub};
+use crate::scene::Scene;
+use crate::world::{BODY_RADIUS, PersonHandles, ROBOT_HALF, World};
+
+/// Relaxation time of the driving force, seconds (pedsim).
+const TAU_RELAX: f64 = 0.5;
+/// Person-person repulsion strength (m/s^2) and range (m).
+const A_PEOPLE: f64 = 2.0;
+const B_PEOPLE: f64 = 0.3;
+/// Body-force gain (m/s^2 per metre of overlap) and the margin at which it starts.
+const K_BODY: f64 = 60.0;
+const CONTACT_MARGIN: f64 = 0.05;
+/// Anticipatory avoidance: strength (m/s^2), wanted clearance (m), time scale (s).
+const A_AVOID: f64 = 3.0;
+const AVOID_CLEARANCE: f64 = 0.35;
+const T_AVOID: f64 = 1.5;
+/// Weight of people behind (anisotropy, 1 = isotropic).
+const LAMBDA: f64 = 0.5;
+/// Obstacle repulsion strength (m/s^2) and range (m).
+const A_OBST: f64 = 3.0;
+const B_OBST: f64 = 0.2;
+/// Group coherence gain (1/s^2) and cap (m/s^2): the pull towards one's place in the group.
+const K_GROUP: f64 = 1.5;
+const MAX_GROUP_ACC: f64 = 1.5;
+/// Spacing of group members walking abreast, metres, and between sub-group rows.
+const ABREAST: f64 = 0.75;
+const ROW_GAP: f64 = 1.1;
+/// Density (people per m^2) at which a group is fully bent into a V.
+const V_DENSITY: f64 = 0.3;
+/// How far past the exit wall a walker is removed, metres.
+const EXIT_MARGIN: f64 = 1.5;
+
+/// One person.
+pub(crate) struct Person {
+    pub(crate) id: u32,
+    pub(crate) group: u32,
+    pub(crate) standing: bool,
+    handles: PersonHandles,
+    /// Desired speed, m/s.
+    speed: f64,
+    /// Place in the group's formation: x forward, y left, metres.
+    slot: [f64; 2],
+    hip_height: f64,
+    leg_spacing: f64,
+    /// Leg radius at 40 cm; grows 5 mm per 10 cm of height.
+    leg_radius_40: f64,
+    pub(crate) pos: [f64; 2],
+    pub(crate) vel: [f64; 2],
+    heading: [f64; 2],
+    feet: [[f64; 2]; 2],
+    lift: [[f64; 2]; 2],
+    stance: usize,
+    phase: f64,
+    /// Per leg and layer (`leg * layers + k`): cross-section centre and radius.
+    pub(crate) legs: Vec<Option<([f64; 2], f64)>>,
+}
+
+/// A group walking together.
+struct Group {
+    id: u32,
+    /// +1 walking towards +x, -1 towards -x.
+    dir: f64,
+    waypoints: Vec<[f64; 2]>,
+    wp: usize,
+}
+
+/// A group waiting to enter: drawn once, placed when its entry area is clear.
+struct Pending {
+    size: usize,
+    dir: f64,
+    speed: f64,
+    lane_in: f64,
+    lane_out: f64,
+    mid: [f64; 2],
+}
+
+/// What a new person starts with.
+pub(crate) struct NewPerson {
+    pub(crate) group: u32,
+    pub(crate) pos: [f64; 2],
+    pub(crate) heading: [f64; 2],
+    pub(crate) standing: bool,
+    pub(crate) speed: f64,
+    pub(crate) slot: [f64; 2],
+}
+
+/// The crowd.
+pub(crate) struct Crowd {
+    cfg: CrowdConfig,
+    heights: Vec<f64>,
+    pub(crate) people: Vec<Person>,
+    groups: Vec<Group>,
+    pending: Option<Pending>,
+    next_person: u32,
+    next_group: u32,
+    rng: ChaCha8Rng,
+}
+
+fn normalize(v: [f64; 2]) -> [f64; 2] {
+    let n = norm(v);
+    if n > 1e-12 {
+        scale(v, 1.0 / n)
+    } else {
+        [0.0, 0.0]
+    }
+}
+
+/// Formation offsets of a group of `size` (x forward, y left): sub-groups of 2-3 walking
+/// abreast one behind another; with rising density a row of 3 bends into a V (the middle one
+/// walks behind) and tightens.
+pub(crate) fn formation(size: usize, density: f64) -> Vec<[f64; 2]> {
+    let bend = (density / V_DENSITY).clamp(0.0, 1.0);
+    let spacing = ABREAST - 0.15 * bend;
+    let rows = size.div_ceil(3).max(1);
+    let (base, extra) = (size / rows, size % rows);
+    let mut out = Vec::with_capacity(size);
+    for r in 0..rows {
+        let m = base + usize::from(r < extra);
+        let half = (m as f64 - 1.0) / 2.0;
+        for i in 0..m {
+            let y = (i as f64 - half) * spacing;
+            let x = if m >= 3 {
+                -0.35 * bend * (1.0 - y.abs() / (half * spacing))
+            } else {
+                0.0
+            };
+            out.push([x - ROW_GAP * r as f64, y]);
+        }
+    }
+    out
+}
+
+impl Crowd {
+    pub(crate) fn new(cfg: &CrowdConfig, heights: &[f64], rng: ChaCha8Rng) -> Self {
+        Crowd {
+            cfg: cfg.clone(),
+            heights: heights.to_vec(),
+            people: Vec::new(),
+            groups: Vec::new(),
+            pending: None,
+            next_person: 0,
+            next_group: 0,
+            rng,
+        }
+    }
+
+    fn walkers(&self) -> usize {
+        self.people.iter().filter(|p| !p.standing).count()
+    }
+
+    fn draw_speed(&mut self) -> f64 {
+        let z: f64 = self.rng.sample(StandardNormal);
+        (self.cfg.speed_mean_mps + self.cfg.speed_sd_mps * z)
+            .clamp(0.3 * self.cfg.speed_mean_mps.min(1.0), 2.5)
+    }
+
+    /// Adds one person (the new id is the last of `people`).
+    pub(crate) fn new_person(&mut self, n: NewPerson, world: &mut World) {
+        let NewPerson {
+            group,
+            pos,
+            heading,
+            standing,
+            speed,
+            slot,
+        } = n;
+        let id = self.next_person;
+        self.next_person += 1;
+        let hip_height = self.rng.random_range(0.85..0.95);
+        let leg_spacing = self.rng.random_range(0.2..0.3);
+        let leg_radius_40 = self.rng.random_range(0.05..0.07);
+        let layers = self.heights.len();
+        let radii: Vec<Option<f64>> = (0..2 * layers)
+            .map(|i| {
+                let z = self.heights[i % layers];
+                (z < hip_height).then(|| (leg_radius_40 + 0.05 * (z - 0.4)).clamp(0.03, 0.1))
+            })
+            .collect();
+        let handles = world.add_person(id, pos, standing, &radii);
+        let mut p = Person {
+            id,
+            group,
+            standing,
+            handles,
+            speed,
+            slot,
+            hip_height,
+            leg_spacing,
+            leg_radius_40,
+            pos,
+            vel: [0.0, 0.0],
+            heading,
+            feet: [pos, pos],
+            lift: [pos, pos],
+            stance: self.rng.random_range(0..2usize),
+            phase: self.rng.random_range(0.0..1.0),
+            legs: vec![None; 2 * layers],
+        };
+        p.feet = [p.neutral(0), p.neutral(1)];
+        p.lift = p.feet;
+        p.place_legs(&self.heights, world);
+        self.people.push(p);
+    }
+
+    /// Fills the hall at time 0: walking groups at random places and the standing people.
+    pub(crate) fn populate(&mut self, scene: &Scene, robot: [f64; 2], world: &mut World) {
+        let target = self.cfg.people as usize;
+        let mut attempts = 0;
+        while self.walkers() < target && attempts < 200 {
+            attempts += 1;
+            let spec = self.draw_group(scene, target - self.walkers());
+            let anchor = [
+                self.rng.random_range(1.5..(scene.length_m - 1.5).max(1.6)),
+                self.rng.random_range(0.8..(scene.width_m - 0.8).max(0.9)),
+            ];
+            let slots = formation(spec.size, self.density(scene));
+            let heading = [spec.dir, 0.0];
+            let members: Vec<[f64; 2]> = slots
+                .iter()
+                .map(|s| {
+                    add(
+                        anchor,
+                        rotate(
+                            *s,
+                            if spec.dir > 0.0 {
+                                0.0
+                            } else {
+                                std::f64::consts::PI
+                            },
+                        ),
+                    )
+                })
+                .collect();
+            if members.iter().all(|m| self.free_inside(scene, robot, *m)) {
+                let exit = if spec.dir > 0.0 { scene.length_m } else { 0.0 };
+                let y = scene.width_m / 2.0 + spec.lane_out;
+                let waypoints = vec![[exit - spec.dir * 1.5, y], [exit + spec.dir * 3.0, y]];
+                self.add_group(spec, &slots, &members, heading, waypoints, world);
+            }
+        }
+        for _ in 0..self.cfg.standing {
+            for _attempt in 0..200 {
+                let p = [
+                    self.rng.random_range(0.6..(scene.length_m - 0.6).max(0.7)),
+                    self.rng.random_range(0.6..(scene.width_m - 0.6).max(0.7)),
+                ];
+                let yaw = self
+                    .rng
+                    .random_range(-std::f64::consts::PI..std::f64::consts::PI);
+                // Standing people keep out of the robot's lane.
+                if (p[1] - robot[1]).abs() > 0.8 && self.free_inside(scene, robot, p) {
+                    let g = self.next_group;
+                    self.next_group += 1;
+                    let heading = rotate([1.0, 0.0], yaw);
+                    let n = NewPerson {
+                        group: g,
+                        pos: p,
+                        heading,
+                        standing: true,
+                        speed: 0.0,
+                        slot: [0.0, 0.0],
+                    };
+                    self.new_person(n, world);
+                    break;
+                }
+            }
+        }
+    }
+
+    fn density(&self, scene: &Scene) -> f64 {
+        self.people.len() as f64 / (scene.length_m * scene.width_m)
+    }
+
+    fn draw_group(&mut self, scene: &Scene, room: usize) -> Pending {
+        let size = self
+            .rng
+            .random_range(1..=(self.cfg.max_group_size as usize).min(room).max(1));
+        let dir = if self.rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let speed = self.draw_speed();
+        let half_width = formation(size, 0.0)
+            .iter()
+            .map(|s| s[1].abs())
+            .fold(0.0, f64::max);
+        let a = (scene.opening_m.min(scene.width_m) / 2.0 - 0.4 - half_width).max(0.0);
+        let lane_in = if a > 0.0 {
+            self.rng.random_range(-a..=a)
+        } else {
+            0.0
+        };
+        let lane_out = if a > 0.0 {
+            self.rng.random_range(-a..=a)
+        } else {
+            0.0
+        };
+        let my = (scene.width_m / 2.0 - 1.0 - half_width).max(0.0);
+        let mid_y = scene.width_m / 2.0
+            + if my > 0.0 {
+                self.rng.random_range(-my..=my)
+            } else {
+                0.0
+            };
+        let mid_x = scene.length_m / 2.0 + self.rng.random_range(-1.0..=1.0) * scene.length_m / 6.0;
+        Pending {
+            size,
+            dir,
+            speed,
+            lane_in,
+            lane_out,
+            mid: [mid_x, mid_y],
+        }
+    }
+
+    fn add_group(
+        &mut self,
+        spec: Pending,
+        slots: &[[f64; 2]],
+        members: &[[f64; 2]],
+        heading: [f64; 2],
+        waypoints: Vec<[f64; 2]>,
+        world: &mut World,
+    ) {
+        let id = self.next_group;
+        self.next_group += 1;
+        for (s, m) in slots.iter().zip(members) {
+            let own = spec.speed * (1.0 + 0.03 * self.rng.sample::<f64, _>(StandardNormal));
+            let n = NewPerson {
+                group: id,
+                pos: *m,
+                heading,
+                standing: false,
+                speed: own,
+                slot: *s,
+            };
+            self.new_person(n, world);
+        }
+        self.groups.push(Group {
+            id,
+            dir: spec.dir,
+            waypoints,
+            wp: 0,
+        });
+    }
+
+    /// Whether a body at `p` fits inside the hall, clear of clutter, the robot and people.
+    fn free_inside(&self, scene: &Scene, robot: [f64; 2], p: [f64; 2]) -> bool {
+        let r = BODY_RADIUS;
+        if p[0] < r + 0.3
+            || p[0] > scene.length_m - r - 0.3
+            || p[1] < r + 0.3
+            || p[1] > scene.width_m - r - 0.3
+        {
+            return false;
+        }
+        if norm(sub(p, robot)) < 1.2 {
+            return false;
+        }
+        if scene
+            .objects
+            .iter()
+            .any(|o| o.footprint.distance(p).0 < r + 0.2)
+        {
+            return false;
+        }
+        self.people
+            .iter()
+            .all(|q| norm(sub(q.pos, p)) > 2.0 * r + 0.15)
+    }
+
+    /// One step of the crowd before rapier's: leavers out, newcomers in, social forces into
+    /// velocities, legs placed for the end of the step.
+    /// `robot` is the robot's position and velocity.
+    pub(crate) fn pre_step(
+        &mut self,
+        scene: &Scene,
+        obstacles: &[Shape2],
+        robot: ([f64; 2], [f64; 2]),
+        dt: f64,
+        world: &mut World,
+    ) {
+        for p in &mut self.people {
+            let (pos, vel) = world.body_state(&p.handles);
+            if pos[0].is_finite() && pos[1].is_finite() {
+                p.pos = pos;
+                p.vel = vel;
+            }
+        }
+        self.remove_leavers(scene, world);
+        self.spawn(scene, robot.0, world);
+
+        // Group centroids and headings.
+        let mut centroid: Vec<([f64; 2], [f64; 2], usize)> =
+            vec![([0.0; 2], [0.0; 2], 0); self.groups.len()];
+        let index_of = |groups: &[Group], id: u32| groups.iter().position(|g| g.id == id);
+        for p in self.people.iter().filter(|p| !p.standing) {
+            if let Some(g) = index_of(&self.groups, p.group) {
+                centroid[g].0 = add(centroid[g].0, p.pos);
+                centroid[g].1 = add(centroid[g].1, p.slot);
+                centroid[g].2 += 1;
+            }
+        }
+        let mut heading = vec![[1.0, 0.0]; self.groups.len()];
+        for (g, group) in self.groups.iter_mut().enumerate() {
+            let n = centroid[g].2.max(1) as f64;
+            centroid[g].0 = scale(centroid[g].0, 1.0 / n);
+            centroid[g].1 = scale(centroid[g].1, 1.0 / n);
+            let c = centroid[g].0;
+            while group.wp + 1 < group.waypoints.len()
+                && (c[0] - group.waypoints[group.wp][0]) * group.dir >= 0.0
+            {
+                group.wp += 1;
+            }
+            let e = normalize(sub(group.waypoints[group.wp], c));
+            heading[g] = if norm(e) > 0.0 { e } else { [group.dir, 0.0] };
+        }
+
+        let mut new_vel = vec![[0.0; 2]; self.people.len()];
+        for (i, p) in self.people.iter().enumerate() {
+            if p.standing {
+                continue;
+            }
+            let g = index_of(&self.groups, p.group);
+            let e = g.map_or([1.0, 0.0], |g| heading[g]);
+            // Driving force towards the goal at the desired speed.
+            let mut acc = scale(sub(scale(e, p.speed), p.vel), 1.0 / TAU_RELAX);
+            // Repulsion from the other people, weaker from those behind.
+            for (j, q) in self.people.iter().enumerate() {
+                if j == i {
+                    continue;
+                }
+                let d = sub(p.pos, q.pos);
+                let dist = norm(d);
+                if !(1e-9..=3.0).contains(&dist) {
+                    continue;
+                }
+                let nij = scale(d, 1.0 / dist);
+                let cos_phi = -dot(nij, e);
+                let w = LAMBDA + (1.0 - LAMBDA) * (1.0 + cos_phi) / 2.0;
+                let mut f = A_PEOPLE * ((2.0 * BODY_RADIUS - dist) / B_PEOPLE).exp() * w;
+                // Body force: bodies in contact push back hard (Helbing's k (r_ij - d_ij)).
+                let contact = 2.0 * BODY_RADIUS + CONTACT_MARGIN - dist;
+                if contact > 0.0 {
+                    f += K_BODY * contact;
+                }
+                acc = add(acc, scale(nij, f));
+                // Anticipation: steer away from where the other will be at the closest
+                // approach (people sidestep a head-on encounter well before contact).
+                let r = scale(d, -1.0);
+                let u = sub(q.vel, p.vel);
+                let uu = dot(u, u);
+                if uu > 1e-6 {
+                    let t = (-dot(r, u) / uu).clamp(0.0, 3.0);
+                    let closest = add(r, scale(u, t));
+                    let dmin = norm(closest);
+                    let reach = 2.0 * BODY_RADIUS + AVOID_CLEARANCE;
+                    if t > 0.0 && dmin < reach {
+                        let away = if dmin > 1e-3 {
+                            scale(closest, -1.0 / dmin)
+                        } else {
+                            [e[1], -e[0]]
+                        };
+                        let k = A_AVOID * (1.0 - dmin / reach) * (-t / T_AVOID).exp();
+                        acc = add(acc, scale(away, k));
+                    }
+                }
+            }
+            // Anticipation of the robot, a moving obstacle.
+            {
+                let r = sub(robot.0, p.pos);
+                let u = sub(robot.1, p.vel);
+                let uu = dot(u, u);
+                let reach = BODY_RADIUS + norm(ROBOT_HALF) + AVOID_CLEARANCE;
+                if uu > 1e-6 && norm(r) < 4.0 {
+                    let t = (-dot(r, u) / uu).clamp(0.0, 3.0);
+                    let closest = add(r, scale(u, t));
+                    let dmin = norm(closest);
+                    if t > 0.0 && dmin < reach {
+                        let away = if dmin > 1e-3 {
+                            scale(closest, -1.0 / dmin)
+                        } else {
+                            [e[1], -e[0]]
+                        };
+                        let k = A_AVOID * (1.0 - dmin / reach) * (-t / T_AVOID).exp();
+                        acc = add(acc, scale(away, k));
+                    }
+                }
+            }
+            // Repulsion from walls, clutter and the robot.
+            for o in obstacles {
+                let (dist, nrm) = o.distance(p.pos);
+                if dist < 2.0 {
+                    let mut f = A_OBST * ((BODY_RADIUS - dist) / B_OBST).exp();
+                    let contact = BODY_RADIUS + CONTACT_MARGIN - dist;
+                    if contact > 0.0 {
+                        f += K_BODY * contact;
+                    }
+                    acc = add(acc, scale(nrm, f.min(50.0)));
+                }
+            }
+            // Group coherence: the pull towards one's place in the formation.
+            if let Some(g) = g
+                && centroid[g].2 > 1
+            {
+                let angle = heading[g][1].atan2(heading[g][0]);
+                let slot = add(centroid[g].0, rotate(sub(p.slot, centroid[g].1), angle));
+                let mut pull = scale(sub(slot, p.pos), K_GROUP);
+                let m = norm(pull);
+                if m > MAX_GROUP_ACC {
+                    pull = scale(pull, MAX_GROUP_ACC / m);
+                }
+                acc = add(acc, pull);
+            }
+            let mut v = add(p.vel, scale(acc, dt));
+            let vmax = 1.3 * p.speed;
+            let s = norm(v);
+            if s > vmax {
+                v = scale(v, vmax / s);
+            }
+            new_vel[i] = v;
+        }
+        for (p, v) in self.people.iter_mut().zip(new_vel) {
+            if p.standing {
+                continue;
+            }
+            world.set_body_velocity(&p.handles, v);
+            // Legs for the end of the step, at the body's predicted place.
+            let c = add(p.pos, scale(v, dt));
+            p.gait(c, v, dt);
+            p.place_legs(&self.heights, world);
+        }
+    }
+
+    fn remove_leavers(&mut self, scene: &Scene, world: &mut World) {
+        let groups = &self.groups;
+        let mut keep = Vec::with_capacity(self.people.len());
+        for p in self.people.drain(..) {
+            let gone = !p.standing
+                && groups.iter().find(|g| g.id == p.group).is_some_and(|g| {
+                    let exit = if g.dir > 0.0 { scene.length_m } else { 0.0 };
+                    (p.pos[0] - exit) * g.dir > EXIT_MARGIN
+                });
+            if gone {
+                world.remove_person(&p.handles);
+            } else {
+                keep.push(p);
+            }
+        }
+        self.people = keep;
+        let people = &self.people;
+        self.groups
+            .retain(|g| people.iter().any(|p| p.group == g.id));
+    }
+
+    fn spawn(&mut self, scene: &Scene, robot: [f64; 2], world: &mut World) {
+        let target = self.cfg.people as usize;
+        let walkers = self.walkers();
+        if walkers >= target {
+            return;
+        }
+        let spec = match self.pending.take() {
+            Some(s) if s.size <= target - walkers => s,
+            _ => self.draw_group(scene, target - walkers),
+        };
+        let slots = formation(spec.size, self.density(scene));
+        let entry = if spec.dir > 0.0 { 0.0 } else { scene.length_m };
+        let exit = scene.length_m - entry;
+        let y_in = scene.width_m / 2.0 + spec.lane_in;
+        let y_out = scene.width_m / 2.0 + spec.lane_out;
+        let anchor = [entry - spec.dir * 1.0, y_in];
+        let angle = if spec.dir > 0.0 {
+            0.0
+        } else {
+            std::f64::consts::PI
+        };
+        let members: Vec<[f64; 2]> = slots
+            .iter()
+            .map(|s| add(anchor, rotate(*s, angle)))
+            .collect();
+        let clear = members.iter().all(|m| {
+            norm(sub(*m, robot)) > 1.2
+                && self
+                    .people
+                    .iter()
+                    .all(|q| norm(sub(q.pos, *m)) > 2.0 * BODY_RADIUS + 0.15)
+        });
+        if !clear {
+            self.pending = Some(spec);
+            return;
+        }
+        let waypoints = vec![
+            [entry + spec.dir * 1.5, y_in],
+            spec.mid,
+            [exit - spec.dir * 1.5, y_out],
+            [exit + spec.dir * 3.0, y_out],
+        ];
+        self.add_group(
+            spec,
+            &slots,
+            &members,
+            [angle.cos(), angle.sin()],
+            waypoints,
+            world,
+        );
+    }
+
+    /// Ground truth of every person.
+    pub(crate) fn truth(&self) -> Vec<PersonTruth> {
+        let layers = self.heights.len();
+        self.people
+            .iter()
+            .map(|p| PersonTruth {
+                id: p.id,
+                group: p.group,
+                position: p.pos,
+                velocity: p.vel,
+                standing: p.standing,
+                legs: p
+                    .legs
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, l)| {
+                        l.map(|(position, radius)| LegTruth {
+                            leg: (i / layers) as u8,
+                            laser: (i % layers) as u16,
+                            position,
+                            radius,
+                        })
+                    })
+                    .collect(),
+            })
+            .collect()
+    }
+}
+
+impl Person {
+    /// The point under leg `leg`'s hip.
+    fn neutral(&self, leg: usize) -> [f64; 2] {
+        let left = [-self.heading[1], self.heading[0]];
+        let side = if leg == 0 { 0.5 } else { -0.5 };
+        add(self.pos, scale(left, side * self.leg_spacing))
+    }
+
+    /// Advances the gait to the body at `c` moving at `v` after `dt`.
+    fn gait(&mut self, c: [f64; 2], v: [f64; 2], dt: f64) {
+        self.pos = c;
+        let s = norm(v);
+        if s > 0.1 {
+            self.heading = scale(v, 1.0 / s);
+        }
+        let f = 0.87 + 0.74 * s;
+        let swing = 1 - self.stance;
+        let idle = s < 0.1
+            && norm(sub(self.feet[swing], self.neutral(swing))) < 0.03
+            && norm(sub(self.feet[self.stance], self.neutral(self.stance))) < 0.1;
+        if !idle {
+            self.phase += f * dt;
+        }
+        if self.phase >= 1.0 {
+            self.feet[swing] = self.landing(swing, v, f, 1.0);
+            self.stance = swing;
+            self.phase -= 1.0;
+            self.phase = self.phase.min(0.99);
+            self.lift[1 - self.stance] = self.feet[1 - self.stance];
+        }
+        let swing = 1 - self.stance;
+        let land = self.landing(swing, v, f, self.phase);
+        let k = (1.0 - (std::f64::consts::PI * self.phase).cos()) / 2.0;
+        self.feet[swing] = add(self.lift[swing], scale(sub(land, self.lift[swing]), k));
+        // A stance foot left far behind (the body was shoved) is put back under the hip.
+        let st = self.stance;
+        if norm(sub(self.feet[st], self.neutral(st))) > 0.9 {
+            self.feet[st] = self.neutral(st);
+        }
+    }
+
+    /// Where the swing leg will land: ahead of the hip by half a step when the step ends.
+    fn landing(&self, leg: usize, v: [f64; 2], f: f64, phase: f64) -> [f64; 2] {
+        let s = norm(v);
+        let ahead = add(
+            scale(v, (1.0 - phase) / f),
+            scale(self.heading, s / f / 2.0),
+        );
+        add(self.neutral(leg), ahead)
+    }
+
+    /// Puts each leg's cross-section at each laser height into the world.
+    fn place_legs(&mut self, heights: &[f64], world: &mut World) {
+        let layers = heights.len();
+        for leg in 0..2 {
+            let hip = self.neutral(leg);
+            for (k, z) in heights.iter().enumerate() {
+                let i = leg * layers + k;
+                if *z >= self.hip_height {
+                    self.legs[i] = None;
+                    continue;
+                }
+                let frac = (self.hip_height - z) / self.hip_height;
+                let p = add(hip, scale(sub(self.feet[leg], hip), frac));
+                let r = (self.leg_radius_40 + 0.05 * (z - 0.4)).clamp(0.03, 0.1);
+                self.legs[i] = Some((p, r));
+                world.set_leg(&self.handles, leg, k, p);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formation_splits_large_groups_and_bends_with_density() {
+        assert_eq!(formation(1, 0.0), vec![[0.0, 0.0]]);
+        let two = formation(2, 0.0);
+        assert!((two[1][1] - two[0][1] - ABREAST).abs() < 1e-12);
+        let six = formation(6, 0.0);
+        assert_eq!(six.len(), 6);
+        assert_eq!(
+            six.iter().filter(|s| s[0] < -0.5).count(),
+            3,
+            "two rows of three"
+        );
+        let v = formation(3, 1.0);
+        assert!(v[1][0] < v[0][0] - 0.3, "the middle walks behind in a V");
+        let five = formation(5, 0.0);
+        assert_eq!(five.iter().filter(|s| s[0] == 0.0).count(), 3);
+    }
+}

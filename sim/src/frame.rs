@@ -1,0 +1,71 @@
+//! What the simulator hands out at each laser sample: scans, poses and ground truth.
+
+use qftr_core::scan::{LaserScan, Pose2};
+use serde::{Deserialize, Serialize};
+
+/// What one beam hit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BeamLabel {
+    /// Nothing within range (the reading is max range).
+    Nothing,
+    /// A wall of the hall.
+    Wall,
+    /// The static object of this id (see [`crate::Scene::objects`]).
+    Static(u32),
+    /// A leg of a person (walking or standing).
+    Leg {
+        /// The person's id.
+        person: u32,
+        /// Which leg: 0 left, 1 right.
+        leg: u8,
+    },
+}
+
+/// One laser sample instant: the scans taken then, the robot's poses and the ground truth.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Frame {
+    /// Frame counter from 0.
+    pub index: usize,
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// The lasers sampled at this instant; `scan.laser` is the rig index, timestamps `time`.
+    pub scans: Vec<LaserScan>,
+    /// Per scan, per beam: what the beam hit.
+    pub labels: Vec<Vec<BeamLabel>>,
+    /// The robot's odometry pose (starts at the true start pose and drifts from it).
+    pub odom: Pose2,
+    /// The robot's true pose, world frame.
+    pub true_pose: Pose2,
+    /// Every person in the world (in the hall or passing an opening).
+    pub people: Vec<PersonTruth>,
+}
+
+/// Ground truth of one person at a frame, world frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PersonTruth {
+    /// Person id (unique over the run).
+    pub id: u32,
+    /// Group id (unique over the run; a standing person is a group of one).
+    pub group: u32,
+    /// Body (torso) centre, metres.
+    pub position: [f64; 2],
+    /// Body velocity, m/s.
+    pub velocity: [f64; 2],
+    /// Whether this person stands still (a static object by the paper's definition).
+    pub standing: bool,
+    /// Leg cross-sections, one per leg and laser layer.
+    pub legs: Vec<LegTruth>,
+}
+
+/// One leg's cross-section in one laser's scan plane.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LegTruth {
+    /// Which leg: 0 left, 1 right.
+    pub leg: u8,
+    /// Rig index of the laser whose height this cross-section is at.
+    pub laser: u16,
+    /// Centre, metres.
+    pub position: [f64; 2],
+    /// Radius, metres.
+    pub radius: f64,
+}

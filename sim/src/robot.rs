@@ -1,0 +1,189 @@
+//! The robot: a kinematic body following the scenario's phases, and its odometry (the true
+//! motion integrated with a per-run bias and per-step noise).
+
+use qftr_core::scan::{Pose2, normalize_angle};
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+use crate::config::{OdometryConfig, PhaseConfig, RobotMotion};
+use crate::world::ROBOT_HALF;
+
+/// Turning rate of a back-and-forth robot at the end of its run, rad/s.
+const TURN_RATE: f64 = 0.8;
+/// A back-and-forth robot turns when the wall ahead is this close, metres.
+const TURN_DISTANCE: f64 = 1.5;
+/// Free space a driving robot keeps ahead of its front, metres.
+pub(crate) const SAFETY_GAP: f64 = 0.3;
+/// A straight-driving robot stops this far from a wall, metres.
+const STOP_DISTANCE: f64 = 1.0;
+
+/// The robot's true motion.
+pub(crate) struct Robot {
+    pub(crate) pose: Pose2,
+    phases: Vec<PhaseConfig>,
+    length: f64,
+    width: f64,
+    /// Rotation left in a turn, radians.
+    turning: f64,
+}
+
+impl Robot {
+    /// The start pose: on the hall's centre line, placed so that the straight phases fit.
+    pub(crate) fn start_pose(phases: &[PhaseConfig], length: f64, width: f64) -> Pose2 {
+        let straight: f64 = phases
+            .iter()
+            .filter(|p| p.motion == RobotMotion::Straight)
+            .map(|p| p.robot_speed_mps * p.duration_s)
+            .sum();
+        let lo = STOP_DISTANCE + ROBOT_HALF[0] + 0.5;
+        let x = (length / 2.0 - straight / 2.0)
+            .clamp(lo.min(length / 2.0), (length - lo).max(length / 2.0));
+        Pose2::new(x, width / 2.0, 0.0)
+    }
+
+    pub(crate) fn new(phases: &[PhaseConfig], length: f64, width: f64) -> Self {
+        Robot {
+            pose: Self::start_pose(phases, length, width),
+            phases: phases.to_vec(),
+            length,
+            width,
+            turning: 0.0,
+        }
+    }
+
+    fn phase_at(&self, t: f64) -> &PhaseConfig {
+        let mut end = 0.0;
+        for p in &self.phases {
+            end += p.duration_s;
+            if t < end {
+                return p;
+            }
+        }
+        &self.phases[self.phases.len() - 1]
+    }
+
+    fn inside(&self, x: f64, y: f64, margin: f64) -> bool {
+        x >= margin
+            && x <= self.length - margin
+            && y >= margin.min(self.width / 2.0)
+            && y <= self.width - margin.min(self.width / 2.0)
+    }
+
+    /// Whether a body at `q` stands in the robot's way: within [`SAFETY_GAP`] ahead of its
+    /// front (a real base stops for people in front of it).
+    pub(crate) fn blocked_by(&self, q: [f64; 2], body_radius: f64) -> bool {
+        let l = self.pose.inverse_transform_point(q);
+        let reach = ROBOT_HALF[0] + SAFETY_GAP + body_radius;
+        l[0] > 0.0 && l[0] < reach && l[1].abs() < ROBOT_HALF[1] + body_radius + 0.05
+    }
+
+    /// The pose after moving from time `t` for `dt`; a `blocked` robot does not drive forward
+    /// (it may still turn).
+    pub(crate) fn advance(&mut self, t: f64, dt: f64, blocked: bool) -> Pose2 {
+        let phase = self.phase_at(t).clone();
+        let p = self.pose;
+        let (s, c) = p.theta.sin_cos();
+        let step = if blocked {
+            0.0
+        } else {
+            phase.robot_speed_mps * dt
+        };
+        self.pose = match phase.motion {
+            RobotMotion::Straight => {
+                let (x, y) = (p.x + c * step, p.y + s * step);
+                let (fx, fy) = (
+                    x + c * (ROBOT_HALF[0] + STOP_DISTANCE),
+                    y + s * (ROBOT_HALF[0] + STOP_DISTANCE),
+                );
+                if step > 0.0 && self.inside(fx, fy, 0.0) {
+                    Pose2::new(x, y, p.theta)
+                } else {
+                    p
+                }
+            }
+            RobotMotion::BackAndForth => {
+                if self.turning > 0.0 {
+                    let d = (TURN_RATE * dt).min(self.turning);
+                    self.turning -= d;
+                    Pose2::new(p.x, p.y, normalize_angle(p.theta + d))
+                } else if step <= 0.0 {
+                    p
+                } else {
+                    let (ax, ay) = (
+                        p.x + c * (ROBOT_HALF[0] + TURN_DISTANCE),
+                        p.y + s * (ROBOT_HALF[0] + TURN_DISTANCE),
+                    );
+                    if self.inside(ax, ay, 0.0) {
+                        Pose2::new(p.x + c * step, p.y + s * step, p.theta)
+                    } else {
+                        self.turning = std::f64::consts::PI;
+                        p
+                    }
+                }
+            }
+        };
+        self.pose
+    }
+}
+
+/// Odometry: the robot's belief about its pose.
+pub(crate) struct Odometry {
+    pub(crate) pose: Pose2,
+    drift: bool,
+    /// Per-run biases: distance scale, heading scale, heading per metre.
+    bias: [f64; 3],
+    noise_distance: f64,
+    noise_heading: f64,
+    rng: ChaCha8Rng,
+}
+
+impl Odometry {
+    pub(crate) fn new(cfg: &OdometryConfig, start: Pose2, mut rng: ChaCha8Rng) -> Self {
+        let mut draw = |max: f64| {
+            if max > 0.0 {
+                rng.random_range(-max..=max)
+            } else {
+                0.0
+            }
+        };
+        let bias = [
+            draw(cfg.bias_distance),
+            draw(cfg.bias_heading),
+            draw(cfg.bias_heading_per_m),
+        ];
+        Odometry {
+            pose: start,
+            drift: cfg.drift,
+            bias,
+            noise_distance: cfg.noise_distance,
+            noise_heading: cfg.noise_heading,
+            rng,
+        }
+    }
+
+    /// Integrates the true motion from `before` to `after`.
+    pub(crate) fn update(&mut self, before: Pose2, after: Pose2) {
+        let z1: f64 = self.rng.sample(StandardNormal);
+        let z2: f64 = self.rng.sample(StandardNormal);
+        if !self.drift {
+            self.pose = after;
+            return;
+        }
+        let delta = before.inverse().compose(&after);
+        let d = delta.x.hypot(delta.y);
+        let k = 1.0 + self.bias[0] + self.noise_distance * z1;
+        let rot = delta.theta;
+        let dtheta = rot * (1.0 + self.bias[1])
+            + self.bias[2] * d
+            + self.noise_heading * (rot.abs() + 0.1 * d) * z2;
+        self.pose = self
+            .pose
+            .compose(&Pose2::new(delta.x * k, delta.y * k, dtheta));
+    }
+
+    /// The per-run biases drawn: distance fraction, heading fraction, heading per metre.
+    pub(crate) fn bias(&self) -> [f64; 3] {
+        self.bias
+    }
+}

@@ -1,0 +1,612 @@
+//! The simulator's must-show checks: lasers against known geometry, layers, the robot's own
+//! body, odometry, bodies never passing through walls or each other, the analytic caster
+//! against rapier's, and determinism.
+
+use super::*;
+use crate::config::{PhaseConfig, RigLaserConfig, RobotMotion};
+use crate::crowd::NewPerson;
+use crate::scene::{Part, StaticKind, StaticObject};
+use crate::world::BODY_RADIUS;
+
+/// A still robot in an empty hall for `duration` seconds.
+fn empty_cfg(duration: f64) -> SimConfig {
+    let mut cfg = SimConfig::default();
+    cfg.crowd.people = 0;
+    cfg.crowd.standing = 0;
+    cfg.hall.clutter_per_100m2 = 0.0;
+    cfg.phase = vec![PhaseConfig {
+        duration_s: duration,
+        robot_speed_mps: 0.0,
+        motion: RobotMotion::Straight,
+    }];
+    cfg
+}
+
+fn moving_cfg(drift: bool) -> SimConfig {
+    let mut cfg = empty_cfg(1.0);
+    cfg.hall.length_m = 12.0;
+    cfg.phase = vec![
+        PhaseConfig {
+            duration_s: 2.0,
+            robot_speed_mps: 0.0,
+            motion: RobotMotion::Straight,
+        },
+        PhaseConfig {
+            duration_s: 6.0,
+            robot_speed_mps: 0.5,
+            motion: RobotMotion::Straight,
+        },
+        PhaseConfig {
+            duration_s: 30.0,
+            robot_speed_mps: 0.6,
+            motion: RobotMotion::BackAndForth,
+        },
+    ];
+    cfg.odometry.drift = drift;
+    cfg
+}
+
+fn short(mut cfg: SimConfig, seconds: f64) -> SimConfig {
+    cfg.phase = vec![
+        PhaseConfig {
+            duration_s: seconds / 2.0,
+            robot_speed_mps: 0.0,
+            motion: RobotMotion::Straight,
+        },
+        PhaseConfig {
+            duration_s: seconds / 2.0,
+            robot_speed_mps: 0.21,
+            motion: RobotMotion::Straight,
+        },
+    ];
+    cfg
+}
+
+#[test]
+fn laser_facing_a_wall_reads_its_distance_on_every_beam() {
+    let mut cfg = empty_cfg(1.0);
+    cfg.hall.width_m = 6.0;
+    cfg.rig = vec![RigLaserConfig {
+        name: "side".into(),
+        x_m: 0.2,
+        yaw_deg: 90.0,
+        fov_deg: 120.0,
+        ..RigLaserConfig::default()
+    }];
+    let sd = cfg.laser.range_noise_sd_m;
+    let mut sim = Simulation::new(&cfg, 11).unwrap();
+    let start = sim.true_pose();
+    let wall_dist = cfg.hall.width_m - start.y; // the laser sits on the robot's centre line
+    let mut frames = 0;
+    while let Some(f) = sim.next_frame() {
+        frames += 1;
+        let scan = &f.scans[0];
+        assert_eq!(scan.ranges.len(), 241);
+        for (i, r) in scan.ranges.iter().enumerate() {
+            let expected = wall_dist / scan.angle(i).cos();
+            assert!(
+                (f64::from(*r) - expected).abs() < 5.0 * sd,
+                "beam {i}: {r} vs {expected}"
+            );
+            assert_eq!(f.labels[0][i], BeamLabel::Wall);
+        }
+    }
+    assert_eq!(frames, 10, "1 s at 10 Hz");
+}
+
+#[test]
+fn a_leg_at_a_known_place_is_hit_by_the_expected_beams_and_labelled() {
+    let cfg = empty_cfg(0.5);
+    let mut sim = Simulation::new(&cfg, 5).unwrap();
+    let pose = sim.true_pose();
+    // A standing person 2 m ahead of the front laser, facing the robot: legs side by side.
+    let pos = [pose.x + 2.5, pose.y + 0.3];
+    let n = NewPerson {
+        group: 99,
+        pos,
+        heading: [-1.0, 0.0],
+        standing: true,
+        speed: 0.0,
+        slot: [0.0, 0.0],
+    };
+    sim.crowd.new_person(n, &mut sim.world);
+    let person = sim.crowd.people[0].id;
+    let frame = sim.next_frame().unwrap();
+    let laser = sim.laser_pose(0);
+    let scan = &frame.scans[0];
+    let mut seen = [0usize; 2];
+    for truth in frame.people[0].legs.iter().filter(|l| l.laser == 0) {
+        let d = [truth.position[0] - laser.x, truth.position[1] - laser.y];
+        let dist = d[0].hypot(d[1]);
+        let bearing = d[1].atan2(d[0]) - laser.theta;
+        let half = (truth.radius / dist).asin();
+        for i in 0..scan.ranges.len() {
+            let off = (scan.angle(i) - bearing).abs();
+            let label = frame.labels[0][i];
+            if off < half * 0.9 {
+                assert_eq!(
+                    label,
+                    BeamLabel::Leg {
+                        person,
+                        leg: truth.leg
+                    },
+                    "beam {i}"
+                );
+                // Range: the near side of the disc along the beam.
+                let expected =
+                    dist * off.cos() - (truth.radius.powi(2) - (dist * off.sin()).powi(2)).sqrt();
+                assert!(
+                    (f64::from(scan.ranges[i]) - expected).abs() < 0.05,
+                    "beam {i}"
+                );
+                seen[truth.leg as usize] += 1;
+            } else if off > half * 1.1 {
+                assert_ne!(
+                    label,
+                    BeamLabel::Leg {
+                        person,
+                        leg: truth.leg
+                    },
+                    "beam {i} outside the leg"
+                );
+            }
+        }
+    }
+    // A 6-7 cm leg at about 2.4 m spans about 3 degrees: 5-7 beams at 0.5 degrees.
+    assert!(seen.iter().all(|s| (3..=8).contains(s)), "{seen:?}");
+}
+
+#[test]
+fn the_robots_own_body_is_never_hit() {
+    let cfg = short(SimConfig::default(), 4.0);
+    let mut sim = Simulation::new(&cfg, 3).unwrap();
+    let mut frames = 0;
+    while let Some(f) = sim.next_frame() {
+        frames += 1;
+        for k in 0..sim.lasers.len() {
+            let pose = sim.laser_pose(k);
+            for caster in [Caster::Analytic, Caster::Rapier] {
+                for h in sim.cast(k, caster).into_iter().flatten() {
+                    // The lasers sit inside the robot's box: a hit on it would be at 0.
+                    assert!(h.0 > 0.1, "laser {k} {caster:?} hit at {}", h.0);
+                }
+            }
+            // Without the exclusion, rapier's cast does hit the robot (so the check can fail).
+            let d = sim.local_dirs[k][0];
+            let dir = crate::geom::rotate(d, pose.theta);
+            let hit = sim
+                .world
+                .cast_ray_including_robot(k, [pose.x, pose.y], dir, 8.0);
+            assert_eq!(hit.map(|h| h.1), Some(true));
+        }
+        assert!(f.scans.iter().all(|s| s.ranges.iter().all(|r| *r > 0.1)));
+    }
+    assert!(frames > 30);
+}
+
+fn object(id: u32, center: [f64; 2], z: (f64, f64)) -> StaticObject {
+    let shape = Shape2::Circle {
+        center,
+        radius: 0.15,
+    };
+    StaticObject {
+        id,
+        kind: StaticKind::Bin,
+        footprint: shape,
+        parts: vec![Part {
+            shape,
+            z_min: z.0,
+            z_max: z.1,
+        }],
+    }
+}
+
+#[test]
+fn each_laser_sees_only_its_own_height() {
+    let cfg = empty_cfg(0.3);
+    let start = Robot::start_pose(&cfg.phase, cfg.hall.length_m, cfg.hall.width_m);
+    let mut scene = Scene::generate(&cfg.hall, start.y, &mut stream(0, STREAM_HALL));
+    let (x, y) = (start.x, start.y);
+    scene.objects = vec![
+        object(0, [x + 2.0, y + 0.5], (0.5, 0.7)), // 60 cm only, ahead
+        object(1, [x + 2.0, y - 0.5], (0.3, 0.5)), // 40 cm only, ahead
+        object(2, [x - 2.0, y + 0.5], (0.5, 0.7)), // 60 cm only, behind
+        object(3, [x - 2.0, y - 0.5], (0.3, 0.5)), // 40 cm only, behind
+    ];
+    let mut sim = Simulation::with_scene(&cfg, 1, Some(scene)).unwrap();
+    let f = sim.next_frame().unwrap();
+    let seen = |k: usize, id: u32| f.labels[k].contains(&BeamLabel::Static(id));
+    assert!(
+        seen(0, 1) && !seen(0, 0),
+        "front (40 cm) sees the 40 cm object only"
+    );
+    assert!(
+        seen(1, 2) && !seen(1, 3),
+        "rear (60 cm) sees the 60 cm object only"
+    );
+    for k in 0..2 {
+        let rapier = sim.cast(k, Caster::Rapier);
+        let has = |id: u32| {
+            rapier
+                .iter()
+                .flatten()
+                .any(|h| h.1 == BeamLabel::Static(id))
+        };
+        assert_eq!(
+            (has(0), has(1), has(2), has(3)),
+            if k == 0 {
+                (false, true, false, false)
+            } else {
+                (false, false, true, false)
+            }
+        );
+    }
+}
+
+#[test]
+fn odometry_without_drift_is_the_true_pose() {
+    let mut sim = Simulation::new(&moving_cfg(false), 4).unwrap();
+    let first = sim.true_pose();
+    let mut moved = 0.0f64;
+    while let Some(f) = sim.next_frame() {
+        assert_eq!(f.odom, f.true_pose);
+        moved = moved.max((f.true_pose.x - first.x).abs());
+    }
+    assert!(moved > 2.0, "the robot moved {moved} m");
+}
+
+#[test]
+fn odometry_with_drift_diverges_within_the_configured_bias() {
+    for seed in 0..4 {
+        let cfg = moving_cfg(true);
+        let mut sim = Simulation::new(&cfg, seed).unwrap();
+        let o = &cfg.odometry;
+        let [bd, bh, bhm] = sim.odometry_bias();
+        assert!(
+            bd.abs() <= o.bias_distance
+                && bh.abs() <= o.bias_heading
+                && bhm.abs() <= o.bias_heading_per_m
+        );
+        let mut prev = sim.true_pose();
+        let (mut dist, mut rot, mut max_err) = (0.0f64, 0.0f64, 0.0f64);
+        let start = sim.true_pose();
+        while let Some(f) = sim.next_frame() {
+            let p = f.true_pose;
+            dist += (p.x - prev.x).hypot(p.y - prev.y);
+            rot += qftr_core::scan::normalize_angle(p.theta - prev.theta).abs();
+            prev = p;
+            let heading_err = qftr_core::scan::normalize_angle(f.odom.theta - p.theta).abs();
+            let heading_bound = o.bias_heading * rot + o.bias_heading_per_m * dist + 0.02;
+            assert!(
+                heading_err <= heading_bound,
+                "seed {seed} t {}: heading {heading_err} > {heading_bound}",
+                f.time
+            );
+            let pos_err = (f.odom.x - p.x).hypot(f.odom.y - p.y);
+            let pos_bound = (o.bias_distance + heading_bound) * dist + 0.02;
+            assert!(
+                pos_err <= pos_bound,
+                "seed {seed} t {}: position {pos_err} > {pos_bound}",
+                f.time
+            );
+            max_err = max_err.max(pos_err);
+            if f.time < 2.0 {
+                assert_eq!(f.odom, start, "a still robot's odometry does not move");
+            }
+        }
+        assert!(
+            dist > 10.0 && rot > 3.0,
+            "the run drove {dist} m and turned {rot} rad"
+        );
+        assert!(
+            max_err > 1e-3,
+            "seed {seed}: odometry never diverged ({max_err})"
+        );
+    }
+}
+
+/// Checks every body against the walls, clutter, robot and each other after each physics
+/// step, and that no step crosses a wall.
+fn check_no_passing_through(cfg: &SimConfig, seed: u64, seconds: f64) -> usize {
+    let mut sim = Simulation::new(cfg, seed).unwrap();
+    let steps = (seconds * cfg.physics.rate_hz) as usize;
+    let walls: Vec<Shape2> = sim.scene.wall_shapes().collect();
+    let mut prev: Vec<(u32, [f64; 2])> = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    // Contact resolution leaves at most a couple of centimetres of compression.
+    let tol = 0.02;
+    for step in 0..steps {
+        sim.physics_step();
+        let people = sim.people();
+        for (i, p) in people.iter().enumerate() {
+            seen.insert(p.id);
+            let c = p.position;
+            for w in &walls {
+                let d = w.distance(c).0;
+                assert!(
+                    d >= BODY_RADIUS - tol,
+                    "step {step}: person {} {c:?} is {d} m from a wall",
+                    p.id
+                );
+            }
+            for o in &sim.scene.objects {
+                let d = o.footprint.distance(c).0;
+                assert!(
+                    d >= BODY_RADIUS - tol,
+                    "step {step}: person {} inside object {}",
+                    p.id,
+                    o.id
+                );
+            }
+            let r = sim.true_pose();
+            let robot = Shape2::Box {
+                center: [r.x, r.y],
+                half: ROBOT_HALF,
+                yaw: r.theta,
+            };
+            let d = robot.distance(c).0;
+            assert!(
+                d >= BODY_RADIUS - tol,
+                "step {step}: person {} inside the robot ({d}) {:?} {:?} robot {r:?} local {:?}",
+                p.id,
+                p.position,
+                p.velocity,
+                r.inverse_transform_point(p.position)
+            );
+            for q in &people[i + 1..] {
+                let d = (q.position[0] - c[0]).hypot(q.position[1] - c[1]);
+                assert!(
+                    d >= 2.0 * BODY_RADIUS - tol,
+                    "step {step}: persons {} and {} overlap ({d} m)",
+                    p.id,
+                    q.id
+                );
+            }
+            if let Some((_, before)) = prev.iter().find(|(id, _)| *id == p.id) {
+                let path = Shape2::Segment { a: *before, b: c };
+                for w in &walls {
+                    if let Shape2::Segment { a, b } = *w {
+                        let e = [b[0] - a[0], b[1] - a[1]];
+                        let len = e[0].hypot(e[1]);
+                        let dir = [e[0] / len, e[1] / len];
+                        assert!(
+                            path.ray(a, dir, len).is_none_or(|_| false),
+                            "step {step}: person {} crossed a wall",
+                            p.id
+                        );
+                    }
+                }
+            }
+        }
+        prev = people.iter().map(|p| (p.id, p.position)).collect();
+    }
+    seen.len()
+}
+
+#[test]
+fn nobody_walks_through_walls_or_each_other_in_paper_hall() {
+    let cfg = SimConfig::default();
+    let people = check_no_passing_through(&cfg, 2, 60.0);
+    assert!(people > 15, "people came and went: {people}");
+}
+
+#[test]
+fn nobody_walks_through_walls_or_each_other_in_a_dense_narrow_hall() {
+    let mut cfg = SimConfig::default();
+    cfg.hall.width_m = 5.0;
+    cfg.hall.length_m = 16.0;
+    cfg.crowd.people = 20;
+    cfg.crowd.standing = 2;
+    cfg.phase[0].robot_speed_mps = 0.3;
+    let people = check_no_passing_through(&cfg, 9, 40.0);
+    assert!(people > 25, "people came and went: {people}");
+}
+
+/// The cosine between beam `dir` and the surface it meets at distance `t` on the target of
+/// `label` (1 head-on, 0 grazing), and the target's size (a circle's radius; 1 m otherwise).
+fn incidence(
+    targets: &[Target],
+    origin: [f64; 2],
+    dir: [f64; 2],
+    label: BeamLabel,
+    t: f64,
+) -> (f64, f64) {
+    let p = [origin[0] + t * dir[0], origin[1] + t * dir[1]];
+    let on = targets.iter().filter(|x| x.label == label).min_by(|x, y| {
+        x.shape
+            .distance(p)
+            .0
+            .abs()
+            .total_cmp(&y.shape.distance(p).0.abs())
+    });
+    on.map_or((0.0, 1.0), |x| match x.shape {
+        Shape2::Circle { center, radius } => {
+            let n = [p[0] - center[0], p[1] - center[1]];
+            let len = n[0].hypot(n[1]).max(1e-12);
+            (((n[0] * dir[0] + n[1] * dir[1]) / len).abs(), radius)
+        }
+        Shape2::Segment { a, b } => {
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let len = e[0].hypot(e[1]).max(1e-12);
+            (((e[0] * dir[1] - e[1] * dir[0]) / len).abs(), 1.0)
+        }
+        // A box face: the beam's angle to the nearer face normal.
+        Shape2::Box { yaw, .. } => {
+            let (s, c) = yaw.sin_cos();
+            (
+                (c * dir[0] + s * dir[1])
+                    .abs()
+                    .max((-s * dir[0] + c * dir[1]).abs()),
+                1.0,
+            )
+        }
+    })
+}
+
+#[test]
+fn analytic_caster_equals_rapier_beam_for_beam() {
+    let mut cfg = short(SimConfig::default(), 6.0);
+    cfg.crowd.standing = 2;
+    cfg.hall.clutter_per_100m2 = 6.0;
+    let mut sim = Simulation::new(&cfg, 8).unwrap();
+    let (mut beams, mut hits, mut legs, mut beyond) = (0usize, 0usize, 0usize, 0usize);
+    while sim.next_frame().is_some() {
+        for k in 0..sim.lasers.len() {
+            let a = sim.cast(k, Caster::Analytic);
+            let r = sim.cast(k, Caster::Rapier);
+            assert_eq!(a.len(), r.len());
+            let targets: Vec<Target> = sim.static_targets[k]
+                .iter()
+                .copied()
+                .chain(sim.leg_targets(k))
+                .collect();
+            let pose = sim.laser_pose(k);
+            let origin = [pose.x, pose.y];
+            for (i, (a, r)) in a.iter().zip(&r).enumerate() {
+                beams += 1;
+                let dir = crate::geom::rotate(sim.local_dirs[k][i], pose.theta);
+                // rapier computes in f32 (world coordinates near 10 m, squared distances near
+                // 50 m^2 in its ray-disc quadratic): its error grows with range squared over
+                // the target's size and the cosine of incidence. Within that bound the two
+                // agree; beyond 0.1 mm must stay rare.
+                let f32_bound = |h: &(f64, BeamLabel)| {
+                    let (cos, size) = incidence(&targets, origin, dir, h.1, h.0);
+                    1e-4 + 4.0 * f64::from(f32::EPSILON) * (h.0 * h.0 + 100.0)
+                        / (size * cos.max(1e-3))
+                };
+                match (a, r) {
+                    (None, None) => {}
+                    (Some(a), Some(r)) => {
+                        hits += 1;
+                        legs += usize::from(matches!(a.1, BeamLabel::Leg { .. }));
+                        let diff = (a.0 - r.0).abs();
+                        if diff < 1e-4 && a.1 == r.1 {
+                            continue;
+                        }
+                        beyond += 1;
+                        let bound = f32_bound(a).max(f32_bound(r));
+                        assert!(
+                            diff < bound,
+                            "t {} laser {k} beam {i}: {a:?} vs {r:?}, bound {bound}",
+                            sim.time()
+                        );
+                    }
+                    (Some(h), None) | (None, Some(h)) => {
+                        beyond += 1;
+                        let (cos, _) = incidence(&targets, origin, dir, h.1, h.0);
+                        assert!(
+                            cos < 0.05,
+                            "t {} laser {k} beam {i}: {a:?} vs {r:?}",
+                            sim.time()
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        hits > beams / 3 && legs > 100,
+        "beams {beams} hits {hits} legs {legs}"
+    );
+    assert!(
+        beyond * 100 < hits,
+        "{beyond} of {hits} hits differ by more than 0.1 mm"
+    );
+    eprintln!("{beams} beams, {hits} hits ({legs} on legs), {beyond} differ by more than 0.1 mm");
+}
+
+#[test]
+fn beams_only_hit_what_their_plane_cuts() {
+    let mut cfg = short(SimConfig::default(), 10.0);
+    cfg.hall.clutter_per_100m2 = 8.0;
+    let mut sim = Simulation::new(&cfg, 6).unwrap();
+    let heights: Vec<f64> = sim.lasers.iter().map(|l| l.mount.height).collect();
+    let scene = sim.scene();
+    let mut statics = 0;
+    while let Some(f) = sim.next_frame() {
+        for (s, labels) in f.scans.iter().zip(&f.labels) {
+            let h = heights[s.laser];
+            for l in labels {
+                if let BeamLabel::Static(id) = l {
+                    statics += 1;
+                    let o = &scene.objects[*id as usize];
+                    assert!(
+                        o.parts.iter().any(|p| p.visible_at(h)),
+                        "laser at {h} m saw {:?} {id}",
+                        o.kind
+                    );
+                }
+            }
+        }
+    }
+    assert!(statics > 0);
+}
+
+fn frames_json(cfg: &SimConfig, seed: u64) -> Vec<String> {
+    let mut sim = Simulation::new(cfg, seed).unwrap();
+    std::iter::from_fn(|| sim.next_frame())
+        .map(|f| serde_json::to_string(&f).unwrap())
+        .collect()
+}
+
+#[test]
+fn same_seed_gives_byte_identical_frames_on_any_thread_count() {
+    let mut cfg = short(SimConfig::default(), 3.0);
+    cfg.crowd.standing = 1;
+    let a = frames_json(&cfg, 21);
+    let b = frames_json(&cfg, 21);
+    assert_eq!(a.len(), 30);
+    assert!(a == b, "two runs differ");
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        // Two simulations at once on the pool's threads, each must equal the serial run.
+        let (x, y) =
+            pool.install(|| rayon::join(|| frames_json(&cfg, 21), || frames_json(&cfg, 21)));
+        assert!(x == a && y == a, "{threads} threads differ");
+    }
+    let other = frames_json(&cfg, 22);
+    assert!(other != a, "another seed gives another run");
+}
+
+#[test]
+fn bad_values_name_their_key() {
+    let mut cfg = SimConfig::default();
+    cfg.crowd.people = 10_000;
+    let field = |cfg: &SimConfig| match Simulation::new(cfg, 0) {
+        Err(SimError::Config { field, .. }) => field,
+        Err(e) => panic!("{e}"),
+        Ok(_) => "ok".to_string(),
+    };
+    assert_eq!(field(&cfg), "crowd.people");
+    let mut cfg = SimConfig::default();
+    cfg.rig[1].fov_deg = 400.0;
+    assert_eq!(field(&cfg), "rig[1].fov_deg");
+    let mut cfg = SimConfig::default();
+    cfg.rig[0].rate_hz = Some(f64::NAN);
+    assert_eq!(field(&cfg), "rig[0].rate_hz");
+    let mut cfg = SimConfig::default();
+    cfg.phase.clear();
+    assert_eq!(field(&cfg), "phase");
+    let mut cfg = SimConfig::default();
+    cfg.laser.min_range_m = 9.0;
+    assert_eq!(field(&cfg), "laser.min_range_m");
+    assert_eq!(field(&SimConfig::default()), "ok");
+}
+
+#[test]
+fn lasers_follow_their_own_rates() {
+    let mut cfg = empty_cfg(2.0);
+    cfg.rig[1].rate_hz = Some(7.5);
+    let mut sim = Simulation::new(&cfg, 0).unwrap();
+    let mut counts = [0usize; 2];
+    while let Some(f) = sim.next_frame() {
+        for s in &f.scans {
+            counts[s.laser] += 1;
+            assert_eq!(s.timestamp, f.time);
+        }
+    }
+    assert_eq!(counts, [20, 15]);
+}

@@ -1,0 +1,277 @@
+//! The one boundary with rapier2d: every rapier and glam type stays in this module; the rest
+//! of the crate speaks `[f64; 2]` and [`Pose2`].
+//!
+//! Collision groups: group 1 is the physical layer (torsos, the robot, walls and clutter
+//! footprints push each other); group `k + 2` is the scan plane of rig laser `k`. A laser's
+//! rays use the filter `(layer k, layer k)` and exclude the robot's body, so they see walls,
+//! the parts of clutter cut by their plane and the legs' cross-sections at their height, and
+//! never the torsos.
+
+use qftr_core::scan::Pose2;
+use rapier2d::math::{Pose, Vector};
+use rapier2d::prelude::*;
+
+use crate::frame::BeamLabel;
+use crate::geom::Shape2;
+use crate::scene::Scene;
+
+const PHYS: Group = Group::GROUP_1;
+
+fn layer(k: usize) -> Group {
+    Group::from_bits_truncate(1u32 << (k + 1))
+}
+
+fn v(p: [f64; 2]) -> Vector {
+    Vector::new(p[0] as f32, p[1] as f32)
+}
+
+fn groups(g: Group) -> InteractionGroups {
+    InteractionGroups::new(g, g, InteractionTestMode::And)
+}
+
+// Labels in collider user data: kind << 64 | a << 32 | b.
+const KIND_WALL: u128 = 1;
+const KIND_STATIC: u128 = 2;
+const KIND_LEG: u128 = 3;
+const KIND_ROBOT: u128 = 4;
+const KIND_BODY: u128 = 5;
+
+fn label_data(kind: u128, a: u32, b: u32) -> u128 {
+    kind << 64 | u128::from(a) << 32 | u128::from(b)
+}
+
+fn decode_label(data: u128) -> BeamLabel {
+    let kind = data >> 64;
+    let a = (data >> 32) as u32;
+    let b = data as u32;
+    match kind {
+        KIND_WALL => BeamLabel::Wall,
+        KIND_STATIC => BeamLabel::Static(a),
+        KIND_LEG => BeamLabel::Leg {
+            person: a,
+            leg: b as u8,
+        },
+        // Never in a laser layer's query result (the robot is excluded, bodies are not in
+        // any layer); mapped to Nothing rather than panicking.
+        _ => BeamLabel::Nothing,
+    }
+}
+
+fn collider_for(shape: &Shape2) -> ColliderBuilder {
+    match *shape {
+        Shape2::Circle { center, radius } => {
+            ColliderBuilder::ball(radius as f32).translation(v(center))
+        }
+        Shape2::Box { center, half, yaw } => {
+            ColliderBuilder::cuboid(half[0] as f32, half[1] as f32)
+                .translation(v(center))
+                .rotation(yaw as f32)
+        }
+        Shape2::Segment { a, b } => ColliderBuilder::segment(v(a), v(b)),
+    }
+}
+
+/// A person's rapier handles: the torso body and one leg collider per leg and layer
+/// (`legs[leg * layers + k]`, `None` where the layer is above the hip).
+#[derive(Clone, Debug)]
+pub(crate) struct PersonHandles {
+    body: RigidBodyHandle,
+    legs: Vec<Option<ColliderHandle>>,
+}
+
+/// The rapier world of a simulation.
+pub(crate) struct World {
+    pw: PhysicsWorld,
+    robot: RigidBodyHandle,
+    layers: usize,
+}
+
+/// Torso disc radius, metres (pedsim's body radius).
+pub(crate) const BODY_RADIUS: f64 = 0.2;
+/// Robot footprint half extents, metres.
+pub(crate) const ROBOT_HALF: [f64; 2] = [0.3, 0.25];
+
+impl World {
+    /// Builds walls, clutter and the robot; `heights` are the rig lasers' scan heights.
+    pub(crate) fn new(dt: f64, scene: &Scene, heights: &[f64], robot: Pose2) -> Self {
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = Vector::ZERO;
+        pw.integration_parameters.dt = dt as f32;
+        // People are stiff: contacts between two bodies as firm as against a wall.
+        pw.integration_parameters.contact_softness =
+            pw.integration_parameters.static_contact_softness;
+        let layers = heights.len();
+        let all = (0..layers).fold(PHYS, |g, k| g | layer(k));
+        for w in &scene.walls {
+            let c = collider_for(&Shape2::Segment { a: w[0], b: w[1] })
+                .collision_groups(groups(all))
+                .friction(0.0)
+                .user_data(label_data(KIND_WALL, 0, 0));
+            pw.insert_collider(c, None);
+        }
+        for o in &scene.objects {
+            let foot = collider_for(&o.footprint)
+                .collision_groups(groups(PHYS))
+                .friction(0.0)
+                .user_data(label_data(KIND_STATIC, o.id, 0));
+            pw.insert_collider(foot, None);
+            for part in &o.parts {
+                let g = heights
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, h)| part.visible_at(**h))
+                    .fold(Group::NONE, |g, (k, _)| g | layer(k));
+                if g.is_empty() {
+                    continue;
+                }
+                let c = collider_for(&part.shape)
+                    .collision_groups(groups(g))
+                    .user_data(label_data(KIND_STATIC, o.id, 0));
+                pw.insert_collider(c, None);
+            }
+        }
+        let body = RigidBodyBuilder::kinematic_position_based()
+            .pose(Pose::new(v([robot.x, robot.y]), robot.theta as f32));
+        let collider = ColliderBuilder::cuboid(ROBOT_HALF[0] as f32, ROBOT_HALF[1] as f32)
+            .collision_groups(groups(all))
+            .friction(0.0)
+            .user_data(label_data(KIND_ROBOT, 0, 0));
+        let (robot, _) = pw.insert(body, collider);
+        World { pw, robot, layers }
+    }
+
+    /// Adds a person: a torso disc (dynamic, or fixed when standing) and leg discs
+    /// (`leg_radii[leg * layers + k]`, `None` where not visible).
+    pub(crate) fn add_person(
+        &mut self,
+        id: u32,
+        pos: [f64; 2],
+        standing: bool,
+        leg_radii: &[Option<f64>],
+    ) -> PersonHandles {
+        let builder = if standing {
+            RigidBodyBuilder::fixed()
+        } else {
+            RigidBodyBuilder::dynamic()
+        };
+        let body = builder
+            .translation(v(pos))
+            .lock_rotations()
+            .can_sleep(false);
+        let collider = ColliderBuilder::ball(BODY_RADIUS as f32)
+            .collision_groups(groups(PHYS))
+            .friction(0.0)
+            .restitution(0.0)
+            .density(550.0)
+            .user_data(label_data(KIND_BODY, id, 0));
+        let (body, _) = self.pw.insert(body, collider);
+        let legs = leg_radii
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                r.map(|r| {
+                    let (leg, k) = (i / self.layers.max(1), i % self.layers.max(1));
+                    let c = ColliderBuilder::ball(r as f32)
+                        .translation(v(pos))
+                        .collision_groups(groups(layer(k)))
+                        .user_data(label_data(KIND_LEG, id, leg as u32));
+                    self.pw.insert_collider(c, None)
+                })
+            })
+            .collect();
+        PersonHandles { body, legs }
+    }
+
+    /// Removes a person's torso and legs.
+    pub(crate) fn remove_person(&mut self, h: &PersonHandles) {
+        self.pw.remove_body(h.body);
+        for c in h.legs.iter().flatten() {
+            self.pw.remove_collider(*c);
+        }
+    }
+
+    /// The torso's position and velocity.
+    pub(crate) fn body_state(&self, h: &PersonHandles) -> ([f64; 2], [f64; 2]) {
+        match self.pw.bodies.get(h.body) {
+            Some(b) => {
+                let t = b.translation();
+                let lv = b.linvel();
+                ([t.x as f64, t.y as f64], [lv.x as f64, lv.y as f64])
+            }
+            None => ([f64::NAN; 2], [0.0; 2]),
+        }
+    }
+
+    /// Sets the torso's velocity for the next step.
+    pub(crate) fn set_body_velocity(&mut self, h: &PersonHandles, vel: [f64; 2]) {
+        if let Some(b) = self.pw.bodies.get_mut(h.body) {
+            b.set_linvel(v(vel), true);
+        }
+    }
+
+    /// Moves leg `leg`'s cross-section of layer `k`.
+    pub(crate) fn set_leg(&mut self, h: &PersonHandles, leg: usize, k: usize, pos: [f64; 2]) {
+        if let Some(Some(c)) = h.legs.get(leg * self.layers + k)
+            && let Some(c) = self.pw.colliders.get_mut(*c)
+        {
+            c.set_translation(v(pos));
+        }
+    }
+
+    /// Where the robot must be after the next step.
+    pub(crate) fn set_robot_next(&mut self, p: Pose2) {
+        if let Some(b) = self.pw.bodies.get_mut(self.robot) {
+            b.set_next_kinematic_position(Pose::new(v([p.x, p.y]), p.theta as f32));
+        }
+    }
+
+    /// Advances the physics by one step.
+    pub(crate) fn step(&mut self) {
+        self.pw.step();
+    }
+
+    /// Refreshes the broad phase without stepping (after building, so that queries work at
+    /// time 0).
+    pub(crate) fn refresh(&mut self) {
+        self.pw.detect_collisions(&(), &());
+    }
+
+    /// rapier's own ray cast for laser layer `k`: the distance to the first hit within
+    /// `max_range` and its label, excluding the robot.
+    pub(crate) fn cast_ray(
+        &self,
+        k: usize,
+        origin: [f64; 2],
+        dir: [f64; 2],
+        max_range: f64,
+    ) -> Option<(f64, BeamLabel)> {
+        let filter = QueryFilter::default()
+            .groups(groups(layer(k)))
+            .exclude_rigid_body(self.robot);
+        let qp = self.pw.query_pipeline_with_filter(filter);
+        let ray = Ray::new(v(origin), v(dir));
+        qp.cast_ray(&ray, max_range as f32, true).map(|(h, toi)| {
+            let data = self.pw.colliders.get(h).map(|c| c.user_data).unwrap_or(0);
+            (toi as f64, decode_label(data))
+        })
+    }
+
+    /// rapier's ray cast for layer `k` without excluding the robot (for tests: shows that
+    /// the exclusion is what keeps the robot's own body out of its scans).
+    #[cfg(test)]
+    pub(crate) fn cast_ray_including_robot(
+        &self,
+        k: usize,
+        origin: [f64; 2],
+        dir: [f64; 2],
+        max: f64,
+    ) -> Option<(f64, bool)> {
+        let filter = QueryFilter::default().groups(groups(layer(k)));
+        let qp = self.pw.query_pipeline_with_filter(filter);
+        qp.cast_ray(&Ray::new(v(origin), v(dir)), max as f32, true)
+            .map(|(h, toi)| {
+                let data = self.pw.colliders.get(h).map(|c| c.user_data).unwrap_or(0);
+                (toi as f64, data >> 64 == KIND_ROBOT)
+            })
+    }
+}
