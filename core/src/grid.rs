@@ -811,6 +811,32 @@ mod tests {
     }
 
     #[test]
+    fn fan_starts_by_hand() {
+        let mut out = Vec::new();
+        // 9 beams 0.01 rad apart, 5 cm cells: beam spacing 2^k beams reaches one cell at
+        // 0.05 / (2^k * 0.01) m; two cells (0.1 m) of margin.
+        fan_starts(&[10.0; 9], 0.01, 0.05, &mut out);
+        let expect = [0.0, 2.4, 1.15, 2.4, 0.525, 2.4, 1.15, 2.4, 0.0];
+        for (got, want) in out.iter().zip(expect) {
+            assert!((got - want).abs() < 1e-5, "{out:?}");
+        }
+        // An obstacle at 0.3 m on beam 4 stops the cover of its neighbours' sectors there.
+        let mut r = [10.0f32; 9];
+        r[4] = 0.3;
+        fan_starts(&r, 0.01, 0.05, &mut out);
+        let expect = [0.0, 2.4, 0.2, 0.2, 0.525, 0.2, 0.2, 2.4, 0.0];
+        for (got, want) in out.iter().zip(expect) {
+            assert!((got - want).abs() < 1e-5, "{out:?}");
+        }
+        // An invalid beam (range 0, no ray) leaves its neighbours to trace from the laser.
+        r[4] = 0.0;
+        fan_starts(&r, 0.01, 0.05, &mut out);
+        assert_eq!([out[2], out[3], out[5], out[6]], [0.0; 4]);
+        fan_starts(&[1.0, 1.0], 0.01, 0.05, &mut out);
+        assert_eq!(out, vec![0.0, 0.0]);
+    }
+
+    #[test]
     fn clamp_keeps_p_occ_in_range_and_non_finite_rays_are_ignored() {
         let mut g = OccupancyGrid::new(cfg(2), [0.0, 0.0]);
         for _ in 0..20 {
