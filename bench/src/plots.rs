@@ -73,17 +73,12 @@ pub struct Domains {
 /// A panel: title, domain, and which label of a rule it shows.
 type Panel = (&'static str, f32, f32, fn(&RuleLabels) -> [f32; 4]);
 
-/// Polyline of a trapezoid over `[lo, hi]`.
+/// Polyline of a trapezoid over `[lo, hi]`; a label whose plateau reaches `hi` (a right
+/// shoulder) stays at 1 to the edge.
 fn trapezoid_points(t: [f32; 4], lo: f32, hi: f32) -> Vec<(f32, f32)> {
     let [a, b, c, d] = t.map(|v| v.clamp(lo, hi));
-    vec![
-        (lo, 0.0),
-        (a, 0.0),
-        (b, 1.0),
-        (c, 1.0),
-        (d, if t[3] > hi { 1.0 } else { 0.0 }),
-        (hi, if t[3] > hi { 1.0 } else { 0.0 }),
-    ]
+    let end = if t[2] >= hi { 1.0 } else { 0.0 };
+    vec![(lo, 0.0), (a, 0.0), (b, 1.0), (c, 1.0), (d, end), (hi, end)]
 }
 
 fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
@@ -139,6 +134,7 @@ pub fn membership_png(
                 .map_err(|e| draw_err(path, e))?;
             chart
                 .configure_mesh()
+                .light_line_style(TRANSPARENT)
                 .label_style((FAMILY, 14))
                 .draw()
                 .map_err(|e| draw_err(path, e))?;
@@ -179,6 +175,7 @@ pub fn pr_png(path: &Path, title: &str, curve: &[PrPoint], marked: f32) -> Resul
             .map_err(|e| draw_err(path, e))?;
         chart
             .configure_mesh()
+            .light_line_style(TRANSPARENT)
             .x_desc("recall")
             .y_desc("precision")
             .label_style((FAMILY, 15))

@@ -354,8 +354,9 @@ fn write_outputs(
         membership_png(
             &out.join(&name),
             &format!(
-                "Membership functions of the {} rules learned in fold {} ({})",
+                "Membership functions of the {} rule{} learned in fold {} ({})",
                 labels.len(),
+                if labels.len() == 1 { "" } else { "s" },
                 f.fold,
                 report.scenario
             ),
