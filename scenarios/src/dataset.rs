@@ -201,6 +201,20 @@ pub fn dataset_from_dir(
 ) -> Result<BuiltDataset, ScenarioError> {
     let manifest = read_manifest(dir)?;
     let s = &manifest.scenario;
+    // A hand-edited manifest must not smuggle in a scenario no file could hold.
+    s.validate()
+        .map_err(|e| bad(&dir.join("manifest.json"), None, format!("scenario: {e}")))?;
+    if manifest.rig.len() != s.sim.rig.len() {
+        return Err(bad(
+            &dir.join("manifest.json"),
+            None,
+            format!(
+                "{} rig entries for a scenario of {} lasers",
+                manifest.rig.len(),
+                s.sim.rig.len()
+            ),
+        ));
+    }
     let clf = dir.join("scans.clf");
     let truth_path = dir.join("truth.jsonl");
     let opts = ReadOptions {

@@ -435,6 +435,29 @@ mod tests {
     }
 
     #[test]
+    fn a_hand_edited_manifest_is_rejected() {
+        let s = builtin("quick").unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path().join("d");
+        let mut m = write_dataset_dir(&s, 1, &d, &[Format::Carmen], &mut |_, _| {}).unwrap();
+        m.scenario.sim.crowd.people = 1_000_000;
+        std::fs::write(d.join(MANIFEST), serde_json::to_string(&m).unwrap()).unwrap();
+        let e = crate::dataset_from_dir(&d, &mut |_, _| {}).unwrap_err();
+        assert!(
+            e.is_input()
+                && e.to_string().contains("manifest.json")
+                && e.to_string().contains("crowd.people"),
+            "{e}"
+        );
+        std::fs::write(d.join(MANIFEST), "{\n  \"seed\": 1,\n  oops\n}").unwrap();
+        let e = crate::dataset_from_dir(&d, &mut |_, _| {}).unwrap_err();
+        assert!(
+            e.is_input() && e.to_string().contains("manifest.json:3"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn the_mcap_file_has_every_channel() {
         let s = builtin("quick").unwrap();
         let tmp = tempfile::tempdir().unwrap();
