@@ -1,10 +1,13 @@
 //! Rule evaluation cost (issue 2): the DOF of one QFTR on one pattern of 10 instants x 8 cells,
 //! for each persistence (Eq. 7, 8, 9), a rule whose gap label rejects the pattern (the early
 //! exit), and a knowledge base of 20 rules. Target: under 100 ns per rule evaluation.
+//! Before timing, a counting allocator checks that evaluating rules allocates nothing.
 //!
 //! Run: `cargo bench -p qftr-bench --bench qftr -- --warm-up-time 1 --measurement-time 3`.
 
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use qftr_core::chromosome::{Chromosome, GeneRanges};
@@ -13,6 +16,39 @@ use qftr_core::qftp::Persistence;
 use qftr_core::rule::{KnowledgeBase, Rule};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// The system allocator, counting allocations.
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards every call to the system allocator unchanged.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Panics if evaluating `f` 1000 times allocates.
+fn assert_no_allocation(what: &str, mut f: impl FnMut() -> f32) {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let mut acc = 0.0;
+    for _ in 0..1000 {
+        acc += f();
+    }
+    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert_eq!(after, before, "{what} allocated ({acc})");
+}
 
 const SEED: u64 = 2026;
 const N_MAX: usize = 5;
@@ -71,8 +107,17 @@ fn dof(c: &mut Criterion) {
     let r = ranges(instants);
     let id = format!("instants={instants}-cells={cells}");
 
-    let mut g = c.benchmark_group("dof");
     let partial = rule(Persistence::PartialPersistence, &r);
+    for persistence in [
+        Persistence::NonPersistence,
+        Persistence::Persistence,
+        Persistence::PartialPersistence,
+    ] {
+        let rule = rule(persistence, &r);
+        assert_no_allocation("Rule::dof", || rule.dof(black_box(&p)));
+    }
+
+    let mut g = c.benchmark_group("dof");
     g.bench_function(&id, |b| b.iter(|| black_box(&partial).dof(black_box(&p))));
     for (name, persistence) in [
         ("non-persistence", Persistence::NonPersistence),
@@ -107,6 +152,7 @@ fn dof(c: &mut Criterion) {
         })
         .collect();
     let kb = KnowledgeBase::new(rules);
+    assert_no_allocation("KnowledgeBase::best", || kb.best(black_box(&p)).0);
     let mut g = c.benchmark_group("kb-best");
     g.bench_function(format!("rules={n_rules}-{id}"), |b| {
         b.iter(|| black_box(&kb).best(black_box(&p)))

@@ -358,16 +358,13 @@ impl Chromosome {
             5 => self.b_qt = step(self.b_qt, PREC_UNIT, 0.0, 1.0, rng),
             6 => self.b_beams = step_int(self.b_beams as u64, 1, r.max_beams as u64, rng) as u32,
             PERSISTENCE_GENE if r.evolve_persistence => {
-                let kinds = [
-                    Persistence::NonPersistence,
-                    Persistence::Persistence,
-                    Persistence::PartialPersistence,
-                ];
-                let others: Vec<Persistence> = kinds
-                    .into_iter()
-                    .filter(|&k| k != self.persistence)
-                    .collect();
-                self.persistence = others[rng.random_range(0..others.len())];
+                use Persistence::{NonPersistence, PartialPersistence, Persistence as Throughout};
+                let others = match self.persistence {
+                    NonPersistence => [Throughout, PartialPersistence],
+                    Throughout => [NonPersistence, PartialPersistence],
+                    PartialPersistence => [NonPersistence, Throughout],
+                };
+                self.persistence = others[usize::from(rng.random_bool(0.5))];
             }
             _ => {}
         }
