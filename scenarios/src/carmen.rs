@@ -553,6 +553,17 @@ mod tests {
         .unwrap()
     }
 
+    proptest::proptest! {
+        #[test]
+        fn any_line_parses_or_names_its_line(line in "(ODOM|TRUEPOS|ROBOTLASER1|FLASER|X)( [-0-9.naif]{1,6}){0,30}") {
+            let text = format!("# header\n{line}\n");
+            match parse_log(&text, "f.clf", &ReadOptions::default()) {
+                Ok(log) => proptest::prop_assert!(log.lasers.len() + log.odom.len() + log.truepos.len() + log.skipped_total() == 1),
+                Err(e) => proptest::prop_assert!(e.to_string().starts_with("f.clf:2:"), "{}", e),
+            }
+        }
+    }
+
     #[test]
     fn write_then_read_gives_the_same_values() {
         let mut w = CarmenWriter::new(Vec::new());

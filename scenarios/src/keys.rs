@@ -393,7 +393,8 @@ fn collect_perception(t: &toml::Table, prefix: &str, out: &mut Vec<KeyDoc>) {
         let key = format!("{prefix}.{k}");
         let kind = match v {
             toml::Value::Float(_) => f(f64::MIN, f64::MAX),
-            toml::Value::Integer(_) => int(i64::MIN, i64::MAX),
+            // Perception's counts are unsigned.
+            toml::Value::Integer(_) => int(0, i64::MAX),
             toml::Value::Boolean(_) => KeyKind::Bool,
             toml::Value::String(_) => KeyKind::Str { nonempty: false },
             toml::Value::Table(inner) => {

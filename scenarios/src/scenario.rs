@@ -990,6 +990,26 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        #[test]
+        fn any_text_is_a_scenario_or_an_input_error(text in "(\\[?[a-z_.]{0,12}\\]?( = )?[-0-9a-z.\"]{0,8}\n){0,6}") {
+            if let Err(e) = from_toml_str(&text, "p.toml") {
+                proptest::prop_assert!(e.is_input());
+                proptest::prop_assert!(e.to_string().starts_with("p.toml"), "{}", e);
+            }
+        }
+
+        #[test]
+        fn in_range_values_load_and_keep_their_value(len in 4.0f64..1000.0, people in 0u32..20, dur in 0.1f64..100.0) {
+            let text = format!("extends = \"quick\"\n[hall]\nlength_m = {len}\nwidth_m = 10\n[crowd]\npeople = {people}\n[[phase]]\nduration_s = {dur}\n");
+            let s = from_toml_str(&text, "p.toml").unwrap();
+            proptest::prop_assert_eq!(s.sim.hall.length_m, len);
+            proptest::prop_assert_eq!(s.sim.crowd.people, people);
+            proptest::prop_assert_eq!(s.sim.phase[0].duration_s, dur);
+            proptest::prop_assert!(s.validate().is_ok());
+        }
+    }
+
     #[test]
     fn every_builtin_validates_and_round_trips_through_toml() {
         assert_eq!(builtins().len(), BUILTIN_NAMES.len());
