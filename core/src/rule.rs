@@ -227,6 +227,21 @@ impl KnowledgeBase {
     }
 }
 
+impl fmt::Display for KnowledgeBase {
+    /// One rule per line (`R1: IF ...`), then the threshold.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, r) in self.rules.iter().enumerate() {
+            writeln!(f, "R{}: {r}", i + 1)?;
+        }
+        write!(
+            f,
+            "moving object when the best DOF of {} rule(s) is >= {}",
+            self.rules.len(),
+            self.threshold
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -350,6 +365,20 @@ mod tests {
             r.to_string(),
             "IF gap is >= 0.31 m AND P_new(n=3) is >= 0.62 in >= 62.5 % of the cells in at \
              least one of scan 2 before now AND beams is >= 3 THEN moving object"
+        );
+    }
+
+    #[test]
+    fn knowledge_base_display_lists_rules() {
+        let kb = KnowledgeBase::new(vec![rule(), rule()]);
+        let text = kb.to_string();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 3);
+        assert_eq!(lines[0], format!("R1: {}", rule()));
+        assert!(lines[1].starts_with("R2: IF gap is >= 0.31 m"));
+        assert_eq!(
+            lines[2],
+            "moving object when the best DOF of 2 rule(s) is >= 0.5"
         );
     }
 
