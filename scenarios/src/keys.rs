@@ -58,6 +58,13 @@ impl KeyKind {
             }
         }
         match *self {
+            KeyKind::Float { min, max, .. } if min == f64::MIN && max == f64::MAX => {
+                "finite float".into()
+            }
+            KeyKind::Int {
+                min: 0,
+                max: i64::MAX,
+            } => "integer >= 0".into(),
             KeyKind::Float { min, max, min_open } => {
                 format!("float in {}", range(min, max, min_open))
             }
@@ -383,6 +390,33 @@ fn perception_doc(key: &str) -> &'static str {
         "perception.n_max" => "N_MAX: largest n_neighbors window of P_new (Eq. 2)",
         "perception.scan_matching" => {
             "correct odometry by scan matching (ICP) before updating the grid"
+        }
+        "perception.jump_m" => {
+            "consecutive ranges further apart than this start a new run of the histogram, metres"
+        }
+        "perception.min_gap_m" => "smallest gap of a local minimum, metres",
+        "perception.max_width_m" => "widest local minimum (first to last end point), metres",
+        "perception.l_occ" => "log-odds added to a cell holding a beam's end point",
+        "perception.l_free" => "log-odds added to a cell a beam crosses (negative)",
+        "perception.grid_side_m" => {
+            "side of the scrolling grid window, metres (0: twice the largest range plus 2 m)"
+        }
+        "perception.icp_max_iterations" => "ICP: most iterations",
+        "perception.icp_max_correspondence_m" => "ICP: pairing distance of the first stage, metres",
+        "perception.icp_final_correspondence_m" => {
+            "ICP: pairing distance of the final stage, metres"
+        }
+        "perception.icp_min_correspondences" => {
+            "ICP: fewest pairs for a correction (fewer keep the odometry)"
+        }
+        "perception.icp_prior_weight" => {
+            "ICP: stiffness of the prior towards the odometry prediction"
+        }
+        "perception.icp_max_correction_m" => {
+            "ICP: a correction moving the pose further than this is rejected, metres"
+        }
+        "perception.icp_max_correction_deg" => {
+            "ICP: a correction turning the pose more than this is rejected, degrees"
         }
         _ => "perception setting (see qftr_core::perception::PerceptionParams)",
     }

@@ -613,7 +613,14 @@ pub fn documented_keys() -> Vec<(KeyDoc, Option<String>)> {
                 }
                 cur.cloned()
             };
-            (k, v.map(|v| v.to_string()))
+            let text = v.map(|v| match v {
+                // An f32 setting reads best as the f32 it is (0.1, not 0.10000000149011612).
+                toml::Value::Float(x) if format!("{}", x as f32).len() < format!("{x}").len() => {
+                    format!("{}", x as f32)
+                }
+                v => v.to_string(),
+            });
+            (k, text)
         })
         .collect()
 }
