@@ -2,7 +2,7 @@
 //! [`Ga::next_iter`], and the one-call [`learn`].
 
 use super::fitness::{self, Evaluation, PatternTable};
-use super::{Confidence, ExampleValues, LearnerError, ValidGaParams};
+use super::{Confidence, ExampleValues, InitialPopulation, LearnerError, ValidGaParams};
 use crate::chromosome::{Chromosome, GeneRanges};
 use crate::dataset::LabeledPattern;
 use crate::qftp::Persistence;
@@ -93,7 +93,8 @@ impl<'a> Ga<'a> {
     /// Step 1 of Fig. 7: one chromosome per moving example (`Chromosome::from_example` with
     /// the example's `(n_neighbors, t_b)` chosen per [`ExampleValues`]), evaluated on all of
     /// `data`; the individuals with null fitness are dropped (the *examples population*) and
-    /// the `pop_size` fittest of it (ties: data order) form the initial population.
+    /// `pop_size` of it form the initial population: the fittest (ties: data order) or the
+    /// first, per [`InitialPopulation`].
     ///
     /// Gene ranges come from all patterns of `data` ([`GeneRanges::from_patterns`]).
     /// All random choices come from `seed`.
@@ -147,7 +148,9 @@ impl<'a> Ga<'a> {
         ga.compete(&mut examples);
         examples.retain(|i| i.fitness > 0.0);
         let mut population = examples.clone();
-        sort_by_fitness(&mut population);
+        if ga.params.initial_population == InitialPopulation::Fittest {
+            sort_by_fitness(&mut population);
+        }
         population.truncate(ga.params.pop_size);
         ga.compete(&mut population);
         ga.examples = examples;

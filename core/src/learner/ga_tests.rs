@@ -4,7 +4,7 @@
 use super::*;
 use crate::fuzzy::Trapezoid;
 use crate::learner::synthetic::{SyntheticSpec, synthetic};
-use crate::learner::{Confidence, GaParams};
+use crate::learner::{Confidence, GaParams, InitialPopulation};
 use crate::metrics::{detection, table_figures};
 use crate::pattern::Pattern;
 use crate::qftp::{Persistence, Qftp};
@@ -196,8 +196,14 @@ proptest! {
         fp_reading in any::<bool>(),
         best_values in any::<bool>(),
         evolve_persistence in any::<bool>(),
+        first in any::<bool>(),
     ) {
-        let spec = SyntheticSpec { moving: 40, statics: 120, occluded: 0.1, ..SyntheticSpec::default() };
+        let spec = SyntheticSpec {
+            moving: 40,
+            statics: 120,
+            occluded: 0.1,
+            ..SyntheticSpec::default()
+        };
         let data = synthetic(&spec, seed);
         let refs: Vec<&LabeledPattern> = data.iter().collect();
         let p = GaParams {
@@ -207,8 +213,17 @@ proptest! {
             p_m,
             p_rm,
             confidence: if fp_reading { Confidence::Fp } else { Confidence::FpOverTp },
-            example_values: if best_values { ExampleValues::BestAveragePnew } else { ExampleValues::Random },
+            example_values: if best_values {
+                ExampleValues::BestAveragePnew
+            } else {
+                ExampleValues::Random
+            },
             evolve_persistence,
+            initial_population: if first {
+                InitialPopulation::First
+            } else {
+                InitialPopulation::Fittest
+            },
             ..GaParams::default()
         }
         .check()

@@ -22,4 +22,6 @@ pub mod synthetic;
 
 pub use errors::LearnerError;
 pub use ga::{Ga, Individual, IterStats, learn};
-pub use params::{Confidence, ExampleValues, GaParams, ValidGaParams};
+pub use params::{
+    Confidence, ExampleValues, GaParams, InitialPopulation, MAX_POP_SIZE, ValidGaParams,
+};

@@ -41,8 +41,21 @@ pub enum ExampleValues {
     /// One uniform draw per example from `0..=n_max` and `1..=instants`, from the run's seed.
     #[default]
     Random,
-    /// The pair with the largest `average_pnew` ([`Pattern::best_summary`](crate::pattern::Pattern::best_summary)).
+    /// The pair with the largest `average_pnew`
+    /// ([`Pattern::best_summary`](crate::pattern::Pattern::best_summary)).
     BestAveragePnew,
+}
+
+/// How resize (i) picks the initial population from the examples population: the paper says
+/// "the first pop_size individuals".
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialPopulation {
+    /// The `pop_size` fittest (Eq. 14), as resize (ii) picks; ties keep data order.
+    #[default]
+    Fittest,
+    /// The first `pop_size` in data order (the examples' order in the training data).
+    First,
 }
 
 /// Settings of the evolutionary algorithm of Fig. 7. Defaults are the paper's (Sec. V):
@@ -76,6 +89,8 @@ pub struct GaParams {
     /// Whether the persistence kind (Eq. 7, 8 or 9) is a gene that evolves; otherwise every
     /// rule uses partial persistence (Eq. 9), as the paper's.
     pub evolve_persistence: bool,
+    /// How the initial population is taken from the examples population.
+    pub initial_population: InitialPopulation,
 }
 
 impl Default for GaParams {
@@ -91,9 +106,13 @@ impl Default for GaParams {
             example_values: ExampleValues::default(),
             threshold: 0.5,
             evolve_persistence: false,
+            initial_population: InitialPopulation::default(),
         }
     }
 }
+
+/// Largest accepted `pop_size` (each iteration evaluates up to twice as many rules).
+pub const MAX_POP_SIZE: usize = 100_000;
 
 fn probability(name: &'static str, p: f64) -> Result<(), LearnerError> {
     if p.is_finite() && (0.0..=1.0).contains(&p) {
@@ -110,10 +129,10 @@ impl GaParams {
     /// Checks every setting and returns the valid parameters, or an error naming the first
     /// bad one (`pop_size must be > 0`, ...).
     pub fn check(&self) -> Result<ValidGaParams, LearnerError> {
-        if self.pop_size == 0 {
+        if self.pop_size == 0 || self.pop_size > MAX_POP_SIZE {
             return Err(LearnerError::InvalidParam {
                 name: "pop_size",
-                reason: "must be > 0".into(),
+                reason: format!("must be in 1..={MAX_POP_SIZE}, got {}", self.pop_size),
             });
         }
         probability("p_c", self.p_c)?;
@@ -178,6 +197,7 @@ mod tests {
             }
         };
         assert_eq!(bad(&|p| p.pop_size = 0), "pop_size");
+        assert_eq!(bad(&|p| p.pop_size = MAX_POP_SIZE + 1), "pop_size");
         assert_eq!(bad(&|p| p.p_c = 1.5), "p_c");
         assert_eq!(bad(&|p| p.p_m = f64::NAN), "p_m");
         assert_eq!(bad(&|p| p.p_rm = -0.1), "p_rm");
