@@ -13,6 +13,8 @@ fn main() {
     let mut leg_beams = 0usize;
     let mut max_people = 0;
     let mut last = None;
+    let (mut sep_max, mut sep_sum, mut sep_n, mut slow, mut walker_samples) = (0.0f64, 0.0, 0usize, 0usize, 0usize);
+    let mut ids = std::collections::BTreeSet::new();
     while let Some(f) = sim.next_frame() {
         frames += 1;
         leg_beams += f
@@ -22,6 +24,20 @@ fn main() {
             .filter(|l| matches!(l, BeamLabel::Leg { .. }))
             .count();
         max_people = max_people.max(f.people.len());
+        for p in f.people.iter().filter(|p| !p.standing) {
+            let l: Vec<_> = p.legs.iter().filter(|l| l.laser == 0).collect();
+            if l.len() == 2 {
+                let d = (l[0].position[0] - l[1].position[0]).hypot(l[0].position[1] - l[1].position[1]);
+                sep_max = sep_max.max(d);
+                sep_sum += d;
+                sep_n += 1;
+            }
+            if p.velocity[0].hypot(p.velocity[1]) < 0.3 {
+                slow += 1;
+            }
+            walker_samples += 1;
+            ids.insert(p.id);
+        }
         if frames % 100 == 0 {
             let walking = f.people.iter().filter(|p| !p.standing).count();
             let mean_speed: f64 = f
@@ -52,6 +68,13 @@ fn main() {
         sim.duration_s() / wall
     );
     let _ = last;
+    println!(
+        "leg separation at 40 cm: mean {:.3} max {:.3}; walkers slower than 0.3 m/s: {:.1} %; people seen: {}",
+        sep_sum / sep_n.max(1) as f64,
+        sep_max,
+        100.0 * slow as f64 / walker_samples.max(1) as f64,
+        ids.len()
+    );
     println!(
         "objects: {:?}",
         sim.scene()

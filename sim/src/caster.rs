@@ -143,4 +143,76 @@ mod tests {
         );
         assert!(fast.iter().flatten().any(|h| h.1 == BeamLabel::Static(2)));
     }
+
+    use proptest::prelude::*;
+
+    fn shape() -> impl Strategy<Value = Shape2> {
+        let c = (-6.0f64..6.0, -6.0f64..6.0);
+        prop_oneof![
+            (c.clone(), 0.01f64..0.5).prop_map(|((x, y), radius)| Shape2::Circle {
+                center: [x, y],
+                radius
+            }),
+            (c.clone(), 0.02f64..1.0, 0.02f64..1.0, -3.2f64..3.2).prop_map(
+                |((x, y), hx, hy, yaw)| Shape2::Box {
+                    center: [x, y],
+                    half: [hx, hy],
+                    yaw
+                }
+            ),
+            (c.clone(), c).prop_map(|((ax, ay), (bx, by))| Shape2::Segment {
+                a: [ax, ay],
+                b: [bx, by]
+            }),
+        ]
+    }
+
+    proptest! {
+        /// Culling by angular span never drops a beam that brute force would hit.
+        #[test]
+        fn culling_never_changes_a_scan(
+            shapes in proptest::collection::vec(shape(), 1..12),
+            origin in (-3.0f64..3.0, -3.0f64..3.0),
+            first in -7.0f64..7.0,
+            res_deg in 0.25f64..2.0,
+            fov_deg in 10.0f64..360.0,
+        ) {
+            let inc = res_deg.to_radians();
+            let n = (fov_deg / res_deg) as usize + 1;
+            let d = dirs(first, inc, n);
+            let origin = [origin.0, origin.1];
+            let beams = Beams { origin, first, increment: inc, dirs: &d, max_range: 8.0 };
+            let targets: Vec<Target> = shapes
+                .iter()
+                .enumerate()
+                .map(|(i, s)| Target { shape: *s, label: BeamLabel::Static(i as u32) })
+                .collect();
+            let mut fast = Vec::new();
+            cast(&beams, &targets, &mut fast);
+            for (i, dir) in d.iter().enumerate() {
+                let mut best: Option<(f64, BeamLabel)> = None;
+                for t in &targets {
+                    if let Some(r) = t.shape.ray(origin, *dir, 8.0)
+                        && best.is_none_or(|b| r < b.0)
+                    {
+                        best = Some((r, t.label));
+                    }
+                }
+                prop_assert_eq!(fast[i], best, "beam {}", i);
+            }
+        }
+
+        /// A ray's hit point lies on the shape's boundary.
+        #[test]
+        fn hits_lie_on_the_boundary(s in shape(), origin in (-8.0f64..8.0, -8.0f64..8.0), a in -3.2f64..3.2) {
+            let o = [origin.0, origin.1];
+            let dir = [a.cos(), a.sin()];
+            if s.distance(o).0 > 1e-9
+                && let Some(t) = s.ray(o, dir, 100.0)
+            {
+                let p = [o[0] + t * dir[0], o[1] + t * dir[1]];
+                prop_assert!(s.distance(p).0.abs() < 1e-6, "{:?} at {:?}", s, p);
+            }
+        }
+    }
 }

@@ -739,4 +739,18 @@ mod tests {
         let five = formation(5, 0.0);
         assert_eq!(five.iter().filter(|s| s[0] == 0.0).count(), 3);
     }
+
+    proptest::proptest! {
+        /// Every member gets a place and places are at least a body width apart.
+        #[test]
+        fn formation_places_everyone_apart(size in 1usize..=12, density in 0.0f64..1.0) {
+            let f = formation(size, density);
+            proptest::prop_assert_eq!(f.len(), size);
+            for (i, a) in f.iter().enumerate() {
+                for b in &f[i + 1..] {
+                    proptest::prop_assert!(norm(sub(*a, *b)) >= 2.0 * BODY_RADIUS + 0.15);
+                }
+            }
+        }
+    }
 }
