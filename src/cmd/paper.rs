@@ -63,12 +63,55 @@ pub struct Args {
         default_value = "paper-hall,corridor"
     )]
     pub measure_scenarios: Vec<String>,
-    /// GA iterations (default: the paper's 50; 15 with --quick).
+    /// The GA's settings.
+    #[command(flatten)]
+    pub ga: GaArgs,
+}
+
+/// The GA's settings on the command line (defaults: the paper's).
+#[derive(clap::Args, Debug, Default)]
+pub struct GaArgs {
+    /// GA iterations (default: the paper's 50; 15 with `paper --quick`).
     #[arg(long, value_name = "N")]
     pub max_iterations: Option<usize>,
-    /// GA population size (default: the paper's 50; 30 with --quick).
+    /// GA population size (default: the paper's 50; 30 with `paper --quick`).
     #[arg(long, value_name = "N")]
     pub pop_size: Option<usize>,
+    /// Reading of Eq. (11): `fp-over-tp` is 1/(1 + k fp/tp), `fp` is 1/(1 + k fp).
+    #[arg(long, value_name = "READING", value_parser = ["fp-over-tp", "fp"])]
+    pub confidence: Option<String>,
+    /// How an example's n_neighbors and t_b are chosen: `random` or `best-average-pnew`.
+    #[arg(long, value_name = "HOW", value_parser = ["random", "best-average-pnew"])]
+    pub example_values: Option<String>,
+    /// Classification threshold on the largest DOF, in (0, 1].
+    #[arg(long, value_name = "T")]
+    pub threshold: Option<f32>,
+}
+
+impl GaArgs {
+    /// Applies the settings given over `ga`, and checks the result.
+    pub fn apply(&self, mut ga: GaParams) -> anyhow::Result<ValidGaParams> {
+        if let Some(n) = self.max_iterations {
+            ga.max_iterations = n;
+        }
+        if let Some(n) = self.pop_size {
+            ga.pop_size = n;
+        }
+        match self.confidence.as_deref() {
+            Some("fp") => ga.confidence = Confidence::Fp,
+            Some("fp-over-tp") => ga.confidence = Confidence::FpOverTp,
+            _ => {}
+        }
+        match self.example_values.as_deref() {
+            Some("random") => ga.example_values = ExampleValues::Random,
+            Some("best-average-pnew") => ga.example_values = ExampleValues::BestAveragePnew,
+            _ => {}
+        }
+        if let Some(t) = self.threshold {
+            ga.threshold = t;
+        }
+        ga.check().map_err(|e| InputError(e.to_string()).into())
+    }
 }
 
 impl Args {
@@ -85,8 +128,7 @@ impl Args {
             no_fresh_seed: false,
             measure: false,
             measure_scenarios: vec!["paper-hall".into(), "corridor".into()],
-            max_iterations: None,
-            pop_size: None,
+            ga: GaArgs::default(),
         }
     }
 
@@ -97,13 +139,7 @@ impl Args {
             ga.max_iterations = 15;
             ga.pop_size = 30;
         }
-        if let Some(n) = self.max_iterations {
-            ga.max_iterations = n;
-        }
-        if let Some(n) = self.pop_size {
-            ga.pop_size = n;
-        }
-        ga.check().map_err(|e| InputError(e.to_string()).into())
+        self.ga.apply(ga)
     }
 }
 

@@ -27,12 +27,9 @@ pub struct Args {
     /// Where to write the knowledge base.
     #[arg(long, value_name = "KB.json")]
     pub out: PathBuf,
-    /// GA iterations (default: the paper's 50).
-    #[arg(long, value_name = "N")]
-    pub max_iterations: Option<usize>,
-    /// GA population size (default: the paper's 50).
-    #[arg(long, value_name = "N")]
-    pub pop_size: Option<usize>,
+    /// The GA's settings.
+    #[command(flatten)]
+    pub ga: super::paper::GaArgs,
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -41,14 +38,7 @@ pub struct Args {
 /// Runs `qftr train`.
 pub fn run(args: Args) -> CmdResult {
     let t0 = Instant::now();
-    let mut ga = GaParams::default();
-    if let Some(n) = args.max_iterations {
-        ga.max_iterations = n;
-    }
-    if let Some(n) = args.pop_size {
-        ga.pop_size = n;
-    }
-    let params = ga.check().map_err(|e| InputError(e.to_string()))?;
+    let params = args.ga.apply(GaParams::default())?;
     let loaded = load(
         args.data.as_deref(),
         args.scenario.as_deref(),
