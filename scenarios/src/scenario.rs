@@ -1051,6 +1051,25 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_scenario_files_load() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("files");
+        let c = load_file(&dir.join("hospital-corridor.toml")).unwrap();
+        assert_eq!(
+            (
+                c.name.as_str(),
+                c.seed,
+                c.sim.hall.width_m,
+                c.sim.crowd.people
+            ),
+            ("hospital-corridor", 42, 3.0, 14)
+        );
+        let w = load_file(&dir.join("wheelchair.toml")).unwrap();
+        assert_eq!(w.sim.rig.len(), 1);
+        let spec = &w.sim.laser_specs()[0];
+        assert_eq!((spec.beams, spec.rate_hz, spec.max_range), (768, 7.5, 11.0));
+    }
+
+    #[test]
     fn the_contract_example_loads() {
         let text = r#"
 extends = "paper-hall"
