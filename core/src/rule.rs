@@ -12,9 +12,7 @@ use crate::pattern::Pattern;
 use crate::qftp::{Persistence, Qftp};
 use serde::{Deserialize, Serialize};
 
-mod json;
 
-pub use json::KbJsonError;
 
 /// A quantified fuzzy temporal rule for the class *moving object* (Fig. 4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -213,17 +211,18 @@ impl KnowledgeBase {
         rule.is_some() && dof >= self.threshold
     }
 
-    /// Pretty, stable, human-readable JSON (the serde shape of the derives: the same text
-    /// `serde_json::to_string_pretty` gives, up to number spelling). Floats are written with
-    /// their shortest exact spelling, so [`KnowledgeBase::from_json`] gives back an equal value.
+    /// Pretty, stable, human-readable JSON (`serde_json::to_string_pretty` of the derives).
+    /// Floats are written with their shortest exact spelling, so
+    /// [`KnowledgeBase::from_json`] gives back an equal value.
     pub fn to_json(&self) -> String {
-        json::write_kb(self)
+        // Only maps with non-string keys fail to serialise; a knowledge base has none.
+        serde_json::to_string_pretty(self).expect("a knowledge base always serialises")
     }
 
-    /// Parses [`KnowledgeBase::to_json`]'s format (any JSON with the same shape; a missing
-    /// `threshold` is 0.5). Trapezoids are validated; unknown trapezoid fields are errors.
-    pub fn from_json(s: &str) -> Result<Self, KbJsonError> {
-        json::read_kb(s)
+    /// Parses JSON of [`KnowledgeBase::to_json`]'s shape (a missing `threshold` is 0.5).
+    /// Trapezoids are validated; unknown trapezoid fields are errors.
+    pub fn from_json(s: &str) -> Result<Self, serde_json::Error> {
+        serde_json::from_str(s)
     }
 }
 
