@@ -332,3 +332,39 @@ fn learns_a_synthetic_data_set() {
         assert!(accuracy > 0.95, "{d:?}");
     }
 }
+
+#[test]
+fn one_example_gives_one_rule_that_detects_it() {
+    // One moving example and nothing else: its own rule covers it and seizes its token.
+    let data = vec![flat(0.5, 4, 1.0, true)];
+    let refs: Vec<&LabeledPattern> = data.iter().collect();
+    for pop_size in [1, 2, 5] {
+        let p = GaParams {
+            max_iterations: 3,
+            pop_size,
+            ..GaParams::default()
+        }
+        .check()
+        .unwrap();
+        let kb = learn(&refs, &p, 1, &mut |_| {}).unwrap();
+        assert!(!kb.rules.is_empty(), "pop_size {pop_size}");
+        assert!(kb.is_moving(&data[0].pattern));
+    }
+}
+
+#[test]
+fn zero_iterations_keep_the_initial_population() {
+    let data = small_data(13);
+    let refs: Vec<&LabeledPattern> = data.iter().collect();
+    let ga = Ga::init(&refs, &params(0), 13).unwrap();
+    assert!(ga.is_done());
+    let expected: Vec<Rule> = ga
+        .population()
+        .iter()
+        .filter(|i| i.is_selected())
+        .map(|i| i.rule.clone())
+        .collect();
+    assert!(!expected.is_empty());
+    let kb = learn(&refs, &params(0), 13, &mut |_| panic!("no iteration")).unwrap();
+    assert_eq!(kb.rules, expected);
+}
