@@ -19,7 +19,13 @@ fn main() {
     } else {
         seeds
     };
-    let rate = s.sim.laser.rate_hz;
+    // Frames follow the fastest laser.
+    let rate = s
+        .sim
+        .rig
+        .iter()
+        .map(|r| qftr_scenarios::effective_laser(&s.sim, r).rate_hz)
+        .fold(0.0, f64::max);
     for seed in seeds {
         let t = std::time::Instant::now();
         let built = match qftr_scenarios::build_dataset(&s, seed, &mut |_, _| {}) {
@@ -29,7 +35,7 @@ fn main() {
                 std::process::exit(1);
             }
         };
-        // Frames of each phase (the first laser's rate).
+        // Frames of each phase.
         let mut bounds = Vec::new();
         let mut end = 0.0;
         for p in &s.sim.phase {
