@@ -10,6 +10,24 @@
 //! - [`person`]: person-level scoring on real logs (DROW convention).
 //! - [`plots`]: PNG figures with a shipped font; [`atomic`]: files written by temp + rename.
 //! - [`progress`]: stderr progress bars, hidden when stderr is not a terminal.
+//!
+//! ```
+//! use qftr_bench::cv::cross_validate;
+//! use qftr_bench::report::Report;
+//! use qftr_core::dataset::Dataset;
+//! use qftr_core::learner::GaParams;
+//! use qftr_core::learner::synthetic::{SyntheticSpec, synthetic};
+//!
+//! let spec = SyntheticSpec { moving: 60, statics: 240, cells: 4, ..Default::default() };
+//! let data = Dataset { patterns: synthetic(&spec, 1) };
+//! let params = GaParams { max_iterations: 3, pop_size: 10, ..Default::default() }.check()?;
+//! let cv = cross_validate(&data, 3, &params, 1, &mut |_fold, _stats| {})?;
+//! let mut report = Report { per_fold: cv.fold_reports(), ..Default::default() };
+//! report.summarise_folds();
+//! assert_eq!(report.folds, 3);
+//! println!("{}", qftr_bench::table::table_i(&report));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![warn(missing_docs)]
 
 pub mod atomic;

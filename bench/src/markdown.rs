@@ -66,7 +66,7 @@ pub fn report_md(r: &Report, figures: &[&str]) -> String {
     if let Some(f) = &r.test_fresh_seed {
         let _ = writeln!(
             s,
-            "\n## Fresh-seed test\n\nTrained on all {} examples of seed {} ({} rules; training \
+            "\n## Fresh-seed test\n\nTrained on all {} examples of seed {} ({} rule(s); training \
              % correct {:.2}), tested on a new simulation with seed {} ({} moving, {} static): \
              % correct {:.2} (fp {}, fn {}); precision {:.4}, recall {:.4}, F1 {:.4}.",
             f.train.n_ex,

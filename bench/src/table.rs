@@ -136,10 +136,11 @@ pub fn summary(report: &Report) -> String {
     if let Some(f) = &report.test_fresh_seed {
         let _ = writeln!(
             s,
-            "fresh seed {}: trained on all {} examples ({} rules), test % correct {:.2} (fp {}, fn {}, {} examples)",
+            "fresh seed {}: trained on all {} examples ({} rule{}), test % correct {:.2} (fp {}, fn {}, {} examples)",
             f.seed,
             f.train.n_ex,
             f.test.rules,
+            if f.test.rules == 1 { "" } else { "s" },
             f.test.percent_correct,
             f.test.fp,
             f.test.fn_,
