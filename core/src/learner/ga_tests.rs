@@ -336,7 +336,7 @@ fn learns_a_synthetic_data_set() {
 #[test]
 fn one_example_gives_one_rule_that_detects_it() {
     // One moving example and nothing else: its own rule covers it and seizes its token.
-    let data = vec![flat(0.5, 4, 1.0, true)];
+    let data = [flat(0.5, 4, 1.0, true)];
     let refs: Vec<&LabeledPattern> = data.iter().collect();
     for pop_size in [1, 2, 5] {
         let p = GaParams {
