@@ -16,9 +16,10 @@ const SEED: &str = "7";
 
 /// The gates. Measured on seed 7 (see the comments at the asserts): the thresholds sit a few
 /// points below, so a change that breaks learning fails, while noise does not.
-// Measured (seed 7, 5 folds, --quick GA): test % correct 94.80 +- 3.03, F1 0.9742.
-const MIN_TEST_PERCENT_CORRECT: f64 = 90.0;
-const MIN_TEST_F1: f64 = 0.93;
+// Measured at 17:33 (seed 7, 5 folds, --quick GA): test % correct 97.36, F1 0.9868 (seeds
+// 1-4: 97.90-98.54, F1 0.989-0.993; at 16:57, on an earlier simulator, 94.80 and 0.974).
+const MIN_TEST_PERCENT_CORRECT: f64 = 92.0;
+const MIN_TEST_F1: f64 = 0.95;
 
 struct Run {
     _dir: tempfile::TempDir,
