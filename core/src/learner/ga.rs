@@ -66,8 +66,10 @@ pub struct IterStats {
     pub n_ex: usize,
     /// Rules the final selection would keep now.
     pub selected: usize,
-    /// Rules evaluated on the training data during this step (new chromosomes only).
+    /// Rules evaluated on the training data during this step (chromosomes not seen before).
     pub evaluations: usize,
+    /// Size of the examples population (rules of single examples with non-null fitness).
+    pub examples_population: usize,
 }
 
 /// The state of the evolutionary algorithm (Fig. 7): the examples population, the current
@@ -97,7 +99,9 @@ impl<'a> Ga<'a> {
     /// first, per [`InitialPopulation`].
     ///
     /// Gene ranges come from all patterns of `data` ([`GeneRanges::from_patterns`]).
-    /// All random choices come from `seed`.
+    /// All random choices come from one ChaCha8 stream seeded with `seed` and drawn in a fixed
+    /// sequential order (example values, pairing, crossover, mutation); the parallel work
+    /// (evaluation) draws nothing, so no per-task stream is needed.
     pub fn init(
         data: &'a [&'a LabeledPattern],
         params: &ValidGaParams,
@@ -223,14 +227,19 @@ impl<'a> Ga<'a> {
     /// The knowledge base [`Ga::finish`] would return now.
     pub fn knowledge_base(&self) -> KnowledgeBase {
         let rules = self
-            .population
-            .iter()
-            .filter(|i| i.is_selected())
+            .selected()
+            .into_iter()
             .map(|i| i.rule.clone())
             .collect();
         let mut kb = KnowledgeBase::new(rules);
         kb.threshold = self.params.threshold;
         kb
+    }
+
+    /// The individuals the final selection keeps now (their rules are
+    /// [`Ga::knowledge_base`]'s, in the same order), with their tp, fp and tokens.
+    pub fn selected(&self) -> Vec<&Individual> {
+        self.population.iter().filter(|i| i.is_selected()).collect()
     }
 
     /// The statistics of the current state.
@@ -251,6 +260,7 @@ impl<'a> Ga<'a> {
             n_ex: self.table.n_ex(),
             selected: pop.iter().filter(|i| i.is_selected()).count(),
             evaluations: self.last_evaluations,
+            examples_population: self.examples.len(),
         }
     }
 

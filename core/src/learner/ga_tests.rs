@@ -260,6 +260,8 @@ fn final_selection_keeps_rules_with_seized_ex_at_least_fp() {
         ind.fp = fp;
         ind.rule.n_neighbors = seized; // marks the rule so the test can find it
     }
+    let seized: Vec<usize> = ga.selected().iter().map(|i| i.seized).collect();
+    assert_eq!(seized, vec![3, 2]);
     let kb = ga.finish();
     let kept: Vec<usize> = kb.rules.iter().map(|r| r.n_neighbors).collect();
     assert_eq!(kept, vec![3, 2]);
