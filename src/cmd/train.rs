@@ -21,7 +21,8 @@ pub struct Args {
     /// A scenario (built-in name or TOML file) to simulate.
     #[arg(long, value_name = "S")]
     pub scenario: Option<String>,
-    /// Seed of the simulation and of the GA (default: the scenario's; 1 for a folder).
+    /// Seed of the simulation and of the GA (default: the scenario's, or the folder's
+    /// manifest's).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
     /// Where to write the knowledge base.
@@ -45,11 +46,7 @@ pub fn run(args: Args) -> CmdResult {
         args.seed,
         args.quiet,
     )?;
-    let seed = if args.data.is_some() {
-        args.seed.unwrap_or(1)
-    } else {
-        loaded.seed
-    };
+    let seed = loaded.seed;
     let refs: Vec<_> = loaded.built.dataset.patterns.iter().collect();
     let bar = progress::bar("learn", params.max_iterations as u64, args.quiet);
     let kb = learn(&refs, &params, seed, &mut |_| bar.inc(1)).map_err(|e| match e {
