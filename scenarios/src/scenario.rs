@@ -6,7 +6,11 @@
 //! `[[phase]]` or `[[rig]]`, replaces the whole list, and keys missing in a list entry take the
 //! defaults of `qftr scenarios --keys`); (3) the result is checked: every value in its range,
 //! then the checks that involve several keys (a crowd that cannot fit the hall, a laser with
-//! more beams than memory allows, `min_range_m >= max_range_m`, ...).
+//! more beams than memory allows, `min_range_m >= max_range_m`, ...), and last the simulator's
+//! and perception's own `check`s, their field names mapped back to the file's lines.
+//!
+//! A file without `name` is named after itself (`corridor-2.toml` => `corridor-2`); other
+//! keys it does not set come from the scenario it extends (default `paper-hall`).
 
 use std::collections::BTreeSet;
 use std::ops::Range;
