@@ -60,6 +60,9 @@ fn r3(x: f64) -> f64 {
     (x * 1000.0).round() / 1000.0
 }
 
+/// Lasers a rig may have (a log naming a larger index is rejected, not allocated).
+pub const MAX_LASERS: usize = 64;
+
 /// The detector's output over a whole log.
 pub struct DetectRun {
     /// One entry per laser message, in log order.
@@ -92,6 +95,14 @@ pub fn detect_log(
 ) -> anyhow::Result<DetectRun> {
     // The rig from the first message of each laser: its pose relative to the robot's.
     let n_lasers = log.lasers.iter().map(|m| m.laser).max().unwrap_or(0) + 1;
+    if n_lasers > MAX_LASERS {
+        return Err(InputError(format!(
+            "{}: laser index {} is beyond the {MAX_LASERS} lasers a rig may have",
+            path.display(),
+            n_lasers - 1
+        ))
+        .into());
+    }
     let mut rig: Vec<Option<LaserMount>> = vec![None; n_lasers];
     for m in &log.lasers {
         if rig[m.laser].is_none() {
