@@ -296,6 +296,18 @@ fn eval_and_detect_use_a_learned_knowledge_base() {
     let fresh_train = num(&run.report, "/test_fresh_seed/train/percent_correct");
     assert!((num(&r, "/test/percent_correct/mean") - fresh_train).abs() < 1e-9);
 
+    // A log naming an absurd laser index is bad input, not an allocation.
+    std::fs::write(
+        run.out.join("bad.clf"),
+        "ROBOTLASER70 0 -1.5708 3.14159 1.5708 8.0 0.01 0 3 1.0 1.0 1.0 0 0 0 0 0 0 0 0 0 0 0 0 0 1.0 host 1.0\n",
+    )
+    .unwrap();
+    assert_input_error(
+        &["detect", "--kb", kb, "--log", "bad.clf"],
+        &run.out,
+        "bad.clf",
+    );
+
     let log = shared_dir().join("data/real/leigh-moving-1/scans.clf");
     if !log.is_file() {
         return;
