@@ -11,7 +11,9 @@
 //! `prior_weight` (per metre squared, as if that many points constrained each axis), so that
 //! directions the scene does not constrain (a bare corridor's axis, a scene crossed by people)
 //! stay at the odometry prediction instead of drifting. Pairs are weighted by a Cauchy kernel
-//! of their distance so that people and clutter pull little.
+//! of their distance so that people and clutter pull little, and a translation direction the
+//! data barely constrain (a corridor's axis, where nearest-point pairs would pull the pose back
+//! to the reference) is left at the prediction.
 
 use crate::scan::{Pose2, normalize_angle};
 use serde::{Deserialize, Serialize};
@@ -34,6 +36,9 @@ pub struct IcpParams {
     pub prior_weight: f64,
     /// Scale of the Cauchy weight of a pair, `1 / (1 + (e / scale)^2)`, metres.
     pub robust_scale_m: f64,
+    /// A translation direction whose information is below this fraction of the pairs' total
+    /// weight is degenerate and left at the prediction (0 = never).
+    pub degenerate_ratio: f64,
 }
 
 impl Default for IcpParams {
@@ -46,6 +51,7 @@ impl Default for IcpParams {
             normal_neighbour_m: 0.3,
             prior_weight: 2.0,
             robust_scale_m: 0.05,
+            degenerate_ratio: 0.05,
         }
     }
 }
@@ -114,24 +120,51 @@ impl IcpReference {
             if !ok(q) {
                 continue;
             }
-            let prev = (i > 0)
-                .then(|| points_in_order[i - 1])
-                .filter(|&p| ok(p) && d2(p, q) <= near2);
-            let next = (i + 1 < n)
-                .then(|| points_in_order[i + 1])
-                .filter(|&p| ok(p) && d2(p, q) <= near2);
-            let t = match (prev, next) {
-                (Some(a), Some(b)) => [b[0] - a[0], b[1] - a[1]],
-                (Some(a), None) => [q[0] - a[0], q[1] - a[1]],
-                (None, Some(b)) => [b[0] - q[0], b[1] - q[1]],
-                (None, None) => continue,
-            };
-            let len = (t[0] * t[0] + t[1] * t[1]).sqrt();
-            if len < 1e-9 {
+            // Neighbours in scan order within `normal_neighbour_m`, up to 3 on each side, stopping
+            // at the first gap; the normal is the least-variance direction of them (PCA).
+            let mut nb = [q; 7];
+            let mut m = 1;
+            for dir in [-1i64, 1] {
+                let mut last = q;
+                for k in 1..=3i64 {
+                    let j = i as i64 + dir * k;
+                    if j < 0 || j as usize >= n {
+                        break;
+                    }
+                    let p = points_in_order[j as usize];
+                    if !ok(p) || d2(p, last) > near2 {
+                        break;
+                    }
+                    nb[m] = p;
+                    m += 1;
+                    last = p;
+                }
+            }
+            if m < 3 {
                 continue;
             }
+            let nb = &nb[..m];
+            let c = nb
+                .iter()
+                .fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
+            let c = [c[0] / m as f64, c[1] / m as f64];
+            let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+            for p in nb {
+                let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+                sxx += dx * dx;
+                sxy += dx * dy;
+                syy += dy * dy;
+            }
+            let half = 0.5 * (sxx - syy);
+            let root = (half * half + sxy * sxy).sqrt();
+            let (big, small) = (0.5 * (sxx + syy) + root, 0.5 * (sxx + syy) - root);
+            // Not a line (a corner, a leg, noise as large as the spread): no normal.
+            if !(big > 1e-12) || small > 0.05 * big {
+                continue;
+            }
+            let th = 0.5 * (2.0 * sxy).atan2(sxx - syy);
             points.push(q);
-            normals.push([-t[1] / len, t[0] / len]);
+            normals.push([-th.sin(), th.cos()]);
         }
         let mut r = Self {
             points,
@@ -278,6 +311,9 @@ pub fn align(
         let mut a = [[0.0f64; 3]; 3];
         let mut b = [0.0f64; 3];
         let (mut pairs, mut sq) = (0usize, 0.0f64);
+        // Unweighted translation information: geometry only, whatever the alignment (weighted
+        // information would call a direction degenerate just because it is still misaligned).
+        let (mut t00, mut t01, mut t11) = (0.0f64, 0.0f64, 0.0f64);
         let (s, c) = pose.theta.sin_cos();
         for &q in points {
             if !(q[0].is_finite() && q[1].is_finite()) {
@@ -302,7 +338,28 @@ pub fn align(
             }
             pairs += 1;
             sq += e * e;
+            t00 += n[0] * n[0];
+            t01 += n[0] * n[1];
+            t11 += n[1] * n[1];
         }
+        // Degeneracy of the translation (a corridor's axis): the weakest direction of the
+        // translation block of the pairs' normals, if it carries less than `degenerate_ratio`
+        // of the pairs, is not updated (it stays at the prediction).
+        let half = 0.5 * (t00 - t11);
+        let root = (half * half + t01 * t01).sqrt();
+        let weakest = 0.5 * (t00 + t11) - root;
+        let degenerate = (weakest < p.degenerate_ratio * pairs as f64).then(|| {
+            // Eigenvector of the smaller eigenvalue.
+            let v = if t01.abs() > 1e-12 {
+                [weakest - t11, t01]
+            } else if t00 <= t11 {
+                [1.0, 0.0]
+            } else {
+                [0.0, 1.0]
+            };
+            let len = v[0].hypot(v[1]).max(1e-300);
+            [v[0] / len, v[1] / len]
+        });
         if pairs < need {
             return Err(IcpError::TooFewCorrespondences { got: pairs, need });
         }
@@ -319,7 +376,12 @@ pub fn align(
             row[u] += lambda + damping;
             b[u] += lambda * off[u];
         }
-        let Some(d) = solve3(a, b) else { break };
+        let Some(mut d) = solve3(a, b) else { break };
+        if let Some(v) = degenerate {
+            let along = d[0] * v[0] + d[1] * v[1];
+            d[0] -= along * v[0];
+            d[1] -= along * v[1];
+        }
         pose = Pose2::new(
             pose.x + d[0],
             pose.y + d[1],
@@ -401,9 +463,10 @@ mod tests {
             &IcpParams::default(),
         )
         .unwrap();
-        assert!((r.pose.x - pose.x).abs() < 1e-6 && (r.pose.y - pose.y).abs() < 1e-6);
-        assert!((r.pose.theta - pose.theta).abs() < 1e-7);
-        assert!(r.rms < 1e-6);
+        // Points dropped as non-linear (corners) pair with a neighbour: sub-millimetre error.
+        assert!((r.pose.x - pose.x).abs() < 1e-3 && (r.pose.y - pose.y).abs() < 1e-3);
+        assert!((r.pose.theta - pose.theta).abs() < 1e-5);
+        assert!(r.rms < 0.01, "{r:?}");
     }
 
     #[test]

@@ -91,6 +91,12 @@ pub struct PerceptionParams {
     pub icp_max_correction_m: f64,
     /// ICP: likewise for heading, degrees (default 10).
     pub icp_max_correction_deg: f64,
+    /// ICP: the reference (a key scan) is replaced once the robot is this far from where it
+    /// was taken, metres (default 0.3); a still robot keeps matching the same key scan, so
+    /// match errors do not accumulate.
+    pub icp_keyframe_m: f64,
+    /// ICP: likewise for heading, degrees (default 5).
+    pub icp_keyframe_deg: f64,
 }
 
 impl Default for PerceptionParams {
@@ -115,6 +121,8 @@ impl Default for PerceptionParams {
             icp_prior_weight: icp.prior_weight,
             icp_max_correction_m: 0.3,
             icp_max_correction_deg: 10.0,
+            icp_keyframe_m: 0.3,
+            icp_keyframe_deg: 5.0,
         }
     }
 }
@@ -196,7 +204,9 @@ impl PerceptionParams {
         if self.n_max > 20 {
             return Err(param("n_max", format!("must be <= 20, got {}", self.n_max)));
         }
-        let positive: [(&'static str, f64); 7] = [
+        let positive: [(&'static str, f64); 9] = [
+            ("icp_keyframe_m", self.icp_keyframe_m),
+            ("icp_keyframe_deg", self.icp_keyframe_deg),
             ("icp_max_correction_m", self.icp_max_correction_m),
             ("icp_max_correction_deg", self.icp_max_correction_deg),
             ("jump_m", self.jump_m as f64),
@@ -280,6 +290,8 @@ pub struct Perception {
     last_odom: Option<Pose2>,
     pose: Pose2,
     reference: Option<IcpReference>,
+    /// The pose at which the reference (key scan) was taken.
+    reference_pose: Pose2,
     last_icp: Option<IcpResult>,
     /// Whether the last update succeeded (patterns are available).
     ready: bool,
@@ -308,6 +320,7 @@ impl Perception {
             last_odom: None,
             pose: Pose2::default(),
             reference: None,
+            reference_pose: Pose2::default(),
             last_icp: None,
             ready: false,
         })
@@ -439,12 +452,21 @@ impl Perception {
         };
         grid.integrate([pose.x, pose.y], &self.rays);
 
-        if self.params.scan_matching {
+        if self.params.scan_matching && self.needs_keyframe(pose) {
+            // The reference keeps only static end points: cells occupied at every instant of
+            // the history there is (up to T_BEFORE), so that moving people do not drag the
+            // pose. The first instant has no history and keeps every end point.
+            let grid = self.grid.as_ref().expect("integrated above");
+            let mut hist = vec![0.0f32; grid.instants()];
             let pts: Vec<[f64; 2]> = self
                 .hist
                 .beams
                 .iter()
                 .filter(|b| b.hit)
+                .filter(|b| {
+                    grid.history(grid.cell_of(b.end), &mut hist);
+                    hist.iter().all(|&l| l > 0.0)
+                })
                 .map(|b| b.end)
                 .collect();
             // Buckets of half the pairing distance: 5 x 5 buckets per first-stage query.
@@ -453,6 +475,7 @@ impl Perception {
                 self.params.icp_max_correspondence_m / 2.0,
                 IcpParams::default().normal_neighbour_m,
             ));
+            self.reference_pose = pose;
         }
         self.ready = true;
         Ok(())
@@ -493,6 +516,21 @@ impl Perception {
                 hit: b.hit,
             });
         }
+    }
+
+    /// Whether the key scan must be replaced at `pose`: none yet (or an empty one), or the robot
+    /// moved away from it.
+    fn needs_keyframe(&self, pose: Pose2) -> bool {
+        let Some(r) = &self.reference else {
+            return true;
+        };
+        let k = self.reference_pose;
+        r.len() < self.params.icp_min_correspondences
+            || (pose.x - k.x).hypot(pose.y - k.y) > self.params.icp_keyframe_m
+            || crate::scan::normalize_angle(pose.theta - k.theta)
+                .abs()
+                .to_degrees()
+                > self.params.icp_keyframe_deg
     }
 
     /// Whether an ICP pose stays within the allowed correction of the odometry prediction.
@@ -619,7 +657,7 @@ pub mod synthetic {
             }
         }
 
-        /// A corridor 3 m wide from x = -4 to x = 12 with end walls, door recesses and a
+        /// A corridor 3 m wide from x = -4 to x = 8 with end walls, door recesses and a
         /// square pillar: enough structure to fix every degree of freedom of a scan match.
         pub fn corridor() -> Self {
             let mut segments = vec![
@@ -627,13 +665,13 @@ pub mod synthetic {
                 [[2.0, -1.5], [2.0, -2.0]],
                 [[2.0, -2.0], [3.0, -2.0]],
                 [[3.0, -2.0], [3.0, -1.5]],
-                [[3.0, -1.5], [12.0, -1.5]],
+                [[3.0, -1.5], [8.0, -1.5]],
                 [[-4.0, 1.5], [5.0, 1.5]],
                 [[5.0, 1.5], [5.0, 2.2]],
                 [[5.0, 2.2], [6.2, 2.2]],
                 [[6.2, 2.2], [6.2, 1.5]],
-                [[6.2, 1.5], [12.0, 1.5]],
-                [[12.0, -1.5], [12.0, 1.5]],
+                [[6.2, 1.5], [8.0, 1.5]],
+                [[8.0, -1.5], [8.0, 1.5]],
                 [[-4.0, -1.5], [-4.0, 1.5]],
             ];
             let (cx, cy, h) = (4.0, 0.6, 0.15);
