@@ -159,7 +159,7 @@ impl IcpReference {
             let root = (half * half + sxy * sxy).sqrt();
             let (big, small) = (0.5 * (sxx + syy) + root, 0.5 * (sxx + syy) - root);
             // Not a line (a corner, a leg, noise as large as the spread): no normal.
-            if !(big > 1e-12) || small > 0.05 * big {
+            if big.is_nan() || big <= 1e-12 || small > 0.05 * big {
                 continue;
             }
             let th = 0.5 * (2.0 * sxy).atan2(sxx - syy);
