@@ -1,8 +1,9 @@
 //! Scan matching: point-to-line ICP against the previous scans (issue 3).
 //!
 //! The paper tried iterative point correspondence (its ref. [13]) to correct odometry. Here the
-//! reference is the end points of the previous instant in the odometry frame, with a normal per
-//! point from its neighbours in scan order ([`IcpReference`]); [`align`] finds the pose of the
+//! reference is a set of earlier end points in the odometry frame (the pipeline keeps a key
+//! scan of static cells, see [`crate::perception`]), with a normal per point fitted to its
+//! neighbours in scan order ([`IcpReference`]); [`align`] finds the pose of the
 //! robot that puts the current points (given in the robot's frame) on the reference's lines,
 //! starting from the odometry prediction. Each iteration pairs every point with the nearest
 //! reference point within a distance (a bucket grid, no allocation per query) and solves the

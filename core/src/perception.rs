@@ -4,8 +4,10 @@
 //! of any geometry) and the robot's odometry pose. Each [`Perception::update`]:
 //! 1. validates the scans (REP 117 readings are classified, never rejected; a scan whose
 //!    parameters are wrong is a typed error);
-//! 2. optionally corrects the odometry pose by ICP against the previous instant
-//!    ([`crate::icp`], `scan_matching`);
+//! 2. optionally corrects the odometry pose by ICP ([`crate::icp`], `scan_matching`) against a
+//!    key scan: the end points of an earlier instant whose cells were occupied over the whole
+//!    history (static), replaced when the robot has moved `icp_keyframe_m` / `icp_keyframe_deg`
+//!    from it; a correction beyond `icp_max_correction_*` keeps the odometry prediction;
 //! 3. merges the scans into one histogram with end points in the odometry frame
 //!    ([`crate::segment::Histogram`]);
 //! 4. integrates the beams into the scrolling log-odds grid ([`crate::grid`]).
@@ -57,7 +59,10 @@ pub struct PerceptionParams {
     pub t_before: usize,
     /// `N_MAX`: window sizes `n_neighbors = 0..=n_max` of Eq. (2) (default 5).
     pub n_max: usize,
-    /// Correct the odometry pose by ICP before each grid update (default false).
+    /// Correct the odometry pose by ICP before each grid update (default false: on the
+    /// simulator's scenarios, whose odometry drifts a few centimetres, the corrected pose is no
+    /// closer to the true pose than odometry; its effect on accuracy is the learner's to
+    /// measure).
     pub scan_matching: bool,
     /// Consecutive ranges further apart than this start a new run of the histogram, metres
     /// (default 0.1).
