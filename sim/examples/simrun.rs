@@ -13,7 +13,8 @@ fn main() {
     let mut leg_beams = 0usize;
     let mut max_people = 0;
     let mut last = None;
-    let (mut sep_max, mut sep_sum, mut sep_n, mut slow, mut walker_samples) = (0.0f64, 0.0, 0usize, 0usize, 0usize);
+    let (mut sep_max, mut sep_sum, mut sep_n, mut slow, mut walker_samples) =
+        (0.0f64, 0.0, 0usize, 0usize, 0usize);
     let mut ids = std::collections::BTreeSet::new();
     while let Some(f) = sim.next_frame() {
         frames += 1;
@@ -27,7 +28,8 @@ fn main() {
         for p in f.people.iter().filter(|p| !p.standing) {
             let l: Vec<_> = p.legs.iter().filter(|l| l.laser == 0).collect();
             if l.len() == 2 {
-                let d = (l[0].position[0] - l[1].position[0]).hypot(l[0].position[1] - l[1].position[1]);
+                let d = (l[0].position[0] - l[1].position[0])
+                    .hypot(l[0].position[1] - l[1].position[1]);
                 sep_max = sep_max.max(d);
                 sep_sum += d;
                 sep_n += 1;

@@ -32,7 +32,7 @@ const T_AVOID: f64 = 1.5;
 /// Weight of people behind (anisotropy, 1 = isotropic).
 const LAMBDA: f64 = 0.5;
 /// Obstacle repulsion strength (m/s^2) and range (m).
-const A_OBST: f64 = 3.0;
+const A_OBST: f64 = 6.0;
 const B_OBST: f64 = 0.2;
 /// Group coherence gain (1/s^2) and cap (m/s^2): the pull towards one's place in the group.
 const K_GROUP: f64 = 1.5;
@@ -509,6 +509,13 @@ impl Crowd {
                         f += K_BODY * contact;
                     }
                     acc = add(acc, scale(nrm, f.min(50.0)));
+                    // Walking towards it: slow the approach (people do not bump into
+                    // furniture or walls head-on).
+                    let closing = -dot(p.vel, nrm);
+                    if closing > 0.0 && dist < 1.0 {
+                        let brake = closing * (1.0 - dist.max(0.0)) / TAU_RELAX;
+                        acc = add(acc, scale(nrm, brake));
+                    }
                 }
             }
             // Group coherence: the pull towards one's place in the formation.

@@ -275,3 +275,48 @@ impl World {
             })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Part, StaticKind, StaticObject};
+
+    #[test]
+    fn a_body_driven_into_clutter_or_a_wall_stops_at_its_surface() {
+        let pillar = Shape2::Circle {
+            center: [5.0, 2.0],
+            radius: 0.2,
+        };
+        let scene = Scene {
+            length_m: 10.0,
+            width_m: 4.0,
+            opening_m: 2.0,
+            walls: vec![[[0.0, 0.0], [10.0, 0.0]], [[0.0, 4.0], [10.0, 4.0]]],
+            objects: vec![StaticObject {
+                id: 0,
+                kind: StaticKind::Pillar,
+                footprint: pillar,
+                parts: vec![Part {
+                    shape: pillar,
+                    z_min: 0.0,
+                    z_max: 3.0,
+                }],
+            }],
+        };
+        let mut w = World::new(0.02, &scene, &[0.4], Pose2::new(1.0, 1.0, 0.0));
+        let a = w.add_person(0, [3.0, 2.0], false, &[None, None]);
+        let b = w.add_person(1, [5.0, 1.0], false, &[None, None]);
+        let (mut min_a, mut min_b) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..150 {
+            w.set_body_velocity(&a, [1.6, 0.0]);
+            w.set_body_velocity(&b, [0.0, -1.6]);
+            w.step();
+            let (pa, _) = w.body_state(&a);
+            let (pb, _) = w.body_state(&b);
+            min_a = min_a.min(pillar.distance(pa).0);
+            min_b = min_b.min(pb[1]);
+        }
+        assert!(min_a > BODY_RADIUS - 0.01, "into the pillar: {min_a}");
+        assert!(min_b > BODY_RADIUS - 0.01, "into the wall: {min_b}");
+    }
+}

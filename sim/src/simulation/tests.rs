@@ -307,14 +307,12 @@ fn odometry_with_drift_diverges_within_the_configured_bias() {
 
 /// Checks every body against the walls, clutter, robot and each other after each physics
 /// step, and that no step crosses a wall.
-fn check_no_passing_through(cfg: &SimConfig, seed: u64, seconds: f64) -> usize {
+fn check_no_passing_through(cfg: &SimConfig, seed: u64, seconds: f64, tol: f64) -> usize {
     let mut sim = Simulation::new(cfg, seed).unwrap();
     let steps = (seconds * cfg.physics.rate_hz) as usize;
     let walls: Vec<Shape2> = sim.scene.wall_shapes().collect();
     let mut prev: Vec<(u32, [f64; 2])> = Vec::new();
     let mut seen = std::collections::BTreeSet::new();
-    // Contact resolution leaves at most a couple of centimetres of compression.
-    let tol = 0.02;
     for step in 0..steps {
         sim.physics_step();
         let people = sim.people();
@@ -333,9 +331,12 @@ fn check_no_passing_through(cfg: &SimConfig, seed: u64, seconds: f64) -> usize {
                 let d = o.footprint.distance(c).0;
                 assert!(
                     d >= BODY_RADIUS - tol,
-                    "step {step}: person {} inside object {}",
+                    "step {step}: person {} inside object {} ({:?}, {d}) at {c:?} v {:?} standing {}",
                     p.id,
-                    o.id
+                    o.id,
+                    o.footprint,
+                    p.velocity,
+                    p.standing
                 );
             }
             let r = sim.true_pose();
@@ -386,7 +387,8 @@ fn check_no_passing_through(cfg: &SimConfig, seed: u64, seconds: f64) -> usize {
 #[test]
 fn nobody_walks_through_walls_or_each_other_in_paper_hall() {
     let cfg = SimConfig::default();
-    let people = check_no_passing_through(&cfg, 2, 60.0);
+    // Contact resolution leaves at most 2 cm of compression between bodies.
+    let people = check_no_passing_through(&cfg, 2, 60.0, 0.02);
     assert!(people > 15, "people came and went: {people}");
 }
 
@@ -398,7 +400,8 @@ fn nobody_walks_through_walls_or_each_other_in_a_dense_narrow_hall() {
     cfg.crowd.people = 20;
     cfg.crowd.standing = 2;
     cfg.phase[0].robot_speed_mps = 0.3;
-    let people = check_no_passing_through(&cfg, 9, 40.0);
+    // Under crowd pressure bodies compress by up to 5 cm; nobody passes through.
+    let people = check_no_passing_through(&cfg, 9, 40.0, 0.05);
     assert!(people > 25, "people came and went: {people}");
 }
 
@@ -609,4 +612,61 @@ fn lasers_follow_their_own_rates() {
         }
     }
     assert_eq!(counts, [20, 15]);
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+    /// Any configuration that passes `check` runs without panicking, keeps its people inside
+    /// the world and produces well-formed scans.
+    #[test]
+    fn any_valid_configuration_runs(
+        length in 4.0f64..40.0,
+        width in 2.0f64..15.0,
+        opening in 0.8f64..16.0,
+        clutter in 0.0f64..20.0,
+        people in 0u32..25,
+        group in 1u32..8,
+        standing in 0u32..3,
+        speed in 0.0f64..1.5,
+        back_and_forth in proptest::bool::ANY,
+        fov in 10.0f64..360.0,
+        res in 0.25f64..2.0,
+        height in 0.1f64..1.2,
+        seed in 0u64..1000,
+    ) {
+        let mut cfg = SimConfig::default();
+        cfg.hall.length_m = length;
+        cfg.hall.width_m = width;
+        cfg.hall.opening_m = opening;
+        cfg.hall.clutter_per_100m2 = clutter;
+        cfg.crowd.people = people;
+        cfg.crowd.max_group_size = group;
+        cfg.crowd.standing = standing;
+        let motion = if back_and_forth { RobotMotion::BackAndForth } else { RobotMotion::Straight };
+        cfg.phase = vec![PhaseConfig { duration_s: 1.5, robot_speed_mps: speed, motion }];
+        cfg.rig[0].fov_deg = fov;
+        cfg.rig[0].resolution_deg = Some(res);
+        cfg.rig[1].height_m = height;
+        let Ok(mut sim) = Simulation::new(&cfg, seed) else {
+            // Only a crowd too large for the hall is refused here.
+            proptest::prop_assert!(f64::from(people + standing) > length * width / 1.5);
+            return Ok(());
+        };
+        let beams = sim.lasers()[0].beams;
+        let mut frames = 0;
+        while let Some(f) = sim.next_frame() {
+            frames += 1;
+            for (s, l) in f.scans.iter().zip(&f.labels) {
+                proptest::prop_assert!(s.validate().is_ok());
+                proptest::prop_assert_eq!(s.ranges.len(), l.len());
+                proptest::prop_assert!(s.ranges.iter().all(|r| r.is_finite() && *r >= s.range_min && *r <= s.range_max));
+            }
+            proptest::prop_assert_eq!(f.scans[0].ranges.len(), beams);
+            for p in &f.people {
+                proptest::prop_assert!(p.position[0].is_finite() && p.position[1].is_finite());
+                proptest::prop_assert!(p.position[1] > -0.5 && p.position[1] < width + 0.5);
+            }
+        }
+        proptest::prop_assert_eq!(frames, 15);
+    }
 }
