@@ -836,6 +836,91 @@ mod tests {
         assert_eq!(out, vec![0.0, 0.0]);
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(40))]
+        /// The change-chain history and the scrolling window against a naive model that keeps
+        /// a full snapshot of every instant: same values for every cell and every t_b.
+        #[test]
+        fn history_and_scrolling_match_full_snapshots(
+            steps in proptest::collection::vec(
+                (
+                    (-0.2f64..0.2, -0.2f64..0.2),
+                    proptest::collection::vec((-0.7f64..0.7, -0.7f64..0.7, proptest::bool::ANY), 0..12),
+                ),
+                1..25,
+            ),
+        ) {
+            use std::collections::HashMap;
+            let t_before = 4;
+            let cfg = GridConfig { cell_size_m: 0.05, side_cells: 32, l_occ: 2.0, l_free: -0.5, t_before };
+            let mut g = OccupancyGrid::new(cfg, [0.0, 0.0]);
+            // Naive model: value and entry instant per global cell; one snapshot per instant.
+            let mut value: HashMap<[i64; 2], f32> = HashMap::new();
+            let mut snaps: Vec<(HashMap<[i64; 2], f32>, [i64; 2])> = vec![(HashMap::new(), g.window().0)];
+            let mut centre = [0.0f64, 0.0];
+            for (k, ((mx, my), rays)) in steps.iter().enumerate() {
+                centre = [centre[0] + mx, centre[1] + my];
+                let rays: Vec<Ray> = rays
+                    .iter()
+                    .map(|&(dx, dy, hit)| Ray { origin: centre, end: [centre[0] + dx, centre[1] + dy], hit })
+                    .collect();
+                g.integrate(centre, &rays);
+                let (o, side) = g.window();
+                let inside = |c: [i64; 2]| (0..side as i64).contains(&(c[0] - o[0])) && (0..side as i64).contains(&(c[1] - o[1]));
+                // Cells that left the window are forgotten (they re-enter unknown).
+                value.retain(|c, _| inside(*c));
+                let mut touched = std::collections::HashSet::new();
+                for r in rays.iter().filter(|r| r.hit) {
+                    let c = g.cell_of(r.end);
+                    if inside(c) && touched.insert(c) {
+                        let v = value.entry(c).or_insert(0.0);
+                        *v = (*v + 2.0).clamp(-L_CLAMP, L_CLAMP);
+                    }
+                }
+                for r in &rays {
+                    let mut cells = g.traversal(r.origin, r.end);
+                    if r.hit {
+                        cells.pop();
+                    }
+                    for c in cells {
+                        if inside(c) && touched.insert(c) {
+                            let v = value.entry(c).or_insert(0.0);
+                            *v = (*v - 0.5).clamp(-L_CLAMP, L_CLAMP);
+                        }
+                    }
+                }
+                snaps.push((value.clone(), o));
+                let t = k + 1;
+                let mut out = vec![0.0f32; t_before];
+                for y in o[1]..o[1] + side as i64 {
+                    for x in o[0]..o[0] + side as i64 {
+                        let c = [x, y];
+                        let now = value.get(&c).copied().unwrap_or(0.0);
+                        proptest::prop_assert!((g.log_odds_at(c) - now).abs() < 2e-3);
+                        g.history(c, &mut out);
+                        for t_b in 1..=t_before {
+                            // Unknown before the first scan and before the cell last entered.
+                            let expect = if t_b >= t {
+                                0.0
+                            } else {
+                                snaps[t - t_b].0.get(&c).copied().unwrap_or(0.0)
+                            };
+                            let kept = (t.saturating_sub(t_b) + 1..=t).all(|u| {
+                                let ou = snaps[u].1;
+                                (0..side as i64).contains(&(c[0] - ou[0])) && (0..side as i64).contains(&(c[1] - ou[1]))
+                            });
+                            let expect = if kept { expect } else { 0.0 };
+                            proptest::prop_assert!(
+                                (out[t_b - 1] - expect).abs() < 2e-3,
+                                "instant {} cell {:?} t_b {}: {} vs {}", t, c, t_b, out[t_b - 1], expect
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn clamp_keeps_p_occ_in_range_and_non_finite_rays_are_ignored() {
         let mut g = OccupancyGrid::new(cfg(2), [0.0, 0.0]);
