@@ -856,7 +856,9 @@ mod tests {
             let mut g = OccupancyGrid::new(cfg, [0.0, 0.0]);
             // Naive model: value and entry instant per global cell; one snapshot per instant.
             let mut value: HashMap<[i64; 2], f32> = HashMap::new();
-            let mut snaps: Vec<(HashMap<[i64; 2], f32>, [i64; 2])> = vec![(HashMap::new(), g.window().0)];
+            // (values, window origin) after each instant.
+            type Snapshot = (HashMap<[i64; 2], f32>, [i64; 2]);
+            let mut snaps: Vec<Snapshot> = vec![(HashMap::new(), g.window().0)];
             let mut centre = [0.0f64, 0.0];
             for (k, ((mx, my), rays)) in steps.iter().enumerate() {
                 centre = [centre[0] + mx, centre[1] + my];
