@@ -213,7 +213,7 @@ impl Crowd {
         };
         p.feet = [p.neutral(0), p.neutral(1)];
         p.lift = p.feet;
-        p.place_legs(&self.heights, world);
+        p.place_legs(&self.heights, world, true);
         self.people.push(p);
     }
 
@@ -382,10 +382,11 @@ impl Crowd {
     }
 
     /// One step of the crowd before rapier's: leavers out, newcomers in, social forces into
-    /// velocities, legs placed for the end of the step.
+    /// velocities, legs placed for the end of the step (in rapier too when `sync_legs`).
     /// `robot` is the robot's position and velocity.
     pub(crate) fn pre_step(
         &mut self,
+        sync_legs: bool,
         scene: &Scene,
         obstacles: &[Shape2],
         robot: ([f64; 2], [f64; 2]),
@@ -547,7 +548,7 @@ impl Crowd {
             // Legs for the end of the step, at the body's predicted place.
             let c = add(p.pos, scale(v, dt));
             p.gait(c, v, dt);
-            p.place_legs(&self.heights, world);
+            p.place_legs(&self.heights, world, sync_legs);
         }
     }
 
@@ -704,8 +705,11 @@ impl Person {
         add(self.neutral(leg), ahead)
     }
 
-    /// Puts each leg's cross-section at each laser height into the world.
-    fn place_legs(&mut self, heights: &[f64], world: &mut World) {
+    /// Computes each leg's cross-section at each laser height; moves the rapier leg
+    /// colliders too when `sync` (they only matter to rapier's ray casts, so they are moved
+    /// before the steps that end at a laser sample: moving them every step would make rapier
+    /// rebuild its tree every step).
+    fn place_legs(&mut self, heights: &[f64], world: &mut World, sync: bool) {
         let layers = heights.len();
         for leg in 0..2 {
             let hip = self.neutral(leg);
@@ -719,7 +723,9 @@ impl Person {
                 let p = add(hip, scale(sub(self.feet[leg], hip), frac));
                 let r = (self.leg_radius_40 + 0.05 * (z - 0.4)).clamp(0.03, 0.1);
                 self.legs[i] = Some((p, r));
-                world.set_leg(&self.handles, leg, k, p);
+                if sync {
+                    world.set_leg(&self.handles, leg, k, p);
+                }
             }
         }
     }

@@ -54,7 +54,8 @@ pub(crate) fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 pub(crate) fn norm(a: [f64; 2]) -> f64 {
-    a[0].hypot(a[1])
+    // Not `hypot`: libm's is several times slower and the values here never overflow.
+    (a[0] * a[0] + a[1] * a[1]).sqrt()
 }
 
 pub(crate) fn rotate(v: [f64; 2], yaw: f64) -> [f64; 2] {

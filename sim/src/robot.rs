@@ -171,7 +171,7 @@ impl Odometry {
             return;
         }
         let delta = before.inverse().compose(&after);
-        let d = delta.x.hypot(delta.y);
+        let d = (delta.x * delta.x + delta.y * delta.y).sqrt();
         let k = 1.0 + self.bias[0] + self.noise_distance * z1;
         let rot = delta.theta;
         let dtheta = rot * (1.0 + self.bias[1])

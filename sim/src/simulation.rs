@@ -235,7 +235,9 @@ impl Simulation {
             (after.x - before.x) / self.dt,
             (after.y - before.y) / self.dt,
         ];
+        let sync_legs = self.next_due.iter().any(|d| d.1 == self.step + 1);
         self.crowd.pre_step(
+            sync_legs,
             &self.scene,
             &self.obstacles,
             ([after.x, after.y], robot_vel),
