@@ -4,6 +4,10 @@
 //! time for `paper-hall` on one core, i.e. under 2 ms per simulated second.
 //!
 //! Run: `cargo bench -p qftr-bench --bench sim -- --warm-up-time 1 --measurement-time 3`.
+//!
+//! Measured on the 2-vCPU dev machine (shared): one simulated second 0.77 ms still /
+//! 0.86 ms moving (about 1300x / 1160x real time); a laser pair 9.2 us analytic against
+//! 116 us through rapier's query pipeline.
 
 use std::hint::black_box;
 
