@@ -3,4 +3,5 @@
 mod util;
 
 mod learning;
+mod real_data;
 mod scenarios;

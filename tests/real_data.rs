@@ -1,0 +1,1 @@
+//! End-to-end test of the detector on the real recording (sim-to-real).
