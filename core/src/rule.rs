@@ -12,8 +12,6 @@ use crate::pattern::Pattern;
 use crate::qftp::{Persistence, Qftp};
 use serde::{Deserialize, Serialize};
 
-
-
 /// A quantified fuzzy temporal rule for the class *moving object* (Fig. 4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Rule {
