@@ -114,14 +114,38 @@ pub fn detection_line(label: &str, d: &DetectionFigures) -> String {
 /// The timing of each stage, one line.
 pub fn timing_line(t: &Timing, simulated_s: f64) -> String {
     let mut s = format!(
-        "time: simulate {:.1} s ({:.0} s simulated), examples {:.1} s, learn {:.1} s",
-        t.simulate, simulated_s, t.examples, t.learn
+        "time: simulate {} ({:.0} s simulated, {}), examples {}, learn {}",
+        seconds(t.simulate),
+        simulated_s,
+        real_time_ratio(simulated_s, t.simulate),
+        seconds(t.examples),
+        seconds(t.learn)
     );
     if t.fresh_seed > 0.0 {
-        let _ = write!(s, ", fresh seed {:.1} s", t.fresh_seed);
+        let _ = write!(s, ", fresh seed {}", seconds(t.fresh_seed));
     }
-    let _ = write!(s, ", total {:.1} s", t.total);
+    let _ = write!(s, ", total {}", seconds(t.total));
     s
+}
+
+/// A wall-clock duration with the precision it deserves: `0.042 s`, `3.81 s`, `75.2 s`.
+fn seconds(s: f64) -> String {
+    if s < 1.0 {
+        format!("{s:.3} s")
+    } else if s < 10.0 {
+        format!("{s:.2} s")
+    } else {
+        format!("{s:.1} s")
+    }
+}
+
+/// Simulated time over wall time, e.g. `1200x real time`.
+fn real_time_ratio(simulated_s: f64, wall_s: f64) -> String {
+    if wall_s > 0.0 {
+        format!("{:.0}x real time", simulated_s / wall_s)
+    } else {
+        "instant".to_string()
+    }
 }
 
 /// Everything `qftr paper` prints on stdout after the run.
