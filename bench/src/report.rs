@@ -20,17 +20,11 @@ pub struct Stat {
 impl Stat {
     /// Mean and sample standard deviation of `xs` (empty: 0, 0).
     pub fn of(xs: &[f64]) -> Self {
-        if xs.is_empty() {
-            return Self::default();
+        let m = qftr_core::metrics::mean_sd(xs);
+        Self {
+            mean: m.mean,
+            sd: m.sd,
         }
-        let n = xs.len() as f64;
-        let mean = xs.iter().sum::<f64>() / n;
-        let sd = if xs.len() < 2 {
-            0.0
-        } else {
-            (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-        };
-        Self { mean, sd }
     }
 }
 
