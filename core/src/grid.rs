@@ -452,6 +452,27 @@ impl Writer<'_> {
         fresh
     }
 
+    /// [`Writer::apply`] for the traversal loop: a cell this instant already updated is only
+    /// read (no store), and the free update only lowers a value (`d_free < 0` is clamped from
+    /// below; a positive `d_free` falls back to the full clamp).
+    #[inline(always)]
+    fn free(&mut self, idx: usize, d_free: i32) {
+        let Some(cell) = self.cells.get_mut(idx) else {
+            return;
+        };
+        let fresh = cell.touched != self.stamp;
+        let old = cell.l;
+        let moved = (old as i32 + d_free).clamp(-CLAMP_FIX, CLAMP_FIX) as i16;
+        let new = if fresh { moved } else { old };
+        *cell = Cell {
+            l: new,
+            touched: self.stamp,
+        };
+        if new != old {
+            self.changed.push((idx as u32, old));
+        }
+    }
+
     /// Amanatides-Woo traversal from the ray's origin to its end, updating free cells (the end
     /// cell too for a "no return"). Stops where the ray leaves the window.
     #[inline]
@@ -486,22 +507,47 @@ impl Writer<'_> {
         };
         let dda = Dda::new(o, end, 1.0);
         let steps = dda.steps - !include_end as i64;
-        // The slot is kept as (row offset, column) and stepped with wrap-around masks.
+        if steps < 0 {
+            return;
+        }
+        let (mut tx, mut ty) = (dda.t_max_x, dda.t_max_y);
+        let (dx, dy) = (dda.t_delta_x, dda.t_delta_y);
         let mask = win.mask as usize;
+        // The last cell the traversal can reach (the end cell, or the one before it).
+        let (ex, ey) = (end[0].floor() as i64, end[1].floor() as i64);
+        // One cell of margin: rounding may take a traversal one cell past its end cell's row or
+        // column.
+        let same_tile = |a: i64, b: i64| {
+            let (lo, hi) = (a.min(b) - 1, a.max(b) + 1);
+            (lo >> win.shift) == (hi >> win.shift)
+        };
+        if same_tile(dda.ix, ex) && same_tile(dda.iy, ey) {
+            // The ray does not cross the toroidal seam: one linear slot, stepped by +-1 or
+            // +-side, and no masks.
+            let mut idx =
+                (((dda.iy & win.mask) as usize) << win.shift) | (dda.ix & win.mask) as usize;
+            let dcol = dda.step_x as isize;
+            let drow = dda.step_y as isize * (1isize << win.shift);
+            for _ in 0..steps + 1 {
+                self.free(idx, d_free);
+                let go_x = tx < ty;
+                idx = idx.wrapping_add_signed(if go_x { dcol } else { drow });
+                (tx, ty) = advance(go_x, tx, ty, dx, dy);
+            }
+            return;
+        }
+        // The slot is kept as (row offset, column) and stepped with wrap-around masks.
         let row_mask = mask << win.shift;
         let mut col = (dda.ix & win.mask) as usize;
         let mut row = ((dda.iy & win.mask) as usize) << win.shift;
         let dcol = (dda.step_x as usize) & mask;
         let drow = ((dda.step_y as usize) << win.shift) & row_mask;
-        let (mut tx, mut ty) = (dda.t_max_x, dda.t_max_y);
-        let (dx, dy) = (dda.t_delta_x, dda.t_delta_y);
-        for _ in 0..=steps {
-            self.apply(row | col, d_free);
+        for _ in 0..steps + 1 {
+            self.free(row | col, d_free);
             let go_x = tx < ty;
             col = (col + if go_x { dcol } else { 0 }) & mask;
             row = (row + if go_x { 0 } else { drow }) & row_mask;
-            tx += if go_x { dx } else { 0.0 };
-            ty += if go_x { 0.0 } else { dy };
+            (tx, ty) = advance(go_x, tx, ty, dx, dy);
         }
     }
 
@@ -510,7 +556,7 @@ impl Writer<'_> {
     fn trace_checked(&mut self, win: &Window, o: [f64; 2], e: [f64; 2], hit: bool, d_free: i32) {
         let mut dda = Dda::new(o, e, 1.0);
         let steps = dda.steps - hit as i64;
-        for _ in 0..=steps {
+        for _ in 0..steps + 1 {
             let (ix, iy) = (dda.ix, dda.iy);
             let inside = ((ix - win.origin[0]) as u64) < win.side
                 && ((iy - win.origin[1]) as u64) < win.side;
@@ -521,6 +567,19 @@ impl Writer<'_> {
             dda.step();
         }
     }
+}
+
+/// One Amanatides-Woo step of the crossing parameters: `tx + dx` if the step is along x, else
+/// `ty + dy` (the other one gets `+ 0.0`, as a select would). Bit masks rather than a select:
+/// the compiler turns a float select into a jump, which the ray's direction makes
+/// unpredictable.
+#[inline(always)]
+fn advance(go_x: bool, tx: f64, ty: f64, dx: f64, dy: f64) -> (f64, f64) {
+    let m = (go_x as u64).wrapping_neg();
+    (
+        tx + f64::from_bits(dx.to_bits() & m),
+        ty + f64::from_bits(dy.to_bits() & !m),
+    )
 }
 
 /// Where each beam of one scan must start tracing free space, metres from the laser, so that
