@@ -130,6 +130,8 @@ pub struct OccupancyGrid {
     changed: Vec<(u32, i16)>,
     /// Cells with an end point at the current instant, deduplicated (global coordinates).
     hit_cells: Vec<[i64; 2]>,
+    /// Scratch of the traversal: the seam-free traversals of the current instant.
+    pending: Vec<Trace>,
 }
 
 impl OccupancyGrid {
@@ -166,6 +168,7 @@ impl OccupancyGrid {
             d_free: to_fix(cfg.l_free),
             hit_cells: Vec::new(),
             changed: Vec::new(),
+            pending: Vec::new(),
         };
         grid.origin = grid.desired_origin(centre);
         grid
@@ -355,6 +358,7 @@ impl OccupancyGrid {
         let mut w = Writer {
             cells: &mut self.cells,
             changed: &mut self.changed,
+            pending: &mut self.pending,
             stamp: self.stamp,
         };
         w.changed.clear();
@@ -384,6 +388,7 @@ impl OccupancyGrid {
         for r in rays.iter().filter(|r| finite(r.end) && finite(r.origin)) {
             w.trace_free(&win, r, self.inv_cell, self.d_free);
         }
+        w.run_pending(self.d_free);
         // Link the changes of this instant into the cells' histories.
         let list = &mut self.changes[self.time as usize % self.cfg.t_before];
         list.clear();
@@ -423,8 +428,29 @@ struct Window {
 struct Writer<'a> {
     cells: &'a mut [Cell],
     changed: &'a mut Vec<(u32, i16)>,
+    /// Seam-free traversals waiting for [`Writer::run_pending`].
+    pending: &'a mut Vec<Trace>,
     stamp: u16,
 }
+
+/// A traversal that does not cross the window's toroidal seam: one linear slot stepped by
+/// `+-1` (x) or `+-side` (y), in cell units, `visits` cells.
+#[derive(Clone, Copy, Debug)]
+struct Trace {
+    idx: usize,
+    tx: f64,
+    ty: f64,
+    dx: f64,
+    dy: f64,
+    dcol: isize,
+    drow: isize,
+    visits: usize,
+}
+
+/// Traversals stepped together by [`Writer::run_pending`]: each step of one traversal waits
+/// for its previous step (a compare and a float add), so several independent ones keep the
+/// core busy.
+const LANES: usize = 4;
 
 impl Writer<'_> {
     /// Updates cell `idx` by `delta` (fixed point) unless this instant already did; records the
@@ -471,6 +497,51 @@ impl Writer<'_> {
         if new != old {
             self.changed.push((idx as u32, old));
         }
+    }
+
+    /// Runs the pending seam-free traversals, [`LANES`] at a time (longest first, so that
+    /// the traversals of a group are of similar length). Free updates commute (each cell is
+    /// updated once per instant by the same `d_free`), so the order does not change the grid.
+    fn run_pending(&mut self, d_free: i32) {
+        let mut pending = std::mem::take(self.pending);
+        pending.sort_unstable_by_key(|t| std::cmp::Reverse(t.visits));
+        for group in pending.chunks(LANES) {
+            let mut lanes = [Trace {
+                idx: 0,
+                tx: 0.0,
+                ty: 0.0,
+                dx: 0.0,
+                dy: 0.0,
+                dcol: 0,
+                drow: 0,
+                visits: 0,
+            }; LANES];
+            lanes[..group.len()].copy_from_slice(group);
+            // The group's shortest traversal: every lane steps this many times together.
+            let common = lanes.iter().map(|t| t.visits).min().unwrap_or(0);
+            for _ in 0..common {
+                for t in lanes.iter_mut() {
+                    self.free(t.idx, d_free);
+                    let go_x = t.tx < t.ty;
+                    t.idx = t
+                        .idx
+                        .wrapping_add_signed(if go_x { t.dcol } else { t.drow });
+                    (t.tx, t.ty) = advance(go_x, t.tx, t.ty, t.dx, t.dy);
+                }
+            }
+            for t in lanes.iter_mut() {
+                for _ in common..t.visits {
+                    self.free(t.idx, d_free);
+                    let go_x = t.tx < t.ty;
+                    t.idx = t
+                        .idx
+                        .wrapping_add_signed(if go_x { t.dcol } else { t.drow });
+                    (t.tx, t.ty) = advance(go_x, t.tx, t.ty, t.dx, t.dy);
+                }
+            }
+        }
+        pending.clear();
+        *self.pending = pending;
     }
 
     /// Amanatides-Woo traversal from the ray's origin to its end, updating free cells (the end
@@ -524,16 +595,17 @@ impl Writer<'_> {
         if same_tile(dda.ix, ex) && same_tile(dda.iy, ey) {
             // The ray does not cross the toroidal seam: one linear slot, stepped by +-1 or
             // +-side, and no masks.
-            let mut idx =
-                (((dda.iy & win.mask) as usize) << win.shift) | (dda.ix & win.mask) as usize;
-            let dcol = dda.step_x as isize;
-            let drow = dda.step_y as isize * (1isize << win.shift);
-            for _ in 0..steps + 1 {
-                self.free(idx, d_free);
-                let go_x = tx < ty;
-                idx = idx.wrapping_add_signed(if go_x { dcol } else { drow });
-                (tx, ty) = advance(go_x, tx, ty, dx, dy);
-            }
+            let idx = (((dda.iy & win.mask) as usize) << win.shift) | (dda.ix & win.mask) as usize;
+            self.pending.push(Trace {
+                idx,
+                tx,
+                ty,
+                dx,
+                dy,
+                dcol: dda.step_x as isize,
+                drow: dda.step_y as isize * (1isize << win.shift),
+                visits: steps as usize + 1,
+            });
             return;
         }
         // The slot is kept as (row offset, column) and stepped with wrap-around masks.
