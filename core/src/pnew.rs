@@ -86,7 +86,6 @@ pub fn window_min_brute(patch: &[f32], w: usize, cx: usize, cy: usize, n: usize)
 #[derive(Clone, Debug, Default)]
 pub struct PnewScratch {
     free: Vec<f32>,
-    hist: Vec<f32>,
     mins: Vec<f32>,
 }
 
@@ -117,39 +116,96 @@ pub fn pnew_block(
     let (x0, y0) = (x0 - n, y0 - n);
     let w = (x1 + n - x0 + 1) as usize;
     let h = (y1 + n - y0 + 1) as usize;
-    let plane = w * h;
-    // free[t_b - 1][y][x] = -L(t - t_b) over the patch. 1 - P_occ = sigmoid(-L) is monotonic
-    // in -L, so the window minimum is taken on -L and one sigmoid is applied to it.
+    // free[(py * w + px) * stride + t_b - 1] = -L(t - t_b) over the patch: the instants of a
+    // cell side by side, so that one window pass takes the minima of every instant at once
+    // (LANES instants per vector). 1 - P_occ = sigmoid(-L) is monotonic in -L, so the window
+    // minimum is taken on -L and one sigmoid is applied to it.
+    let stride = instants.div_ceil(LANES) * LANES;
     scratch.free.clear();
-    scratch.free.resize(plane * instants, 0.0);
-    scratch.hist.resize(instants, 0.0);
+    scratch.free.resize(w * h * stride, 0.0);
     for py in 0..h {
         for px in 0..w {
-            grid.history([x0 + px as i64, y0 + py as i64], &mut scratch.hist);
-            for (k, &l) in scratch.hist.iter().enumerate() {
-                scratch.free[k * plane + py * w + px] = -l;
-            }
+            let base = (py * w + px) * stride;
+            let slot = &mut scratch.free[base..base + instants];
+            grid.history([x0 + px as i64, y0 + py as i64], slot);
+            slot.iter_mut().for_each(|l| *l = -*l);
         }
     }
-    scratch.mins.resize(n_max + 1, 0.0);
+    scratch.mins.clear();
+    scratch.mins.resize((n_max + 1) * stride, 0.0);
     let block = t_before * n_cells;
     for (ci, c) in cells.iter().enumerate() {
         let p_now = grid.p_occ(*c);
         let (cx, cy) = ((c[0] - x0) as usize, (c[1] - y0) as usize);
+        window_minima_lanes(&scratch.free, w, stride, cx, cy, n_max, &mut scratch.mins);
         for k in 0..instants {
-            window_minima(
-                &scratch.free[k * plane..(k + 1) * plane],
-                w,
-                cx,
-                cy,
-                &mut scratch.mins,
-            );
-            for (nn, &m) in scratch.mins.iter().enumerate() {
-                p_new[nn * block + k * n_cells + ci] = p_now * probability(m);
+            // The minimum only falls as the window grows: one sigmoid per distinct value.
+            let mut last = (f32::NAN, 0.0f32);
+            for nn in 0..=n_max {
+                let m = scratch.mins[nn * stride + k];
+                if m != last.0 {
+                    last = (m, p_now * probability(m));
+                }
+                p_new[nn * block + k * n_cells + ci] = last.1;
             }
         }
     }
     (instants, p_new)
+}
+
+/// Instants handled together by [`window_minima_lanes`].
+const LANES: usize = 8;
+
+/// [`window_minima`] for every instant at once: `patch` holds `stride` values per cell
+/// (`stride` a multiple of [`LANES`]), and `out[n * stride + k]` gets the minimum of value `k`
+/// over the window of Chebyshev radius `n` around `(cx, cy)`, for `n = 0..=n_max`. Every
+/// window must lie inside the patch (as [`pnew_block`] builds it); if not, nothing is written.
+fn window_minima_lanes(
+    patch: &[f32],
+    w: usize,
+    stride: usize,
+    cx: usize,
+    cy: usize,
+    n_max: usize,
+    out: &mut [f32],
+) {
+    let h = patch.len() / (w * stride).max(1);
+    if !stride.is_multiple_of(LANES)
+        || cx < n_max
+        || cy < n_max
+        || cx + n_max >= w
+        || cy + n_max >= h
+        || out.len() < (n_max + 1) * stride
+    {
+        return;
+    }
+    let at = |x: usize, y: usize, j: usize| -> [f32; LANES] {
+        let base = (y * w + x) * stride + j;
+        let mut v = [0.0; LANES];
+        v.copy_from_slice(&patch[base..base + LANES]);
+        v
+    };
+    // `if a < b` rather than f32::min: the values are finite, and this is one `minps`.
+    let min = |m: &mut [f32; LANES], v: [f32; LANES]| {
+        for (a, b) in m.iter_mut().zip(v) {
+            *a = if b < *a { b } else { *a };
+        }
+    };
+    for j in (0..stride).step_by(LANES) {
+        let mut m = at(cx, cy, j);
+        out[j..j + LANES].copy_from_slice(&m);
+        for r in 1..=n_max {
+            for x in cx - r..=cx + r {
+                min(&mut m, at(x, cy - r, j));
+                min(&mut m, at(x, cy + r, j));
+            }
+            for y in cy - r + 1..cy + r {
+                min(&mut m, at(cx - r, y, j));
+                min(&mut m, at(cx + r, y, j));
+            }
+            out[r * stride + j..r * stride + j + LANES].copy_from_slice(&m);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -196,6 +252,40 @@ mod tests {
             // Larger windows never raise the minimum.
             for pair in out.windows(2) {
                 prop_assert!(pair[1] <= pair[0]);
+            }
+        }
+    }
+
+    proptest! {
+        /// The all-instants window pass against [`window_minima`] on each instant's plane.
+        #[test]
+        fn lane_minima_match_per_instant_minima(
+            w in 1usize..12, h in 1usize..12, instants in 1usize..12, n_max in 0usize..5,
+            seed in proptest::collection::vec(-5.0f32..5.0, 12 * 12 * 16),
+            cx in 0usize..12, cy in 0usize..12,
+        ) {
+            let stride = instants.div_ceil(LANES) * LANES;
+            let patch: Vec<f32> = seed[..w * h * stride].to_vec();
+            let (cx, cy) = (cx % w, cy % h);
+            let mut out = vec![f32::NAN; (n_max + 1) * stride];
+            window_minima_lanes(&patch, w, stride, cx, cy, n_max, &mut out);
+            let inside = cx >= n_max && cy >= n_max && cx + n_max < w && cy + n_max < h;
+            let mut plane = vec![0.0f32; w * h];
+            let mut mins = vec![0.0f32; n_max + 1];
+            for k in 0..instants {
+                for (i, v) in plane.iter_mut().enumerate() {
+                    *v = patch[i * stride + k];
+                }
+                window_minima(&plane, w, cx, cy, &mut mins);
+                for (n, &m) in mins.iter().enumerate() {
+                    let got = out[n * stride + k];
+                    if inside {
+                        prop_assert_eq!(got, m);
+                    } else {
+                        // Windows outside the patch: nothing written.
+                        prop_assert!(got.is_nan());
+                    }
+                }
             }
         }
     }
