@@ -72,6 +72,10 @@ pub struct PerceptionParams {
     /// Widest local minimum (distance between its first and last end points), metres
     /// (default 1.0).
     pub max_width_m: f32,
+    /// Narrowest local minimum (distance between its first and last end points), metres
+    /// (default 0: any, one beam included). A leg is 0.1-0.15 m wide; one seen in part still
+    /// spans about 0.05 m.
+    pub min_width_m: f32,
     /// Log-odds added to a cell holding an end point (default 7.0: one return on a cell seen
     /// free many times reads `P_occ` about 0.9).
     pub l_occ: f32,
@@ -102,6 +106,21 @@ pub struct PerceptionParams {
     pub icp_keyframe_m: f64,
     /// ICP: likewise for heading, degrees (default 5).
     pub icp_keyframe_deg: f64,
+    /// A beam marks free space only up to this distance short of its end point, metres
+    /// (default 0: up to the end point's cell). A margin of the order of the range noise
+    /// and a cell keeps a thin obstacle's cell from being cleared by the beams grazing it,
+    /// which would make it read new again at every hit.
+    pub free_margin_m: f32,
+    /// Local minima whose nearest beam is farther than this from its laser give no pattern,
+    /// metres (default 0: no limit). Past it a leg has too few beams to tell it from clutter.
+    pub max_range_m: f32,
+    /// Eq. (1) reads `1 - P_occ(t - t_b)` as "was free"; a cell never observed at
+    /// `t - t_b` (log-odds exactly 0) reads 0.5 there, so every surface seen for the first
+    /// time (a doorway, the far side of a post, a wall coming into range) is half "new". When
+    /// `true`, an unobserved cell is not free: its `P_new` at that `t_b` is 0 for every
+    /// window (the window's minimum includes the cell itself). Default false (the paper's
+    /// reading).
+    pub unseen_not_free: bool,
 }
 
 impl Default for PerceptionParams {
@@ -116,6 +135,7 @@ impl Default for PerceptionParams {
             jump_m: seg.jump_m,
             min_gap_m: seg.min_gap_m,
             max_width_m: seg.max_width_m,
+            min_width_m: seg.min_width_m,
             l_occ: 7.0,
             l_free: -0.85,
             grid_side_m: 0.0,
@@ -128,6 +148,9 @@ impl Default for PerceptionParams {
             icp_max_correction_deg: 10.0,
             icp_keyframe_m: 0.3,
             icp_keyframe_deg: 5.0,
+            free_margin_m: 0.0,
+            max_range_m: 0.0,
+            unseen_not_free: false,
         }
     }
 }
@@ -246,6 +269,15 @@ impl PerceptionParams {
                 format!("must be 0 (auto) or in [1, 500] m, got {s}"),
             ));
         }
+        for (field, v) in [
+            ("free_margin_m", self.free_margin_m),
+            ("max_range_m", self.max_range_m),
+            ("min_width_m", self.min_width_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(param(field, format!("must be finite and >= 0, got {v}")));
+            }
+        }
         let w = self.icp_prior_weight;
         if !(w.is_finite() && w >= 0.0) {
             return Err(param(
@@ -265,6 +297,7 @@ impl PerceptionParams {
             jump_m: self.jump_m,
             min_gap_m: self.min_gap_m,
             max_width_m: self.max_width_m,
+            min_width_m: self.min_width_m,
         }
     }
 
@@ -515,11 +548,32 @@ impl Perception {
                 b.origin[0] + f * (b.end[0] - b.origin[0]),
                 b.origin[1] + f * (b.end[1] - b.origin[1]),
             ];
-            self.rays.push(Ray {
-                origin,
-                end: b.end,
-                hit: b.hit,
-            });
+            let margin = self.params.free_margin_m as f64;
+            if b.hit && margin > 0.0 {
+                // The end point's cell alone (a traversal from it to itself marks nothing
+                // free), then free space up to `margin` short of it (no end point).
+                self.rays.push(Ray {
+                    origin: b.end,
+                    end: b.end,
+                    hit: true,
+                });
+                let (dx, dy) = (b.end[0] - origin[0], b.end[1] - origin[1]);
+                let len = (dx * dx + dy * dy).sqrt();
+                if len > margin {
+                    let k = (len - margin) / len;
+                    self.rays.push(Ray {
+                        origin,
+                        end: [origin[0] + k * dx, origin[1] + k * dy],
+                        hit: false,
+                    });
+                }
+            } else {
+                self.rays.push(Ray {
+                    origin,
+                    end: b.end,
+                    hit: b.hit,
+                });
+            }
         }
     }
 
@@ -590,7 +644,12 @@ impl Perception {
         let mut out = Vec::with_capacity(runs.len());
         let mut cells: Vec<[i64; 2]> = Vec::new();
         let mut votes = vec![0usize; self.rig.len()];
+        let max_range = self.params.max_range_m;
+        let mut hist: Vec<f32> = Vec::new();
         for run in runs {
+            if max_range > 0.0 && run.indices(n).all(|i| beams[i].range > max_range) {
+                continue;
+            }
             cells.clear();
             votes.iter_mut().for_each(|v| *v = 0);
             let mut beam_ids = Vec::with_capacity(run.len);
@@ -615,7 +674,20 @@ impl Perception {
             let laser_xy = self.hist.laser_poses[laser]
                 .map(|p| p.inverse_transform_point(centre))
                 .unwrap_or(centre);
-            let (instants, p_new) = pnew_block(grid, &cells, n_max, t_before, &mut self.scratch);
+            let (instants, mut p_new) =
+                pnew_block(grid, &cells, n_max, t_before, &mut self.scratch);
+            if self.params.unseen_not_free {
+                let n_cells = cells.len();
+                hist.resize(instants, 0.0);
+                for (k, &c) in cells.iter().enumerate() {
+                    grid.history(c, &mut hist);
+                    for (tb, _) in hist.iter().enumerate().filter(|(_, l)| **l == 0.0) {
+                        for n in 0..=n_max {
+                            p_new[(n * t_before + tb) * n_cells + k] = 0.0;
+                        }
+                    }
+                }
+            }
             out.push(Pattern {
                 gap: run.gap,
                 beams: run.len as u32,
@@ -862,6 +934,116 @@ mod tests {
         s.circles
             .extend([([2.0, 1.0], 0.03), ([-1.5, -1.2], 0.1), ([0.5, 2.0], 0.05)]);
         s
+    }
+
+    #[test]
+    fn max_range_and_min_width_drop_far_and_narrow_minima() {
+        // Legs (radius 0.06 m) at 1.5 m and 5 m in front of a wall at 7 m; 0.5-degree beams.
+        let mut scene = Scene {
+            segments: vec![[[7.0, -10.0], [7.0, 10.0]]],
+            circles: vec![],
+        };
+        scene.circles.push(([1.5, 0.5], 0.06));
+        scene.circles.push(([5.0, -0.5], 0.06));
+        let scan = front_scan(&scene);
+        let ranges = |params: PerceptionParams| {
+            let mut p = Perception::new(params, &front_only()).unwrap();
+            p.update(std::slice::from_ref(&scan), Pose2::default())
+                .unwrap();
+            let mut r: Vec<f64> = p
+                .patterns()
+                .iter()
+                .map(|q| q.laser_xy[0].hypot(q.laser_xy[1]))
+                .collect();
+            r.sort_by(f64::total_cmp);
+            r
+        };
+        let all = ranges(PerceptionParams::default());
+        assert_eq!(all.len(), 2, "{all:?}");
+        assert!(
+            (all[0] - 1.5).abs() < 0.1 && (all[1] - 5.0).abs() < 0.1,
+            "{all:?}"
+        );
+        // The nearer leg only, within 3 m.
+        let near = ranges(PerceptionParams {
+            max_range_m: 3.0,
+            ..Default::default()
+        });
+        assert_eq!(near.len(), 1, "{near:?}");
+        assert!((near[0] - 1.5).abs() < 0.1);
+        // At 5 m, 0.5-degree beams 0.044 m apart: the 0.12 m leg spans 2-3 beams, under
+        // 0.1 m from first to last end point; at 1.5 m it spans 0.1 m or more.
+        let wide = ranges(PerceptionParams {
+            min_width_m: 0.095,
+            ..Default::default()
+        });
+        assert_eq!(wide.len(), 1, "{wide:?}");
+        assert!((wide[0] - 1.5).abs() < 0.1);
+        let bad = PerceptionParams {
+            max_range_m: -1.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            bad.check(),
+            Err(PerceptionError::Param {
+                field: "max_range_m",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn free_margin_keeps_a_grazed_post_occupied_and_unseen_cells_are_not_new() {
+        // A post seen once, then grazed: the beams of a slightly turned scan pass within a
+        // cell of it. With a free margin its cell stays occupied.
+        let scene = hall_with_posts();
+        let robot = Pose2::new(0.1, -0.2, 0.3);
+        let post = [2.0 - 0.03, 1.0];
+        let occ_after = |params: PerceptionParams| {
+            let mut p = Perception::new(params, &paper_rig()).unwrap();
+            p.update(&paper_scans(&scene, robot), robot).unwrap();
+            for k in 1..=6 {
+                let r = Pose2::new(0.1, -0.2, 0.3 + 0.002 * k as f64);
+                p.update(&paper_scans(&scene, r), r).unwrap();
+            }
+            let g = p.grid().unwrap();
+            g.p_occ(g.cell_of(post))
+        };
+        let with_margin = occ_after(PerceptionParams {
+            free_margin_m: 0.1,
+            ..Default::default()
+        });
+        assert!(with_margin > 0.9, "{with_margin}");
+        assert!(with_margin >= occ_after(PerceptionParams::default()));
+
+        // A post at (3, 0) hidden at the first instant behind a 0.5 m drum at (1.5, 0): its
+        // cells were unseen one instant before, so it reads about P_occ / 2 "new" in the
+        // paper's reading and 0 when unseen cells are not free.
+        let mut hidden = Scene::hall(-5.0, -3.0, 5.0, 3.0);
+        hidden.circles.push(([1.5, 0.0], 0.5));
+        let mut shown = Scene::hall(-5.0, -3.0, 5.0, 3.0);
+        shown.circles.push(([3.0, 0.0], 0.06));
+        let origin = Pose2::default();
+        let post_p_new = |unseen_not_free: bool| {
+            let params = PerceptionParams {
+                unseen_not_free,
+                ..Default::default()
+            };
+            let mut p = Perception::new(params, &paper_rig()).unwrap();
+            p.update(&paper_scans(&hidden, origin), origin).unwrap();
+            p.update(&paper_scans(&shown, origin), origin).unwrap();
+            let pats = p.patterns();
+            let q = pats
+                .iter()
+                .find(|q| (q.odom_xy[0] - 2.95).hypot(q.odom_xy[1]) < 0.1)
+                .expect("the post is a local minimum")
+                .clone();
+            assert_eq!(q.instants, 1);
+            q.view(0).row(1).to_vec()
+        };
+        let (plain, strict) = (post_p_new(false), post_p_new(true));
+        assert!(plain.iter().all(|&v| v > 0.4 && v <= 0.5), "{plain:?}");
+        assert!(strict.iter().all(|&v| v == 0.0), "{strict:?}");
     }
 
     #[test]

@@ -124,6 +124,10 @@ pub struct SegmentParams {
     pub min_gap_m: f32,
     /// Largest distance between the first and last end points of a run, metres.
     pub max_width_m: f32,
+    /// Smallest distance between the first and last end points of a run, metres (default 0:
+    /// no limit; a single beam has width 0).
+    #[serde(default)]
+    pub min_width_m: f32,
 }
 
 impl Default for SegmentParams {
@@ -132,6 +136,7 @@ impl Default for SegmentParams {
             jump_m: 0.1,
             min_gap_m: 0.1,
             max_width_m: 1.0,
+            min_width_m: 0.0,
         }
     }
 }
@@ -212,7 +217,8 @@ pub fn local_minima(
         if !(0..len).all(|q| hits[(s + q) % n]) {
             continue;
         }
-        if width(s, e) > p.max_width_m {
+        let w = width(s, e);
+        if w > p.max_width_m || w < p.min_width_m {
             continue;
         }
         out.push(Run { start: s, len, gap });
@@ -273,6 +279,31 @@ mod tests {
         assert_eq!(runs.len(), 1);
         assert_eq!((runs[0].start, runs[0].len), (28, 4));
         assert_eq!(runs[0].indices(30).collect::<Vec<_>>(), vec![28, 29, 0, 1]);
+    }
+
+    #[test]
+    fn runs_narrower_than_min_width_are_rejected() {
+        // Two minima: one beam at index 5 (width 0) and three beams 12..=14 whose end points
+        // are 0.1 m apart per beam (width of the run: 0.2 m).
+        let mut r = vec![3.0f32; 20];
+        r[5] = 1.0;
+        r[12..15].iter_mut().for_each(|x| *x = 1.5);
+        let hits = vec![true; 20];
+        let width = |a: usize, b: usize| 0.1 * (b as f32 - a as f32);
+        let p = SegmentParams::default();
+        assert_eq!(local_minima(&r, &hits, false, &p, width).len(), 2);
+        let p = SegmentParams {
+            min_width_m: 0.05,
+            ..p
+        };
+        let runs = local_minima(&r, &hits, false, &p, width);
+        assert_eq!(runs.len(), 1);
+        assert_eq!((runs[0].start, runs[0].len), (12, 3));
+        let p = SegmentParams {
+            min_width_m: 0.25,
+            ..p
+        };
+        assert!(local_minima(&r, &hits, false, &p, width).is_empty());
     }
 
     #[test]

@@ -41,6 +41,10 @@ pub struct DetectionOut {
     pub dof: f32,
     /// Index of the rule that gave it.
     pub rule: Option<usize>,
+    /// The pattern's `gap` (smaller depth jump to its neighbours), metres.
+    pub gap: f32,
+    /// The pattern's `beams`.
+    pub beams: u32,
 }
 
 /// The output line of one laser message.
@@ -149,6 +153,8 @@ pub fn detect_log(
                             odom_xy: p.odom_xy.map(r3),
                             dof,
                             rule,
+                            gap: (p.gap * 1000.0).round() / 1000.0,
+                            beams: p.beams,
                         });
                     }
                 }

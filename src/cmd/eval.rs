@@ -39,6 +39,11 @@ pub struct Args {
     /// Annotated people of `--log` (`scan_index,timestamp,person_id,x,y`, laser frame).
     #[arg(long, value_name = "truth.csv", requires = "log")]
     pub truth: Option<PathBuf>,
+    /// With `--log`: take the perception settings (grid, `P_new`, segmentation) from this
+    /// scenario (built-in name or TOML file; default: the built-in defaults). Use the scenario
+    /// the knowledge base was trained on.
+    #[arg(long, value_name = "S", requires = "log")]
+    pub perception: Option<String>,
     /// Bearing window scored with `--log`, degrees (default: the benchmark's -80,12).
     #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, default_values_t = [-80.0, 12.0])]
     pub window_deg: Vec<f64>,
@@ -268,8 +273,12 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
             .into());
         }
     };
+    let params = match &args.perception {
+        Some(s) => resolve_scenario(s)?.perception,
+        None => PerceptionParams::default(),
+    };
     let log = super::detect::read_log(log_path)?;
-    let run = super::detect::detect_log(kb, &log, log_path, PerceptionParams::default())?;
+    let run = super::detect::detect_log(kb, &log, log_path, params)?;
     let dets: Vec<Vec<[f64; 2]>> = run
         .scans
         .iter()
