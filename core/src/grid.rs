@@ -450,7 +450,7 @@ struct Trace {
 /// Traversals stepped together by [`Writer::run_pending`]: each step of one traversal waits
 /// for its previous step (a compare and a float add), so several independent ones keep the
 /// core busy.
-const LANES: usize = 4;
+const LANES: usize = 6;
 
 impl Writer<'_> {
     /// Updates cell `idx` by `delta` (fixed point) unless this instant already did; records the
