@@ -199,6 +199,11 @@ pub fn fixed_keys() -> Vec<KeyDoc> {
             "static clutter (pillars, table and chair legs, bins) per 100 m^2 of floor",
         ),
         k(
+            "hall.wall_features_per_10m",
+            f(0.0, 10.0),
+            "wall-mounted structure (door frames, pilasters, radiators, wall cabinets, 0.05-0.3 m deep) per 10 m of each long wall",
+        ),
+        k(
             "crowd.people",
             int(0, 10_000),
             "walking people in the hall at any time (those leaving are replaced)",

@@ -39,7 +39,13 @@ pub struct HallConfig {
     /// Width of the opening in each end wall where people enter and leave, metres.
     pub opening_m: f64,
     /// Static clutter (pillars, table and chair legs, bins, benches) per 100 m^2 of floor.
+    /// A narrow hall may not have room for all of it: [`crate::Scene::placement`] tells how
+    /// many were placed.
     pub clutter_per_100m2: f64,
+    /// Wall-mounted structure (door frames, pilasters, radiators, wall cabinets, protruding
+    /// 0.05-0.3 m) per 10 m of each long wall (default 0). Each feature is a static object
+    /// like clutter; [`crate::Scene::placement`] tells how many fitted.
+    pub wall_features_per_10m: f64,
 }
 
 /// The crowd.
@@ -200,6 +206,7 @@ impl Default for HallConfig {
             width_m: 10.0,
             opening_m: 3.0,
             clutter_per_100m2: 3.0,
+            wall_features_per_10m: 0.0,
         }
     }
 }
@@ -272,6 +279,56 @@ impl Default for OdometryConfig {
 impl Default for PhysicsConfig {
     fn default() -> Self {
         Self { rate_hz: 50.0 }
+    }
+}
+
+impl HallConfig {
+    /// How many pieces of clutter the scene asks for: `clutter_per_100m2` over the floor,
+    /// rounded.
+    pub fn clutter_wanted(&self) -> usize {
+        (self.clutter_per_100m2 * self.length_m * self.width_m / 100.0).round() as usize
+    }
+
+    /// How many wall features each long wall asks for: `wall_features_per_10m` over its
+    /// length, rounded (the scene asks for twice this).
+    pub fn wall_features_wanted_per_wall(&self) -> usize {
+        (self.wall_features_per_10m * self.length_m / 10.0).round() as usize
+    }
+}
+
+/// How much of the static structure a [`HallConfig`] asks for the generated scene holds
+/// (placement gives up on an object after a number of tries: a narrow hall has no room for
+/// clutter outside the robot's lane, a short wall no room for many features).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Placement {
+    /// Clutter objects asked for ([`HallConfig::clutter_wanted`]).
+    pub clutter_wanted: usize,
+    /// Clutter objects placed.
+    pub clutter_placed: usize,
+    /// Wall features asked for, both long walls together.
+    pub wall_features_wanted: usize,
+    /// Wall features placed.
+    pub wall_features_placed: usize,
+}
+
+impl Placement {
+    /// Whether everything asked for was placed.
+    pub fn is_complete(&self) -> bool {
+        self.clutter_placed >= self.clutter_wanted
+            && self.wall_features_placed >= self.wall_features_wanted
+    }
+}
+
+impl std::fmt::Display for Placement {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "clutter {} of {} placed, wall features {} of {} placed",
+            self.clutter_placed,
+            self.clutter_wanted,
+            self.wall_features_placed,
+            self.wall_features_wanted
+        )
     }
 }
 
@@ -370,6 +427,12 @@ impl SimConfig {
             h.clutter_per_100m2 <= 50.0,
             "hall.clutter_per_100m2",
             format!("must be at most 50, got {}", h.clutter_per_100m2),
+        )?;
+        non_negative(h.wall_features_per_10m, "hall.wall_features_per_10m")?;
+        need(
+            h.wall_features_per_10m <= 10.0,
+            "hall.wall_features_per_10m",
+            format!("must be at most 10, got {}", h.wall_features_per_10m),
         )?;
 
         let c = &self.crowd;

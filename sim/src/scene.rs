@@ -1,12 +1,18 @@
-//! The hall's static geometry: walls with an opening at each end and clutter generated from
-//! the seed (pillars, tables and chairs, bins, benches), each part visible over a height band
-//! so that every laser sees its own cross-section.
+//! The hall's static geometry: walls with an opening at each end, clutter generated from
+//! the seed (pillars, tables and chairs, bins, benches) and structure mounted on the long
+//! walls (door frames, pilasters, radiators, wall cabinets), each part visible over a height
+//! band so that every laser sees its own cross-section.
+//!
+//! Clutter keeps out of the robot's lane and away from the walls, so a narrow hall (a 3 m
+//! corridor) has no room for it; wall features are what such a hall has instead: the static
+//! local minima of its range profile. [`Scene::placement`] tells how much of what the
+//! configuration asked for was placed.
 
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::config::HallConfig;
+use crate::config::{HallConfig, Placement};
 use crate::geom::{Shape2, add, norm, rotate, sub};
 
 /// What a piece of clutter is.
@@ -23,6 +29,31 @@ pub enum StaticKind {
     Bin,
     /// A bench: two end slabs to the seat at 45 cm and a backrest from 55 to 85 cm.
     Bench,
+    /// A door frame on a long wall: two jambs 6-12 cm wide protruding 5-10 cm, up to 2.1 m,
+    /// either side of a closed door 0.8-1.2 m wide that is flush with the wall.
+    DoorFrame,
+    /// A pilaster: a pier 25-50 cm wide protruding 10-30 cm from a long wall, floor to
+    /// ceiling.
+    Pilaster,
+    /// A radiator on a long wall: 0.6-1.6 m long, protruding 6-12 cm, from 10 to 80 cm.
+    Radiator,
+    /// A wall-mounted box (fire-hose or extinguisher cabinet, electrical box): 40-70 cm
+    /// wide, protruding 15-30 cm, from 30 cm to 1.5 m.
+    WallCabinet,
+}
+
+impl StaticKind {
+    /// Whether this is structure mounted on a long wall (placed by
+    /// `hall.wall_features_per_10m`) rather than clutter (`hall.clutter_per_100m2`).
+    pub fn is_wall_feature(self) -> bool {
+        matches!(
+            self,
+            StaticKind::DoorFrame
+                | StaticKind::Pilaster
+                | StaticKind::Radiator
+                | StaticKind::WallCabinet
+        )
+    }
 }
 
 /// One visible part of a static object: a shape over a band of heights.
@@ -78,6 +109,29 @@ const WALL_MARGIN: f64 = 0.3;
 const OBJECT_GAP: f64 = 0.8;
 /// Half width of the clear lane along the robot's path, metres.
 pub(crate) const ROBOT_LANE_HALF: f64 = 1.2;
+/// Wall features keep this far from the end walls (where people enter and leave), metres.
+const FEATURE_END_CLEAR: f64 = 1.5;
+/// Bare wall left between two features on the same wall, metres.
+const FEATURE_GAP: f64 = 0.3;
+/// Half width of the lane along the robot's path that wall features leave free: the
+/// robot's half width (0.25 m) and room for a walker beside it, metres.
+const FEATURE_LANE_HALF: f64 = 0.75;
+/// How far a wall feature's box reaches behind the wall's face (no ray slips between the
+/// two), metres.
+const FEATURE_EMBED: f64 = 0.02;
+/// Shallowest protrusion of a wall feature, metres: a wall with less room gets none.
+const FEATURE_MIN_DEPTH: f64 = 0.05;
+/// Deepest protrusion of a wall feature, metres.
+const FEATURE_MAX_DEPTH: f64 = 0.3;
+/// Tries to place one wall feature before giving up on it.
+const FEATURE_ATTEMPTS: usize = 100;
+
+/// One long wall: its face's `y` and the direction into the hall (+1 or -1).
+#[derive(Clone, Copy, Debug)]
+struct LongWall {
+    y: f64,
+    inward: f64,
+}
 
 impl Scene {
     /// The `y` range of the openings.
@@ -110,7 +164,7 @@ impl Scene {
                 scene.walls.push([[x, y_hi], [x, w]]);
             }
         }
-        let wanted = (cfg.clutter_per_100m2 * l * w / 100.0).round() as usize;
+        let wanted = cfg.clutter_wanted();
         let mut id = 0u32;
         for _ in 0..wanted {
             let kind = match rng.random_range(0..9u32) {
@@ -121,7 +175,9 @@ impl Scene {
                 _ => StaticKind::Bench,
             };
             for _attempt in 0..200 {
-                let obj = make_object(id, kind, rng, &scene);
+                let Some(obj) = make_object(id, kind, rng, &scene) else {
+                    break;
+                };
                 if scene.placement_ok(&obj, robot_y) {
                     scene.objects.push(obj);
                     id += 1;
@@ -129,7 +185,90 @@ impl Scene {
                 }
             }
         }
+        scene.add_wall_features(cfg, robot_y, rng);
         scene
+    }
+
+    /// How much of the clutter and wall structure `hall` (the configuration this scene was
+    /// generated from) asks for is in the scene.
+    pub fn placement(&self, hall: &HallConfig) -> Placement {
+        let features = self
+            .objects
+            .iter()
+            .filter(|o| o.kind.is_wall_feature())
+            .count();
+        Placement {
+            clutter_wanted: hall.clutter_wanted(),
+            clutter_placed: self.objects.len() - features,
+            wall_features_wanted: 2 * hall.wall_features_wanted_per_wall(),
+            wall_features_placed: features,
+        }
+    }
+
+    /// Places `hall.wall_features_per_10m` features along each long wall, after the clutter
+    /// (draws nothing from `rng` when there are none to place, so scenes without wall
+    /// features are those of before the key existed). A feature leaves the robot's lane,
+    /// the ends of the hall and the clutter free; one that does not fit in
+    /// [`FEATURE_ATTEMPTS`] tries is left out.
+    fn add_wall_features(&mut self, hall: &HallConfig, robot_y: f64, rng: &mut ChaCha8Rng) {
+        let per_wall = hall.wall_features_wanted_per_wall();
+        if per_wall == 0 {
+            return;
+        }
+        let walls = [
+            LongWall {
+                y: 0.0,
+                inward: 1.0,
+            },
+            LongWall {
+                y: self.width_m,
+                inward: -1.0,
+            },
+        ];
+        for wall in walls {
+            let room = (robot_y - wall.y).abs() - FEATURE_LANE_HALF;
+            let max_depth = room.min(FEATURE_MAX_DEPTH);
+            if max_depth < FEATURE_MIN_DEPTH {
+                continue;
+            }
+            for _ in 0..per_wall {
+                let kind = match rng.random_range(0..9u32) {
+                    0..=2 => StaticKind::DoorFrame,
+                    3 | 4 => StaticKind::Pilaster,
+                    5 | 6 => StaticKind::Radiator,
+                    _ => StaticKind::WallCabinet,
+                };
+                for _attempt in 0..FEATURE_ATTEMPTS {
+                    let id = self.objects.len() as u32;
+                    let Some(obj) =
+                        make_wall_feature(id, kind, wall, max_depth, self.length_m, rng)
+                    else {
+                        break;
+                    };
+                    if self.feature_fits(&obj, wall) {
+                        self.objects.push(obj);
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Whether a wall feature on `wall` leaves a gap to the features on the same wall and
+    /// passage to the clutter.
+    fn feature_fits(&self, obj: &StaticObject, wall: LongWall) -> bool {
+        let (x_lo, x_hi) = x_extent(&obj.footprint);
+        let c = obj.footprint.center();
+        let r = obj.footprint.bounding_radius();
+        self.objects.iter().all(|o| {
+            if o.kind.is_wall_feature() {
+                let on_same_wall = ((o.footprint.center()[1] - wall.y).abs()) < self.width_m / 2.0;
+                let (lo, hi) = x_extent(&o.footprint);
+                !on_same_wall || hi + FEATURE_GAP <= x_lo || x_hi + FEATURE_GAP <= lo
+            } else {
+                norm(sub(o.footprint.center(), c)) > r + o.footprint.bounding_radius() + OBJECT_GAP
+            }
+        })
     }
 
     fn placement_ok(&self, obj: &StaticObject, robot_y: f64) -> bool {
@@ -156,8 +295,110 @@ impl Scene {
     }
 }
 
-/// Draws one object of `kind` at a random place in the hall (placement is checked after).
-fn make_object(id: u32, kind: StaticKind, rng: &mut ChaCha8Rng, scene: &Scene) -> StaticObject {
+/// The `x` range a footprint covers (exact for the axis-aligned boxes of wall features, the
+/// bounding circle's otherwise).
+fn x_extent(shape: &Shape2) -> (f64, f64) {
+    match *shape {
+        Shape2::Box {
+            center,
+            half,
+            yaw: 0.0,
+        } => (center[0] - half[0], center[0] + half[0]),
+        _ => {
+            let (c, r) = (shape.center(), shape.bounding_radius());
+            (c[0] - r, c[0] + r)
+        }
+    }
+}
+
+/// Draws one wall feature of `kind` on `wall` at a random `x`, protruding at most
+/// `max_depth` (placement is checked after); `None` if the hall is too short for it.
+fn make_wall_feature(
+    id: u32,
+    kind: StaticKind,
+    wall: LongWall,
+    max_depth: f64,
+    length: f64,
+    rng: &mut ChaCha8Rng,
+) -> Option<StaticObject> {
+    let (depth_range, z_max): ((f64, f64), f64) = match kind {
+        StaticKind::DoorFrame => ((0.05, 0.1), 2.1),
+        StaticKind::Pilaster => ((0.1, 0.3), 3.0),
+        StaticKind::Radiator => ((0.06, 0.12), 0.8),
+        _ => ((0.15, 0.3), 1.5),
+    };
+    let z_min = match kind {
+        StaticKind::Radiator => 0.1,
+        StaticKind::WallCabinet => 0.3,
+        _ => 0.0,
+    };
+    let depth = rng.random_range(depth_range.0.min(max_depth)..=depth_range.1.min(max_depth));
+    // The door and each jamb (door frames), or the whole width (the others).
+    let (door, jamb) = match kind {
+        StaticKind::DoorFrame => (rng.random_range(0.8..1.2), rng.random_range(0.06..0.12)),
+        StaticKind::Pilaster => (0.0, rng.random_range(0.25..0.5)),
+        StaticKind::Radiator => (0.0, rng.random_range(0.6..1.6)),
+        _ => (0.0, rng.random_range(0.4..0.7)),
+    };
+    let half_len = if door > 0.0 {
+        door / 2.0 + jamb
+    } else {
+        jamb / 2.0
+    };
+    let (lo, hi) = (
+        FEATURE_END_CLEAR + half_len,
+        length - FEATURE_END_CLEAR - half_len,
+    );
+    if lo >= hi {
+        return None;
+    }
+    let x = rng.random_range(lo..hi);
+    // Boxes from `FEATURE_EMBED` behind the wall's face to `depth` in front of it.
+    let y = wall.y + wall.inward * (depth - FEATURE_EMBED) / 2.0;
+    let half_y = (depth + FEATURE_EMBED) / 2.0;
+    let boxed = |cx: f64, half_x: f64| Shape2::Box {
+        center: [cx, y],
+        half: [half_x, half_y],
+        yaw: 0.0,
+    };
+    let footprint = boxed(x, half_len);
+    let parts = if door > 0.0 {
+        let off = door / 2.0 + jamb / 2.0;
+        vec![
+            Part {
+                shape: boxed(x - off, jamb / 2.0),
+                z_min,
+                z_max,
+            },
+            Part {
+                shape: boxed(x + off, jamb / 2.0),
+                z_min,
+                z_max,
+            },
+        ]
+    } else {
+        vec![Part {
+            shape: footprint,
+            z_min,
+            z_max,
+        }]
+    };
+    Some(StaticObject {
+        id,
+        kind,
+        footprint,
+        parts,
+    })
+}
+
+/// Draws one object of `kind` at a random place in the hall (placement is checked after); a
+/// wall feature goes on the long wall nearest that place (`None` if it does not fit there).
+fn make_object(
+    id: u32,
+    kind: StaticKind,
+    rng: &mut ChaCha8Rng,
+    scene: &Scene,
+) -> Option<StaticObject> {
     let c = [
         rng.random_range(0.0..scene.length_m),
         rng.random_range(0.0..scene.width_m),
@@ -181,7 +422,7 @@ fn make_object(id: u32, kind: StaticKind, rng: &mut ChaCha8Rng, scene: &Scene) -
         z_min,
         z_max,
     };
-    match kind {
+    let obj = match kind {
         StaticKind::Pillar => {
             let shape = if rng.random_bool(0.5) {
                 Shape2::Circle {
@@ -280,7 +521,22 @@ fn make_object(id: u32, kind: StaticKind, rng: &mut ChaCha8Rng, scene: &Scene) -
                 parts,
             }
         }
-    }
+        kind => {
+            let wall = if c[1] < scene.width_m / 2.0 {
+                LongWall {
+                    y: 0.0,
+                    inward: 1.0,
+                }
+            } else {
+                LongWall {
+                    y: scene.width_m,
+                    inward: -1.0,
+                }
+            };
+            return make_wall_feature(id, kind, wall, FEATURE_MAX_DEPTH, scene.length_m, rng);
+        }
+    };
+    Some(obj)
 }
 
 #[cfg(test)]
@@ -310,5 +566,286 @@ mod tests {
         }
         let again = Scene::generate(&cfg, 5.0, &mut ChaCha8Rng::seed_from_u64(3));
         assert_eq!(s, again);
+    }
+
+    fn corridor_hall(features: f64) -> HallConfig {
+        HallConfig {
+            length_m: 30.0,
+            width_m: 3.0,
+            opening_m: 2.5,
+            clutter_per_100m2: 2.0,
+            wall_features_per_10m: features,
+        }
+    }
+
+    /// Checks the invariants every wall feature keeps: on a long wall, protruding 0.05-0.3 m,
+    /// clear of the hall's ends, the robot's lane and each other; ids are indices.
+    fn check_wall_features(s: &Scene, robot_y: f64) -> usize {
+        let mut features = Vec::new();
+        for (i, o) in s.objects.iter().enumerate() {
+            assert_eq!(o.id as usize, i, "ids index the objects");
+            if !o.kind.is_wall_feature() {
+                continue;
+            }
+            let Shape2::Box { center, half, yaw } = o.footprint else {
+                panic!("a wall feature's footprint is a box: {o:?}");
+            };
+            assert_eq!(yaw, 0.0);
+            let (wall_y, face) = if center[1] < s.width_m / 2.0 {
+                (0.0, center[1] + half[1])
+            } else {
+                (s.width_m, center[1] - half[1])
+            };
+            let depth = (face - wall_y).abs();
+            assert!(
+                (FEATURE_MIN_DEPTH - 1e-9..=FEATURE_MAX_DEPTH + 1e-9).contains(&depth),
+                "depth {depth}: {o:?}"
+            );
+            let behind = (center[1] - half[1]).min(s.width_m - center[1] - half[1]);
+            assert!(
+                (behind + FEATURE_EMBED).abs() < 1e-9,
+                "reaches {FEATURE_EMBED} m into the wall: {o:?}"
+            );
+            assert!(
+                (face - robot_y).abs() >= FEATURE_LANE_HALF - 1e-9,
+                "in the robot's lane: {o:?}"
+            );
+            assert!(center[0] - half[0] >= FEATURE_END_CLEAR - 1e-9);
+            assert!(center[0] + half[0] <= s.length_m - FEATURE_END_CLEAR + 1e-9);
+            assert!(!o.parts.is_empty());
+            for p in &o.parts {
+                assert!(
+                    p.visible_at(0.4) && p.visible_at(0.6),
+                    "both lasers see {o:?}"
+                );
+                let (lo, hi) = x_extent(&p.shape);
+                assert!(lo >= center[0] - half[0] - 1e-9 && hi <= center[0] + half[0] + 1e-9);
+            }
+            features.push((wall_y, center[0] - half[0], center[0] + half[0]));
+        }
+        for (i, a) in features.iter().enumerate() {
+            for b in &features[i + 1..] {
+                assert!(
+                    a.0 != b.0
+                        || a.2 + FEATURE_GAP <= b.1 + 1e-9
+                        || b.2 + FEATURE_GAP <= a.1 + 1e-9,
+                    "features overlap on a wall: {a:?} {b:?}"
+                );
+            }
+        }
+        features.len()
+    }
+
+    #[test]
+    fn a_corridor_has_no_room_for_clutter_and_says_so() {
+        let cfg = corridor_hall(0.0);
+        let s = Scene::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
+        let p = s.placement(&cfg);
+        // 2 per 100 m^2 of 90 m^2, rounded; the lane and the wall margins fill the width.
+        assert_eq!(p.clutter_wanted, 2);
+        assert_eq!(p.clutter_placed, 0);
+        assert_eq!((p.wall_features_wanted, p.wall_features_placed), (0, 0));
+        assert!(!p.is_complete());
+        assert_eq!(
+            p.to_string(),
+            "clutter 0 of 2 placed, wall features 0 of 0 placed"
+        );
+    }
+
+    #[test]
+    fn wall_features_line_both_walls_of_a_corridor() {
+        let cfg = corridor_hall(3.0);
+        let s = Scene::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
+        let p = s.placement(&cfg);
+        // 3 per 10 m of each 30 m wall.
+        assert_eq!(p.wall_features_wanted, 18);
+        assert_eq!(p.wall_features_placed, check_wall_features(&s, 1.5));
+        assert!(p.wall_features_placed >= 15, "{p}");
+        let low = s
+            .objects
+            .iter()
+            .filter(|o| o.kind.is_wall_feature() && o.footprint.center()[1] < 1.5)
+            .count();
+        assert!(
+            low >= 7 && p.wall_features_placed - low >= 7,
+            "{low} of {p}"
+        );
+        let kinds: std::collections::BTreeSet<String> =
+            s.objects.iter().map(|o| format!("{:?}", o.kind)).collect();
+        assert!(kinds.len() >= 3, "{kinds:?}");
+        let again = Scene::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
+        assert_eq!(s, again);
+        let other = Scene::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(2));
+        assert_ne!(s, other);
+    }
+
+    #[test]
+    fn a_door_frame_is_two_jambs_around_a_flush_door() {
+        let wall = LongWall {
+            y: 3.0,
+            inward: -1.0,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let o = make_wall_feature(7, StaticKind::DoorFrame, wall, 0.3, 30.0, &mut rng).unwrap();
+        assert_eq!(o.id, 7);
+        assert_eq!(o.parts.len(), 2);
+        let Shape2::Box { center, half, .. } = o.footprint else {
+            panic!("{o:?}");
+        };
+        let (a, b) = (x_extent(&o.parts[0].shape), x_extent(&o.parts[1].shape));
+        let (jamb, door) = (a.1 - a.0, b.0 - a.1);
+        assert!(
+            (0.06..0.12).contains(&jamb) && (0.8..1.2).contains(&door),
+            "{o:?}"
+        );
+        assert!((b.1 - b.0 - jamb).abs() < 1e-12);
+        assert!((a.0 - (center[0] - half[0])).abs() < 1e-12);
+        assert!((b.1 - (center[0] + half[0])).abs() < 1e-12);
+        let depth = 3.0 - (center[1] - half[1]);
+        assert!((0.05..=0.1).contains(&depth), "{depth}");
+        assert!(o.parts.iter().all(|p| p.z_min == 0.0 && p.z_max == 2.1));
+        // A hall too short for the feature and its end clearances gets none.
+        assert!(make_wall_feature(0, StaticKind::Radiator, wall, 0.3, 3.0, &mut rng).is_none());
+    }
+
+    #[test]
+    fn without_wall_features_the_scene_is_the_clutter_alone() {
+        // The features come after the clutter and draw nothing when there are none: a
+        // configuration without the key gives the scene it gave before the key existed.
+        let base = HallConfig::default();
+        assert_eq!(base.wall_features_per_10m, 0.0);
+        let with = HallConfig {
+            wall_features_per_10m: 2.0,
+            ..base.clone()
+        };
+        let mut r0 = ChaCha8Rng::seed_from_u64(11);
+        let s0 = Scene::generate(&base, 5.0, &mut r0);
+        let s1 = Scene::generate(&with, 5.0, &mut ChaCha8Rng::seed_from_u64(11));
+        let p0 = s0.placement(&base);
+        assert_eq!((p0.clutter_wanted, p0.wall_features_wanted), (6, 0));
+        assert!(p0.is_complete(), "{p0}");
+        assert_eq!(s1.objects[..s0.objects.len()], s0.objects[..]);
+        assert_eq!(s1.placement(&with).wall_features_wanted, 8);
+        assert!(s1.objects.len() > s0.objects.len());
+        check_wall_features(&s1, 5.0);
+        // Features draw after the clutter, from the same stream.
+        let mut r1 = ChaCha8Rng::seed_from_u64(11);
+        let _ = Scene::generate(&with, 5.0, &mut r1);
+        assert!(r1.get_word_pos() > r0.get_word_pos());
+    }
+
+    #[test]
+    fn a_hall_too_narrow_for_the_lane_gets_no_features_and_says_so() {
+        let cfg = HallConfig {
+            length_m: 12.0,
+            width_m: 2.0,
+            opening_m: 1.0,
+            clutter_per_100m2: 0.0,
+            wall_features_per_10m: 4.0,
+        };
+        // The robot's lane 0.78 m from the low wall leaves it 3 cm: less than the
+        // shallowest feature, so they all go on the high wall.
+        let s = Scene::generate(&cfg, 0.78, &mut ChaCha8Rng::seed_from_u64(4));
+        let p = s.placement(&cfg);
+        assert_eq!(p.wall_features_wanted, 10);
+        assert_eq!(p.wall_features_placed, check_wall_features(&s, 0.78));
+        assert!(
+            p.wall_features_placed > 0 && p.wall_features_placed <= 5,
+            "{p}"
+        );
+        assert!(!p.is_complete());
+        assert!(s.objects.iter().all(|o| o.footprint.center()[1] > 1.0));
+    }
+
+    /// A corridor lined with wall features, run with its crowd and a driving robot: every
+    /// laser sees the features as `Static(id)` objects, and nobody walks into them.
+    #[test]
+    fn people_walk_past_wall_features_that_both_lasers_see() {
+        use crate::config::{CrowdConfig, PhaseConfig, SimConfig};
+        use crate::{BeamLabel, Simulation};
+        let cfg = SimConfig {
+            hall: corridor_hall(4.0),
+            crowd: CrowdConfig {
+                people: 14,
+                max_group_size: 4,
+                ..CrowdConfig::default()
+            },
+            phase: vec![
+                PhaseConfig {
+                    duration_s: 8.0,
+                    ..PhaseConfig::default()
+                },
+                PhaseConfig {
+                    duration_s: 8.0,
+                    robot_speed_mps: 0.4,
+                    ..PhaseConfig::default()
+                },
+            ],
+            ..SimConfig::default()
+        };
+        let mut sim = Simulation::new(&cfg, 3).unwrap();
+        let scene = sim.scene();
+        let p = scene.placement(&cfg.hall);
+        assert!(p.wall_features_placed >= 18, "{p}");
+        let mut seen = vec![[0usize; 2]; scene.objects.len()];
+        let mut closest = f64::INFINITY;
+        while let Some(f) = sim.next_frame() {
+            for (scan, labels) in f.scans.iter().zip(&f.labels) {
+                for l in labels {
+                    if let BeamLabel::Static(id) = l {
+                        seen[*id as usize][scan.laser] += 1;
+                    }
+                }
+            }
+            for person in &f.people {
+                for o in scene.objects.iter() {
+                    closest = closest.min(o.footprint.distance(person.position).0);
+                }
+            }
+        }
+        assert!(
+            closest >= crate::world::BODY_RADIUS - 0.01,
+            "a torso came {closest} m from a wall feature"
+        );
+        // People did come near them: the features narrow the walking lanes.
+        assert!(closest < 0.6, "nobody passed near a feature ({closest} m)");
+        // The front laser looks ahead, the rear one behind, both 8 m: the features beside
+        // the robot are in both scans, most others in one.
+        let any = seen.iter().filter(|s| s[0] + s[1] > 0).count();
+        let both = seen.iter().filter(|s| s[0] > 0 && s[1] > 0).count();
+        assert!(
+            any * 3 >= scene.objects.len() * 2 && both >= 2,
+            "{any} of {} features seen, {both} by both lasers: {seen:?}",
+            scene.objects.len()
+        );
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Whatever the hall and the densities, wall features keep their invariants and the
+        /// placement counts what the scene holds.
+        #[test]
+        fn wall_features_keep_their_invariants(
+            length in 4.0f64..60.0,
+            width in 2.0f64..12.0,
+            clutter in 0.0f64..10.0,
+            features in 0.0f64..10.0,
+            seed in 0u64..10_000,
+        ) {
+            let cfg = HallConfig {
+                length_m: length,
+                width_m: width,
+                opening_m: 1.5,
+                clutter_per_100m2: clutter,
+                wall_features_per_10m: features,
+            };
+            let s = Scene::generate(&cfg, width / 2.0, &mut ChaCha8Rng::seed_from_u64(seed));
+            let n = check_wall_features(&s, width / 2.0);
+            let p = s.placement(&cfg);
+            proptest::prop_assert_eq!(p.wall_features_placed, n);
+            proptest::prop_assert!(n <= p.wall_features_wanted);
+            proptest::prop_assert!(p.clutter_placed <= p.clutter_wanted);
+            proptest::prop_assert_eq!(p.clutter_placed + n, s.objects.len());
+        }
     }
 }
