@@ -36,10 +36,10 @@ fn stderr(o: &std::process::Output) -> String {
 }
 
 /// Trains on `scenarios/files/wheelchair.toml` with seed 1 (50 simulated seconds, the paper's
-/// GA) and scores `leigh-moving-1`. Measured (seed 1): all scans precision 0.198, recall
-/// 0.707, F1 0.310 (tp 94, fp 380, fn 39); annotated scans precision 0.490, F1 0.578. The
-/// knowledge base of `paper-hall` with the default perception scored F1 0.167 / 0.419. The
-/// thresholds sit a few points below the measured figures.
+/// GA) and scores `leigh-moving-1` with the scenario's perception settings. Measured (seed 1):
+/// all scans precision 0.300, recall 0.579, F1 0.395 (tp 77, fp 180, fn 56); annotated scans
+/// precision 0.583, F1 0.581. The knowledge base of `paper-hall` with the default perception
+/// scored F1 0.167 / 0.419. The thresholds sit a few points below the measured figures.
 #[test]
 fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     let real = shared_dir().join("data/real/leigh-moving-1");

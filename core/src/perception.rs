@@ -121,6 +121,11 @@ pub struct PerceptionParams {
     /// window (the window's minimum includes the cell itself). Default false (the paper's
     /// reading).
     pub unseen_not_free: bool,
+    /// A "no return" marks free space only this far from its laser, metres (default 0: up to
+    /// `range_max`, the paper's reading). A real scanner also reports no return from dark or
+    /// shiny surfaces and at grazing angles; clearing such a beam's whole length clears cells
+    /// of objects that are there, which then read new at their next return.
+    pub no_return_free_m: f32,
 }
 
 impl Default for PerceptionParams {
@@ -151,6 +156,7 @@ impl Default for PerceptionParams {
             free_margin_m: 0.0,
             max_range_m: 0.0,
             unseen_not_free: false,
+            no_return_free_m: 0.0,
         }
     }
 }
@@ -273,6 +279,7 @@ impl PerceptionParams {
             ("free_margin_m", self.free_margin_m),
             ("max_range_m", self.max_range_m),
             ("min_width_m", self.min_width_m),
+            ("no_return_free_m", self.no_return_free_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(param(field, format!("must be finite and >= 0, got {v}")));
@@ -548,6 +555,21 @@ impl Perception {
                 b.origin[0] + f * (b.end[0] - b.origin[0]),
                 b.origin[1] + f * (b.end[1] - b.origin[1]),
             ];
+            let limit = self.params.no_return_free_m as f64;
+            if !b.hit && limit > 0.0 && (b.range as f64) > limit {
+                if start < limit {
+                    let k = limit / b.range as f64;
+                    self.rays.push(Ray {
+                        origin,
+                        end: [
+                            b.origin[0] + k * (b.end[0] - b.origin[0]),
+                            b.origin[1] + k * (b.end[1] - b.origin[1]),
+                        ],
+                        hit: false,
+                    });
+                }
+                continue;
+            }
             let margin = self.params.free_margin_m as f64;
             if b.hit && margin > 0.0 {
                 // The end point's cell alone (a traversal from it to itself marks nothing
@@ -1044,6 +1066,36 @@ mod tests {
         let (plain, strict) = (post_p_new(false), post_p_new(true));
         assert!(plain.iter().all(|&v| v > 0.4 && v <= 0.5), "{plain:?}");
         assert!(strict.iter().all(|&v| v == 0.0), "{strict:?}");
+    }
+
+    #[test]
+    fn a_no_return_clears_only_its_first_metres() {
+        // One laser facing +x in open space (no return on every beam): cells 1 m and 5 m
+        // ahead are cleared in the paper's reading; with a 3 m limit only the first is.
+        let scene = Scene {
+            segments: vec![],
+            circles: vec![],
+        };
+        let scan = front_scan(&scene);
+        let p_occ = |no_return_free_m: f32| {
+            let params = PerceptionParams {
+                no_return_free_m,
+                ..Default::default()
+            };
+            let mut p = Perception::new(params, &front_only()).unwrap();
+            p.update(std::slice::from_ref(&scan), Pose2::default())
+                .unwrap();
+            let g = p.grid().unwrap();
+            (
+                g.p_occ(g.cell_of([1.02, 0.02])),
+                g.p_occ(g.cell_of([5.02, 0.02])),
+            )
+        };
+        let (near, far) = p_occ(0.0);
+        assert!(near < 0.5 && far < 0.5, "{near} {far}");
+        let (near, far) = p_occ(3.0);
+        assert!(near < 0.5, "{near}");
+        assert_eq!(far, 0.5);
     }
 
     #[test]
