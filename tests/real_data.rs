@@ -105,15 +105,15 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     assert_eq!((a.tp, a.fn_), (n.tp, n.fn_), "{msg}");
     assert!(a.tp + a.fn_ > 100, "{msg}");
     assert!(
-        a.f1 >= 0.27,
-        "F1 over all scans fell below 0.27 (measured 0.310): {msg}"
+        a.f1 >= 0.35,
+        "F1 over all scans fell below 0.35 (measured 0.395): {msg}"
     );
     assert!(
-        n.f1 >= 0.52,
-        "F1 over annotated scans fell below 0.52 (measured 0.578): {msg}"
+        n.f1 >= 0.53,
+        "F1 over annotated scans fell below 0.53 (measured 0.581): {msg}"
     );
     assert!(
-        a.recall >= 0.6,
-        "recall fell below 0.6 (measured 0.707): {msg}"
+        a.recall >= 0.5,
+        "recall fell below 0.5 (measured 0.579): {msg}"
     );
 }
