@@ -7,6 +7,11 @@
 //! frames, the robot driving at 0.21 m/s; 64 frames built outside the timed closures and
 //! cycled. Target: the front end at >= 5,000 scan pairs per second on one core (200 us).
 //!
+//! Measured 2026-12-14 on the shared 2-core Xeon (2.6 GHz, loaded by other builds; criterion
+//! means): update 228 us, patterns 55 us, `P_new` alone 49 us, front end 313 us on the paper's
+//! rig (~3,200 pairs/s) and 370 us on the real rig; before the grid's interleaved traversal
+//! and the all-instants `P_new` window: front end 480-591 us, patterns 97-131 us.
+//!
 //! `cargo bench -p qftr-bench --bench perception -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{Criterion, criterion_group, criterion_main};
