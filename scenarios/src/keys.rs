@@ -201,7 +201,7 @@ pub fn fixed_keys() -> Vec<KeyDoc> {
         k(
             "hall.wall_features_per_10m",
             f(0.0, 10.0),
-            "wall-mounted structure (door frames, pilasters, radiators, wall cabinets, 0.05-0.3 m deep) per 10 m of each long wall",
+            "wall-mounted structure (door frames, pilasters, radiators, wall cabinets, fire extinguishers, 0.05-0.3 m deep) per 10 m of each long wall",
         ),
         k(
             "crowd.people",

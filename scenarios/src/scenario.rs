@@ -110,7 +110,7 @@ pub fn builtin(name: &str) -> Option<Scenario> {
         },
         "corridor" => Scenario {
             name: name.into(),
-            description: "a 30 m x 3 m hospital corridor with door frames, pilasters, radiators and wall cabinets along its walls, 14 people in groups of up to 4; robot still 20 s, then 0.4 m/s for 30 s".into(),
+            description: "a 30 m x 3 m hospital corridor with door frames, pilasters, radiators, wall cabinets and fire extinguishers along its walls, 14 people in groups of up to 4; robot still 20 s, then 0.4 m/s for 30 s".into(),
             sim: SimConfig {
                 hall: HallConfig { length_m: 30.0, width_m: 3.0, opening_m: 2.5, clutter_per_100m2: 0.0, wall_features_per_10m: 3.0 },
                 crowd: CrowdConfig { people: 14, max_group_size: 4, ..CrowdConfig::default() },

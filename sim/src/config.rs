@@ -42,8 +42,8 @@ pub struct HallConfig {
     /// A narrow hall may not have room for all of it: [`crate::Scene::placement`] tells how
     /// many were placed.
     pub clutter_per_100m2: f64,
-    /// Wall-mounted structure (door frames, pilasters, radiators, wall cabinets, protruding
-    /// 0.05-0.3 m) per 10 m of each long wall (default 0). Each feature is a static object
+    /// Wall-mounted structure (door frames, pilasters, radiators, wall cabinets, fire
+    /// extinguishers, protruding 0.05-0.3 m) per 10 m of each long wall (default 0). Each feature is a static object
     /// like clutter; [`crate::Scene::placement`] tells how many fitted.
     pub wall_features_per_10m: f64,
 }

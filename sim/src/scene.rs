@@ -1,7 +1,7 @@
 //! The hall's static geometry: walls with an opening at each end, clutter generated from
 //! the seed (pillars, tables and chairs, bins, benches) and structure mounted on the long
-//! walls (door frames, pilasters, radiators, wall cabinets), each part visible over a height
-//! band so that every laser sees its own cross-section.
+//! walls (door frames, pilasters, radiators, wall cabinets, fire extinguishers), each part
+//! visible over a height band so that every laser sees its own cross-section.
 //!
 //! Clutter keeps out of the robot's lane and away from the walls, so a narrow hall (a 3 m
 //! corridor) has no room for it; wall features are what such a hall has instead: the static
@@ -35,11 +35,15 @@ pub enum StaticKind {
     /// A pilaster: a pier 25-50 cm wide protruding 10-30 cm from a long wall, floor to
     /// ceiling.
     Pilaster,
-    /// A radiator on a long wall: 0.6-1.6 m long, protruding 6-12 cm, from 10 to 80 cm.
+    /// A radiator on a long wall: 0.5-1.2 m long, 6-10 cm deep, standing 3-6 cm off the
+    /// wall on its brackets, from 10 to 80 cm.
     Radiator,
     /// A wall-mounted box (fire-hose or extinguisher cabinet, electrical box): 40-70 cm
     /// wide, protruding 15-30 cm, from 30 cm to 1.5 m.
     WallCabinet,
+    /// A fire extinguisher on a low wall bracket: a cylinder 14-20 cm across standing 3-8 cm
+    /// off the wall, from 10 to 70 cm (seen from the side, much like a leg).
+    FireExtinguisher,
 }
 
 impl StaticKind {
@@ -52,6 +56,7 @@ impl StaticKind {
                 | StaticKind::Pilaster
                 | StaticKind::Radiator
                 | StaticKind::WallCabinet
+                | StaticKind::FireExtinguisher
         )
     }
 }
@@ -233,10 +238,11 @@ impl Scene {
             }
             for _ in 0..per_wall {
                 let kind = match rng.random_range(0..9u32) {
-                    0..=2 => StaticKind::DoorFrame,
-                    3 | 4 => StaticKind::Pilaster,
-                    5 | 6 => StaticKind::Radiator,
-                    _ => StaticKind::WallCabinet,
+                    0 | 1 => StaticKind::DoorFrame,
+                    2 | 3 => StaticKind::Pilaster,
+                    4 | 5 => StaticKind::Radiator,
+                    6 => StaticKind::WallCabinet,
+                    _ => StaticKind::FireExtinguisher,
                 };
                 for _attempt in 0..FEATURE_ATTEMPTS {
                     let id = self.objects.len() as u32;
@@ -313,6 +319,12 @@ fn x_extent(shape: &Shape2) -> (f64, f64) {
 
 /// Draws one wall feature of `kind` on `wall` at a random `x`, protruding at most
 /// `max_depth` (placement is checked after); `None` if the hall is too short for it.
+///
+/// The footprint runs from [`FEATURE_EMBED`] behind the wall's face to the feature's front;
+/// the parts of a radiator or an extinguisher stand off the wall on their brackets, so that
+/// lasers see the wall behind them: seen along the wall, a part touching the wall continues
+/// the wall's range profile on its near side (one depth jump, no local minimum), a part
+/// standing off it has a jump on both sides.
 fn make_wall_feature(
     id: u32,
     kind: StaticKind,
@@ -321,29 +333,40 @@ fn make_wall_feature(
     length: f64,
     rng: &mut ChaCha8Rng,
 ) -> Option<StaticObject> {
-    let (depth_range, z_max): ((f64, f64), f64) = match kind {
-        StaticKind::DoorFrame => ((0.05, 0.1), 2.1),
-        StaticKind::Pilaster => ((0.1, 0.3), 3.0),
-        StaticKind::Radiator => ((0.06, 0.12), 0.8),
-        _ => ((0.15, 0.3), 1.5),
+    // (gap behind the part, the part's own depth, its height band); the whole protrusion is
+    // scaled down to `max_depth` if need be.
+    let (standoff, thick, z_min, z_max) = match kind {
+        StaticKind::DoorFrame => (0.0, rng.random_range(0.05..=0.1), 0.0, 2.1),
+        StaticKind::Pilaster => (0.0, rng.random_range(0.1..=0.3), 0.0, 3.0),
+        StaticKind::Radiator => (
+            rng.random_range(0.03..=0.06),
+            rng.random_range(0.06..=0.1),
+            0.1,
+            0.8,
+        ),
+        StaticKind::FireExtinguisher => (
+            rng.random_range(0.03..=0.08),
+            2.0 * rng.random_range(0.07..=0.1),
+            0.1,
+            0.7,
+        ),
+        _ => (0.0, rng.random_range(0.15..=0.3), 0.3, 1.5),
     };
-    let z_min = match kind {
-        StaticKind::Radiator => 0.1,
-        StaticKind::WallCabinet => 0.3,
-        _ => 0.0,
-    };
-    let depth = rng.random_range(depth_range.0.min(max_depth)..=depth_range.1.min(max_depth));
+    let k = (max_depth / (standoff + thick)).min(1.0);
+    let (standoff, thick) = (standoff * k, thick * k);
+    let depth = standoff + thick;
     // The door and each jamb (door frames), or the whole width (the others).
-    let (door, jamb) = match kind {
+    let (door, width) = match kind {
         StaticKind::DoorFrame => (rng.random_range(0.8..1.2), rng.random_range(0.06..0.12)),
         StaticKind::Pilaster => (0.0, rng.random_range(0.25..0.5)),
-        StaticKind::Radiator => (0.0, rng.random_range(0.6..1.6)),
+        StaticKind::Radiator => (0.0, rng.random_range(0.5..1.2)),
+        StaticKind::FireExtinguisher => (0.0, thick),
         _ => (0.0, rng.random_range(0.4..0.7)),
     };
     let half_len = if door > 0.0 {
-        door / 2.0 + jamb
+        door / 2.0 + width
     } else {
-        jamb / 2.0
+        width / 2.0
     };
     let (lo, hi) = (
         FEATURE_END_CLEAR + half_len,
@@ -353,35 +376,32 @@ fn make_wall_feature(
         return None;
     }
     let x = rng.random_range(lo..hi);
-    // Boxes from `FEATURE_EMBED` behind the wall's face to `depth` in front of it.
-    let y = wall.y + wall.inward * (depth - FEATURE_EMBED) / 2.0;
-    let half_y = (depth + FEATURE_EMBED) / 2.0;
-    let boxed = |cx: f64, half_x: f64| Shape2::Box {
-        center: [cx, y],
-        half: [half_x, half_y],
+    // A box over `[from, to]` away from the wall's face.
+    let boxed = |cx: f64, half_x: f64, from: f64, to: f64| Shape2::Box {
+        center: [cx, wall.y + wall.inward * (from + to) / 2.0],
+        half: [half_x, (to - from) / 2.0],
         yaw: 0.0,
     };
-    let footprint = boxed(x, half_len);
-    let parts = if door > 0.0 {
-        let off = door / 2.0 + jamb / 2.0;
-        vec![
-            Part {
-                shape: boxed(x - off, jamb / 2.0),
-                z_min,
-                z_max,
-            },
-            Part {
-                shape: boxed(x + off, jamb / 2.0),
-                z_min,
-                z_max,
-            },
-        ]
-    } else {
-        vec![Part {
-            shape: footprint,
-            z_min,
-            z_max,
-        }]
+    let footprint = boxed(x, half_len, -FEATURE_EMBED, depth);
+    let part = |shape| Part {
+        shape,
+        z_min,
+        z_max,
+    };
+    let parts = match kind {
+        StaticKind::DoorFrame => {
+            let off = door / 2.0 + width / 2.0;
+            vec![
+                part(boxed(x - off, width / 2.0, -FEATURE_EMBED, depth)),
+                part(boxed(x + off, width / 2.0, -FEATURE_EMBED, depth)),
+            ]
+        }
+        StaticKind::FireExtinguisher => vec![part(Shape2::Circle {
+            center: [x, wall.y + wall.inward * (standoff + thick / 2.0)],
+            radius: thick / 2.0,
+        })],
+        _ if standoff > 0.0 => vec![part(boxed(x, half_len, standoff, depth))],
+        _ => vec![part(footprint)],
     };
     Some(StaticObject {
         id,
@@ -818,6 +838,68 @@ mod tests {
             "{any} of {} features seen, {both} by both lasers: {seen:?}",
             scene.objects.len()
         );
+    }
+
+    /// Seen along the wall, a part standing off it lets the beams just before its near edge
+    /// reach the wall behind it (a depth jump on both sides: a local minimum), while a
+    /// pilaster's near side continues the wall.
+    #[test]
+    fn a_ray_along_the_wall_sees_behind_stand_off_parts_only() {
+        let wall = LongWall {
+            y: 0.0,
+            inward: 1.0,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let e =
+            make_wall_feature(0, StaticKind::FireExtinguisher, wall, 0.3, 30.0, &mut rng).unwrap();
+        let Shape2::Circle { center, radius } = e.parts[0].shape else {
+            panic!("{e:?}");
+        };
+        let standoff = center[1] - radius;
+        assert!((0.03..=0.08).contains(&standoff), "{e:?}");
+        assert!((0.07..=0.1).contains(&radius));
+        // From the corridor's centre line 4 m before it, a beam aimed at the wall 2 cm behind
+        // the extinguisher's near edge passes through the gap and hits the wall.
+        let origin = [center[0] - 4.0, 1.5];
+        let target = [center[0], standoff / 2.0];
+        let d = sub(target, origin);
+        let dir = [d[0] / norm(d), d[1] / norm(d)];
+        assert!(e.parts[0].shape.ray(origin, dir, 10.0).is_none());
+        let wall_face = Shape2::Segment {
+            a: [0.0, 0.0],
+            b: [30.0, 0.0],
+        };
+        let behind = wall_face.ray(origin, dir, 10.0).unwrap();
+        let front = {
+            let t = [center[0], center[1]];
+            let d = sub(t, origin);
+            e.parts[0]
+                .shape
+                .ray(origin, [d[0] / norm(d), d[1] / norm(d)], 10.0)
+                .unwrap()
+        };
+        assert!(behind - front > 0.1, "jump {}", behind - front);
+        // A radiator stands off the wall too.
+        let r = make_wall_feature(1, StaticKind::Radiator, wall, 0.3, 30.0, &mut rng).unwrap();
+        let Shape2::Box { center, half, .. } = r.parts[0].shape else {
+            panic!("{r:?}");
+        };
+        assert!(
+            (0.03..=0.06 + 1e-12).contains(&(center[1] - half[1])),
+            "{r:?}"
+        );
+        // A pilaster touches it: the same beam towards its near foot hits the pilaster.
+        let p = make_wall_feature(2, StaticKind::Pilaster, wall, 0.3, 30.0, &mut rng).unwrap();
+        let Shape2::Box { center, half, .. } = p.parts[0].shape else {
+            panic!("{p:?}");
+        };
+        let near_foot = [center[0] - half[0], 0.01];
+        let origin = [near_foot[0] - 4.0, 1.5];
+        let d = sub(near_foot, origin);
+        let hit = p.parts[0]
+            .shape
+            .ray(origin, [d[0] / norm(d), d[1] / norm(d)], 10.0);
+        assert!(hit.is_some_and(|t| (t - norm(d)).abs() < 0.05), "{hit:?}");
     }
 
     proptest::proptest! {
