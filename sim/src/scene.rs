@@ -930,4 +930,58 @@ mod tests {
             proptest::prop_assert_eq!(p.clutter_placed + n, s.objects.len());
         }
     }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(12))]
+        /// Any valid hall lined with wall features simulates: scans are well formed, every
+        /// `Static` label names an object its laser's plane cuts, and nobody stands inside a
+        /// feature.
+        #[test]
+        fn halls_with_wall_features_simulate(
+            length in 4.0f64..40.0,
+            width in 2.0f64..8.0,
+            features in 0.5f64..10.0,
+            people in 0u32..12,
+            speed in 0.0f64..1.0,
+            seed in 0u64..1000,
+        ) {
+            use crate::config::{PhaseConfig, SimConfig};
+            use crate::{BeamLabel, Simulation};
+            let mut cfg = SimConfig::default();
+            cfg.hall = HallConfig {
+                length_m: length,
+                width_m: width,
+                opening_m: 1.5,
+                clutter_per_100m2: 0.0,
+                wall_features_per_10m: features,
+            };
+            cfg.crowd.people = people;
+            cfg.crowd.max_group_size = 3;
+            cfg.phase = vec![PhaseConfig { duration_s: 2.0, robot_speed_mps: speed, ..PhaseConfig::default() }];
+            let Ok(mut sim) = Simulation::new(&cfg, seed) else {
+                proptest::prop_assert!(f64::from(people) > length * width / 1.5);
+                return Ok(());
+            };
+            let scene = sim.scene();
+            let heights: Vec<f64> = sim.lasers().iter().map(|l| l.mount.height).collect();
+            check_wall_features(&scene, width / 2.0);
+            while let Some(f) = sim.next_frame() {
+                for (scan, labels) in f.scans.iter().zip(&f.labels) {
+                    proptest::prop_assert!(scan.validate().is_ok());
+                    for l in labels {
+                        if let BeamLabel::Static(id) = l {
+                            let o = &scene.objects[*id as usize];
+                            proptest::prop_assert!(o.parts.iter().any(|p| p.visible_at(heights[scan.laser])));
+                        }
+                    }
+                }
+                for person in &f.people {
+                    for o in &scene.objects {
+                        let d = o.footprint.distance(person.position).0;
+                        proptest::prop_assert!(d >= crate::world::BODY_RADIUS - 0.02, "{d} {o:?}");
+                    }
+                }
+            }
+        }
+    }
 }
