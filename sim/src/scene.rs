@@ -947,17 +947,23 @@ mod tests {
         ) {
             use crate::config::{PhaseConfig, SimConfig};
             use crate::{BeamLabel, Simulation};
-            let mut cfg = SimConfig::default();
-            cfg.hall = HallConfig {
-                length_m: length,
-                width_m: width,
-                opening_m: 1.5,
-                clutter_per_100m2: 0.0,
-                wall_features_per_10m: features,
+            let mut cfg = SimConfig {
+                hall: HallConfig {
+                    length_m: length,
+                    width_m: width,
+                    opening_m: 1.5,
+                    clutter_per_100m2: 0.0,
+                    wall_features_per_10m: features,
+                },
+                phase: vec![PhaseConfig {
+                    duration_s: 2.0,
+                    robot_speed_mps: speed,
+                    ..PhaseConfig::default()
+                }],
+                ..SimConfig::default()
             };
             cfg.crowd.people = people;
             cfg.crowd.max_group_size = 3;
-            cfg.phase = vec![PhaseConfig { duration_s: 2.0, robot_speed_mps: speed, ..PhaseConfig::default() }];
             let Ok(mut sim) = Simulation::new(&cfg, seed) else {
                 proptest::prop_assert!(f64::from(people) > length * width / 1.5);
                 return Ok(());
