@@ -423,6 +423,25 @@ fn perception_doc(key: &str) -> &'static str {
         "perception.icp_max_correction_deg" => {
             "ICP: a correction turning the pose more than this is rejected, degrees"
         }
+        "perception.icp_keyframe_m" => {
+            "ICP: the key scan is replaced once the robot is this far from it, metres"
+        }
+        "perception.icp_keyframe_deg" => {
+            "ICP: the key scan is replaced once the robot turned this much, degrees"
+        }
+        "perception.min_width_m" => "narrowest local minimum kept, metres (0: any)",
+        "perception.max_range_m" => {
+            "local minima farther than this from the laser give no pattern, metres (0: no limit)"
+        }
+        "perception.free_margin_m" => {
+            "a hit clears free space up to this distance short of its end point, metres"
+        }
+        "perception.unseen_not_free" => {
+            "a cell never observed t_b scans ago is not free (its P_new is 0), not P_occ 0.5"
+        }
+        "perception.no_return_free_m" => {
+            "a no-return beam clears only its first metres (0: the whole max range)"
+        }
         _ => "perception setting (see qftr_core::perception::PerceptionParams)",
     }
 }
