@@ -39,6 +39,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         None => cmd::paper::run(cmd::paper::Args::default_args()),
@@ -54,4 +55,16 @@ fn main() -> ExitCode {
         Some(Command::Scenarios(a)) => cmd::scenarios::run(a),
     };
     cmd::finish(result)
+}
+
+/// Restores the default action of SIGPIPE (the Rust runtime ignores it), so that a closed
+/// pipe on stdout (`qftr scenarios --keys | head -1`) ends the program quietly, as it does
+/// any Unix tool, rather than making `println!` panic.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any other thread exists; setting a signal
+    // disposition to SIG_DFL has no other precondition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
 }
