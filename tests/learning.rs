@@ -4,7 +4,7 @@
 //! shared by the tests of this module: it must keep learning (test % correct and F1 above
 //! gates set a few points below what it measured), its report must satisfy the contract, and
 //! `qftr gate` must pass and fail on it with a sentence. Input errors must exit 2 naming the
-//! file.
+//! file. The main job itself (`paper-hall`, seed 1) must beat the paper's Table I test figure.
 
 use crate::util::{qftr, qftr_in, shared_dir};
 use std::path::{Path, PathBuf};
@@ -16,10 +16,19 @@ const SEED: &str = "7";
 
 /// The gates. Measured on seed 7 (see the comments at the asserts): the thresholds sit a few
 /// points below, so a change that breaks learning fails, while noise does not.
-// Measured at 17:33 (seed 7, 5 folds, --quick GA): test % correct 97.36, F1 0.9868 (seeds
-// 1-4: 97.90-98.54, F1 0.989-0.993; at 16:57, on an earlier simulator, 94.80 and 0.974).
-const MIN_TEST_PERCENT_CORRECT: f64 = 92.0;
-const MIN_TEST_F1: f64 = 0.95;
+// Measured on the final simulator and perception (seed 7, 5 folds, --quick GA): test %
+// correct 98.49 ± 2.07 over folds, F1 0.9924 (earlier builds: 97.36 and 0.9868; seeds 1-4:
+// 97.90-98.54, F1 0.989-0.993). The bar sits about 1.7 fold-sigmas below.
+const MIN_TEST_PERCENT_CORRECT: f64 = 95.0;
+const MIN_TEST_F1: f64 = 0.97;
+
+/// The paper-hall gate: the paper's own Table I test figure is the bar for the
+/// cross-validation (measured 98.84 ± 1.11, F1 0.9942 on seed 1); the fresh-seed test
+/// (measured 95.67 %, F1 0.9788) must stay a couple of points below it.
+const PAPER_TEST_PERCENT_CORRECT: f64 = 96.10;
+const PAPER_MIN_TEST_F1: f64 = 0.98;
+const PAPER_MIN_FRESH_PERCENT_CORRECT: f64 = 93.0;
+const PAPER_MIN_FRESH_F1: f64 = 0.96;
 
 struct Run {
     _dir: tempfile::TempDir,
@@ -82,6 +91,38 @@ fn quick_cross_validation_keeps_learning() {
         let expect = 100.0 * (1.0 - (fp + fn_) / n);
         assert!((num(f, "/test/percent_correct") - expect).abs() < 1e-9);
     }
+}
+
+/// `cargo run --release`'s experiment (paper-hall, seed 1, 5 folds, the paper's GA) beats the
+/// paper's test % correct, and the knowledge base learned on all of it generalises to a new
+/// simulation.
+#[test]
+fn paper_hall_beats_the_papers_table_i() {
+    let (dir, o) = qftr(&["paper", "--out", "out", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out/report.json")).unwrap())
+            .unwrap();
+    let pc = num(&r, "/test/percent_correct/mean");
+    let f1 = num(&r, "/test_detection/f1");
+    let fresh_pc = num(&r, "/test_fresh_seed/test/percent_correct");
+    let fresh_f1 = num(&r, "/test_fresh_seed/detection/f1");
+    assert!(
+        pc >= PAPER_TEST_PERCENT_CORRECT,
+        "paper-hall test % correct {pc:.2} is below the paper's {PAPER_TEST_PERCENT_CORRECT}"
+    );
+    assert!(
+        f1 >= PAPER_MIN_TEST_F1,
+        "paper-hall test F1 {f1:.4} fell below {PAPER_MIN_TEST_F1}"
+    );
+    assert!(
+        fresh_pc >= PAPER_MIN_FRESH_PERCENT_CORRECT,
+        "fresh-seed % correct {fresh_pc:.2} fell below {PAPER_MIN_FRESH_PERCENT_CORRECT}"
+    );
+    assert!(
+        fresh_f1 >= PAPER_MIN_FRESH_F1,
+        "fresh-seed F1 {fresh_f1:.4} fell below {PAPER_MIN_FRESH_F1}"
+    );
 }
 
 #[test]
