@@ -212,6 +212,25 @@ pub enum PerceptionError {
     BadOdometry(Pose2),
 }
 
+/// The most cells on a side of the scrolling grid (4096^2 cells take about 200 MB).
+pub const MAX_GRID_SIDE_CELLS: usize = 4096;
+
+/// Cells on a side of a grid `side_m` wide with cells of `cell_size_m`, or an error naming
+/// the settings when that exceeds [`MAX_GRID_SIDE_CELLS`].
+fn grid_side_cells(side_m: f32, cell_size_m: f32) -> Result<usize, PerceptionError> {
+    let cells = (side_m as f64 / cell_size_m as f64).ceil();
+    if cells > MAX_GRID_SIDE_CELLS as f64 {
+        return Err(param(
+            "cell_size_m",
+            format!(
+                "a {side_m} m grid of {cell_size_m} m cells needs {cells} cells a side, more \
+                 than {MAX_GRID_SIDE_CELLS}: use larger cells or a smaller grid_side_m"
+            ),
+        ));
+    }
+    Ok(cells as usize)
+}
+
 fn param(field: &'static str, reason: impl Into<String>) -> PerceptionError {
     PerceptionError::Param {
         field,
@@ -238,7 +257,7 @@ impl PerceptionParams {
         if self.n_max > 20 {
             return Err(param("n_max", format!("must be <= 20, got {}", self.n_max)));
         }
-        let positive: [(&'static str, f64); 9] = [
+        let positive: [(&'static str, f64); 7] = [
             ("icp_keyframe_m", self.icp_keyframe_m),
             ("icp_keyframe_deg", self.icp_keyframe_deg),
             ("icp_max_correction_m", self.icp_max_correction_m),
@@ -246,11 +265,6 @@ impl PerceptionParams {
             ("jump_m", self.jump_m as f64),
             ("max_width_m", self.max_width_m as f64),
             ("l_occ", self.l_occ as f64),
-            ("icp_max_correspondence_m", self.icp_max_correspondence_m),
-            (
-                "icp_final_correspondence_m",
-                self.icp_final_correspondence_m,
-            ),
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -268,12 +282,28 @@ impl PerceptionParams {
         if !(l.is_finite() && l < 0.0) {
             return Err(param("l_free", format!("must be finite and < 0, got {l}")));
         }
+        for (field, v) in [
+            ("icp_max_correspondence_m", self.icp_max_correspondence_m),
+            (
+                "icp_final_correspondence_m",
+                self.icp_final_correspondence_m,
+            ),
+        ] {
+            // ICP buckets its reference points by this distance: a tiny one would need an
+            // absurd number of buckets.
+            if !(0.01..=10.0).contains(&v) {
+                return Err(param(field, format!("must be in [0.01, 10] m, got {v}")));
+            }
+        }
         let s = self.grid_side_m;
         if !(s.is_finite() && (s == 0.0 || (1.0..=500.0).contains(&s))) {
             return Err(param(
                 "grid_side_m",
                 format!("must be 0 (auto) or in [1, 500] m, got {s}"),
             ));
+        }
+        if s > 0.0 {
+            grid_side_cells(s, c)?;
         }
         for (field, v) in [
             ("free_margin_m", self.free_margin_m),
@@ -487,7 +517,7 @@ impl Perception {
                 };
                 let cfg = GridConfig {
                     cell_size_m: self.params.cell_size_m,
-                    side_cells: (side_m / self.params.cell_size_m).ceil() as usize,
+                    side_cells: grid_side_cells(side_m, self.params.cell_size_m)?,
                     l_occ: self.params.l_occ,
                     l_free: self.params.l_free,
                     t_before: self.params.t_before,
@@ -1295,6 +1325,53 @@ mod tests {
         }
         // The no-return beams (inf, 8.0, 9.5) still clear free space.
         assert!(free > 1000, "{free}");
+    }
+
+    #[test]
+    fn absurd_sizes_are_errors_not_huge_allocations() {
+        // ICP buckets of 1e-12 m would need more buckets than memory holds.
+        let tiny_icp = PerceptionParams {
+            icp_max_correspondence_m: 1e-12,
+            scan_matching: true,
+            ..Default::default()
+        };
+        assert!(matches!(
+            tiny_icp.check(),
+            Err(PerceptionError::Param {
+                field: "icp_max_correspondence_m",
+                ..
+            })
+        ));
+        // A 500 m grid of 5 mm cells is 10^5 cells a side.
+        let huge_grid = PerceptionParams {
+            grid_side_m: 500.0,
+            cell_size_m: 0.005,
+            ..Default::default()
+        };
+        assert!(matches!(
+            huge_grid.check(),
+            Err(PerceptionError::Param {
+                field: "cell_size_m",
+                ..
+            })
+        ));
+        // The automatic size (twice the range) fails the same way at the first scan.
+        let tiny_cells = PerceptionParams {
+            cell_size_m: 0.005,
+            ..Default::default()
+        };
+        let mut p = Perception::new(tiny_cells, &paper_rig()).unwrap();
+        let mut scans = paper_scans(&Scene::hall(-3.0, -2.0, 5.0, 2.0), Pose2::default());
+        for s in &mut scans {
+            s.range_max = 100.0;
+        }
+        assert!(matches!(
+            p.update(&scans, Pose2::default()),
+            Err(PerceptionError::Param {
+                field: "cell_size_m",
+                ..
+            })
+        ));
     }
 
     #[test]

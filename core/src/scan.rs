@@ -166,9 +166,18 @@ impl LaserScan {
                 value: angle_increment,
             });
         }
-        let expected = (fov / angle_increment).round() as usize + 1;
+        // Counted in f64 first: a huge fov over a tiny increment must be a mismatch, not an
+        // integer overflow. No real laser has anywhere near 2^24 beams.
+        let steps = (fov / angle_increment).round();
+        if steps > (1u64 << 24) as f64 {
+            return Err(ScanError::BadParameter {
+                field: "fov",
+                value: fov,
+            });
+        }
+        let expected = steps as usize + 1;
         // Some drivers report fov as n * increment rather than (n - 1) * increment.
-        let alt = (fov / angle_increment).round() as usize;
+        let alt = steps as usize;
         if ranges.len() != expected && ranges.len() != alt {
             return Err(ScanError::CountMismatch {
                 expected,
@@ -275,6 +284,15 @@ mod tests {
         assert_eq!(classify_range(0.0, 0.0, 8.0), Reading::Invalid);
         assert_eq!(classify_range(-0.0, 0.0, 8.0), Reading::Invalid);
         assert_eq!(classify_range(0.01, 0.0, 8.0), Reading::Hit(0.01));
+    }
+
+    #[test]
+    fn absurd_fov_is_an_error_not_an_overflow() {
+        let r = LaserScan::from_fov(0, 0.0, 0.0, 1e300, 1e-6, 0.0, 8.0, vec![1.0; 3]);
+        assert!(matches!(
+            r,
+            Err(ScanError::BadParameter { field: "fov", .. })
+        ));
     }
 
     #[test]
