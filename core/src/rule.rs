@@ -219,8 +219,17 @@ impl KnowledgeBase {
 
     /// Parses JSON of [`KnowledgeBase::to_json`]'s shape (a missing `threshold` is 0.5).
     /// Trapezoids are validated; unknown trapezoid fields are errors.
+    /// The threshold must be in (0, 1]: at 0 a pattern that no rule fires on would count as
+    /// detected.
     pub fn from_json(s: &str) -> Result<Self, serde_json::Error> {
-        serde_json::from_str(s)
+        let kb: Self = serde_json::from_str(s)?;
+        if !(kb.threshold > 0.0 && kb.threshold <= 1.0) {
+            return Err(serde::de::Error::custom(format!(
+                "threshold must be in (0, 1], got {}",
+                kb.threshold
+            )));
+        }
+        Ok(kb)
     }
 }
 
@@ -448,6 +457,11 @@ mod tests {
         assert!(KnowledgeBase::from_json("[]").is_err());
         assert!(KnowledgeBase::from_json(r#"{"rules": [], "threshold": 0.5} x"#).is_err());
         assert!(KnowledgeBase::from_json(r#"{"threshold": 0.5}"#).is_err());
+        for t in ["0", "-1", "5"] {
+            let text = format!(r#"{{"rules": [], "threshold": {t}}}"#);
+            let e = KnowledgeBase::from_json(&text).unwrap_err();
+            assert!(e.to_string().contains("threshold must be in (0, 1]"), "{e}");
+        }
         let kb = KnowledgeBase::new(vec![rule()]);
         let bad = kb.to_json().replacen("\"b\": 0.31", "\"b\": 9.5", 1);
         let e = KnowledgeBase::from_json(&bad).unwrap_err();
