@@ -45,7 +45,7 @@ pub struct Args {
     #[arg(long, value_name = "S", requires = "log")]
     pub perception: Option<String>,
     /// Bearing window scored with `--log`, degrees (default: the benchmark's -80,12).
-    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, default_values_t = [-80.0, 12.0])]
+    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', allow_hyphen_values = true, default_values_t = [-80.0, 12.0])]
     pub window_deg: Vec<f64>,
     /// Print report.json on stdout instead of the summary.
     #[arg(long)]

@@ -88,6 +88,16 @@ pub fn run(args: Args) -> CmdResult {
             let built = super::eval::build(&scen, seed, args.quiet)?;
             let refs: Vec<_> = built.dataset.patterns.iter().collect();
             let f = qftr_core::metrics::table_figures(&kb_file, &refs);
+            if f.n_ex == 0 {
+                // % correct is relative to the moving examples: with none it measures nothing.
+                return Err(InputError(format!(
+                    "scenario `{}` (seed {seed}) has no moving-object example to gate on \
+                     ({} static patterns)",
+                    scen.name,
+                    refs.len()
+                ))
+                .into());
+            }
             (
                 format!("{} on `{}` (seed {seed}):", kb.display(), scen.name),
                 f.percent_correct,
