@@ -173,7 +173,14 @@ fn check_replaceable(out: &Path) -> Result<(), ScenarioError> {
 /// Moves `tmp` to `out`, replacing an existing `out` (checked replaceable).
 fn replace_dir(tmp: &Path, out: &Path) -> Result<(), ScenarioError> {
     if out.exists() {
-        let old = tmp.with_extension("old");
+        // Named after this run's temporary folder (it carries the process id), so a folder
+        // left by a run killed between the two renames never blocks a later one.
+        let mut old = tmp.as_os_str().to_owned();
+        old.push(".old");
+        let old = PathBuf::from(old);
+        if old.exists() {
+            std::fs::remove_dir_all(&old).map_err(werr(&old))?;
+        }
         std::fs::rename(out, &old).map_err(werr(out))?;
         std::fs::rename(tmp, out).map_err(werr(out))?;
         std::fs::remove_dir_all(&old).map_err(werr(&old))?;

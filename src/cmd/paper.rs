@@ -418,6 +418,32 @@ fn write_outputs(
     let names: Vec<&str> = figures.iter().map(String::as_str).collect();
     write_atomic(&out.join("report.md"), report_md(report, &names).as_bytes())?;
     write_atomic(&out.join("report.json"), report.to_json().as_bytes())?;
+    remove_stale_outputs(out, cv.folds.len(), kb_all.is_some())
+}
+
+/// Removes what an earlier run with more folds (or with the fresh-seed test) left in `out`,
+/// so the folder holds one run's files only.
+fn remove_stale_outputs(out: &Path, folds: usize, wrote_kb_all: bool) -> anyhow::Result<()> {
+    let entries = std::fs::read_dir(out)
+        .map_err(|e| InputError(format!("cannot read {}: {e}", out.display())))?;
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let fold = name
+            .strip_prefix("kb-fold-")
+            .and_then(|r| r.strip_suffix(".json"))
+            .or_else(|| {
+                name.strip_prefix("rules-fold-")
+                    .and_then(|r| r.strip_suffix(".png"))
+            })
+            .and_then(|k| k.parse::<usize>().ok());
+        let stale = match fold {
+            Some(k) => k >= folds,
+            None => name == "kb-all.json" && !wrote_kb_all,
+        };
+        if stale {
+            std::fs::remove_file(entry.path())?;
+        }
+    }
     Ok(())
 }
 
