@@ -8,6 +8,11 @@ use serde::{Deserialize, Serialize};
 use crate::error::SimError;
 use qftr_core::scan::LaserMount;
 
+/// Most free-standing clutter objects in one hall (placement is quadratic in their count).
+pub const MAX_CLUTTER: usize = 5_000;
+/// Most people (walking and standing) in one hall (social forces are quadratic in them).
+pub const MAX_PEOPLE: u64 = 1_000;
+
 /// Everything the simulator needs to build and run a world.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -428,6 +433,17 @@ impl SimConfig {
             "hall.clutter_per_100m2",
             format!("must be at most 50, got {}", h.clutter_per_100m2),
         )?;
+        // Placement checks each object against the others: past a few thousand objects a
+        // hall takes minutes to build, so the total is bounded, not just the density.
+        need(
+            h.clutter_wanted() <= MAX_CLUTTER,
+            "hall.clutter_per_100m2",
+            format!(
+                "{} objects in a {:.0} m^2 hall is more than the {MAX_CLUTTER} the simulator places",
+                h.clutter_wanted(),
+                h.length_m * h.width_m
+            ),
+        )?;
         non_negative(h.wall_features_per_10m, "hall.wall_features_per_10m")?;
         need(
             h.wall_features_per_10m <= 10.0,
@@ -445,6 +461,15 @@ impl SimConfig {
             format!(
                 "{} walking and {} standing people do not fit a {:.0} m^2 hall (at most {capacity})",
                 c.people, c.standing, area
+            ),
+        )?;
+        // Social forces pair every person with every other person and obstacle each step.
+        need(
+            u64::from(c.people) + u64::from(c.standing) <= MAX_PEOPLE,
+            "crowd.people",
+            format!(
+                "{} walking and {} standing people is more than the {MAX_PEOPLE} the simulator runs",
+                c.people, c.standing
             ),
         )?;
         need(
