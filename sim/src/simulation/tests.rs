@@ -596,6 +596,14 @@ fn bad_values_name_their_key() {
     let mut cfg = SimConfig::default();
     cfg.laser.min_range_m = 9.0;
     assert_eq!(field(&cfg), "laser.min_range_m");
+    // Absurd sizes are bounded in total, not just in density: they would otherwise hang.
+    let mut cfg = SimConfig::default();
+    (cfg.hall.length_m, cfg.hall.width_m) = (1000.0, 1000.0);
+    cfg.hall.clutter_per_100m2 = 1.0;
+    assert_eq!(field(&cfg), "hall.clutter_per_100m2");
+    cfg.hall.clutter_per_100m2 = 0.0;
+    cfg.crowd.people = 1001;
+    assert_eq!(field(&cfg), "crowd.people");
     assert_eq!(field(&SimConfig::default()), "ok");
 }
 
