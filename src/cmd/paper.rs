@@ -265,104 +265,63 @@ fn measure(
         let t = Instant::now();
         let cv = run_cv(&built.dataset, folds, params, seed, "measure", quiet, name)?;
         let default_s = t.elapsed().as_secs_f64();
+        // One choice: the default's row, then the variant's, cross-validated on `data` with
+        // `alt` (timed from `started`, so a rebuilt data set counts in the variant's time).
+        let mut compare = |choice: &str,
+                           default: &str,
+                           variant: &str,
+                           data: &Dataset,
+                           alt: &ValidGaParams,
+                           started: Instant|
+         -> anyhow::Result<()> {
+            let alt_cv = run_cv(data, folds, alt, seed, "measure", quiet, name)?;
+            let alt_s = started.elapsed().as_secs_f64();
+            rows.push(measure_row(name, choice, default, true, &cv, default_s));
+            rows.push(measure_row(name, choice, variant, false, &alt_cv, alt_s));
+            Ok(())
+        };
         // Eq. (11) reading.
         let mut alt = base.clone();
         alt.confidence = match base.confidence {
             Confidence::FpOverTp => Confidence::Fp,
             Confidence::Fp => Confidence::FpOverTp,
         };
-        let t = Instant::now();
-        let alt_cv = run_cv(
-            &built.dataset,
-            folds,
-            &alt.check()?,
-            seed,
-            "measure",
-            quiet,
-            name,
-        )?;
-        let alt_s = t.elapsed().as_secs_f64();
-        rows.push(measure_row(
-            name,
+        compare(
             "Eq. 11",
             confidence_name(base.confidence),
-            true,
-            &cv,
-            default_s,
-        ));
-        rows.push(measure_row(
-            name,
-            "Eq. 11",
             confidence_name(alt.confidence),
-            false,
-            &alt_cv,
-            alt_s,
-        ));
+            &built.dataset,
+            &alt.check()?,
+            Instant::now(),
+        )?;
         // Example values.
         let mut alt = base.clone();
         alt.example_values = match base.example_values {
             ExampleValues::Random => ExampleValues::BestAveragePnew,
             ExampleValues::BestAveragePnew => ExampleValues::Random,
         };
-        let t = Instant::now();
-        let alt_cv = run_cv(
-            &built.dataset,
-            folds,
-            &alt.check()?,
-            seed,
-            "measure",
-            quiet,
-            name,
-        )?;
-        let alt_s = t.elapsed().as_secs_f64();
-        rows.push(measure_row(
-            name,
+        compare(
             "example values",
             example_values_name(base.example_values),
-            true,
-            &cv,
-            default_s,
-        ));
-        rows.push(measure_row(
-            name,
-            "example values",
             example_values_name(alt.example_values),
-            false,
-            &alt_cv,
-            alt_s,
-        ));
+            &built.dataset,
+            &alt.check()?,
+            Instant::now(),
+        )?;
         // Scan matching: a new data set with the front end's setting flipped.
         let mut flipped = scen.clone();
         flipped.perception.scan_matching = !scen.perception.scan_matching;
         let t = Instant::now();
         let built_alt = build(&flipped, seed, quiet)?;
-        let alt_cv = run_cv(
-            &built_alt.dataset,
-            folds,
-            params,
-            seed,
-            "measure",
-            quiet,
-            name,
-        )?;
-        let alt_s = t.elapsed().as_secs_f64();
         let on_off = |b: bool| if b { "on" } else { "off" };
-        rows.push(measure_row(
-            name,
+        compare(
             "scan matching",
             on_off(scen.perception.scan_matching),
-            true,
-            &cv,
-            default_s,
-        ));
-        rows.push(measure_row(
-            name,
-            "scan matching",
             on_off(flipped.perception.scan_matching),
-            false,
-            &alt_cv,
-            alt_s,
-        ));
+            &built_alt.dataset,
+            params,
+            t,
+        )?;
     }
     Ok(rows)
 }
