@@ -22,8 +22,9 @@ pub struct Args {
     #[arg(long, value_name = "FILE.clf")]
     pub log: PathBuf,
     /// Take the perception settings (grid, `P_new`, segmentation) from this scenario
-    /// (default: the built-in defaults, which `qftr train` and `qftr paper` use).
-    #[arg(long, value_name = "S")]
+    /// (default: the built-in defaults, which `qftr train` and `qftr paper` use). Also
+    /// spelled `--perception`, as in `qftr eval`.
+    #[arg(long, value_name = "S", visible_alias = "perception")]
     pub scenario: Option<String>,
     /// Print one JSON object per laser message instead of text.
     #[arg(long)]
