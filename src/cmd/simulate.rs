@@ -48,7 +48,8 @@ pub fn run(args: Args) -> CmdResult {
         println!("{}", serde_json::to_string_pretty(&manifest)?);
     } else {
         println!(
-            "{}: scenario {} seed {}: {} scans ({} frames, {} s simulated) in {:.1} s; wrote {}",
+            "{}: scenario {} seed {}: {} scans ({} frames, {} s simulated) in {:.3} s \
+             ({:.0}x real time); wrote {}",
             args.out.display(),
             s.name,
             seed,
@@ -56,6 +57,7 @@ pub fn run(args: Args) -> CmdResult {
             manifest.frames,
             manifest.simulated_s,
             manifest.wall_s,
+            manifest.simulated_s / manifest.wall_s.max(1e-9),
             manifest.files.join(", ")
         );
     }
