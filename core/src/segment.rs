@@ -373,20 +373,7 @@ mod tests {
             ranges: vec![2.0; 361],
         };
         let (f, b) = (mk(0), mk(1));
-        let rig = [
-            LaserMount {
-                x: 0.2,
-                y: 0.0,
-                yaw: 0.0,
-                height: 0.4,
-            },
-            LaserMount {
-                x: -0.2,
-                y: 0.0,
-                yaw: std::f64::consts::PI,
-                height: 0.6,
-            },
-        ];
+        let rig = crate::perception::synthetic::paper_rig();
         let h = Histogram::merge(&[b.clone(), f.clone()], &rig, Pose2::default());
         assert!(h.circular);
         assert_eq!(h.beams.len(), 722);

@@ -254,10 +254,14 @@ impl<'a> Fields<'a> {
         Ok(t)
     }
 
-    fn f64(&mut self, field: &str) -> Result<f64, CarmenError> {
+    fn number<T: std::str::FromStr>(&mut self, field: &str) -> Result<T, CarmenError> {
         let t = self.next(field)?;
-        t.parse::<f64>()
+        t.parse::<T>()
             .map_err(|_| self.err(field, format!("expected a number, got `{t}`")))
+    }
+
+    fn f64(&mut self, field: &str) -> Result<f64, CarmenError> {
+        self.number(field)
     }
 
     fn finite(&mut self, field: &str) -> Result<f64, CarmenError> {
@@ -270,9 +274,7 @@ impl<'a> Fields<'a> {
     }
 
     fn f32(&mut self, field: &str) -> Result<f32, CarmenError> {
-        let t = self.next(field)?;
-        t.parse::<f32>()
-            .map_err(|_| self.err(field, format!("expected a number, got `{t}`")))
+        self.number(field)
     }
 
     fn count(&mut self, field: &str) -> Result<usize, CarmenError> {
