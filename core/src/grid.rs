@@ -38,6 +38,15 @@ fn from_fix(v: i16) -> f32 {
     v as f32 / FIX_SCALE
 }
 
+/// `x.floor() as i64`, without the call to libm's `floor` that the baseline x86-64 target
+/// makes (it has no rounding instruction). Exact for every finite `x` within the `i64` range;
+/// NaN gives 0 and infinities saturate, as `as` does.
+#[inline(always)]
+pub fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t.saturating_sub(((t as f64) > x) as i64)
+}
+
 /// Converts a log-odds value to a probability.
 #[inline]
 pub fn probability(l: f32) -> f32 {
@@ -67,11 +76,11 @@ pub struct Ray {
 pub struct GridConfig {
     /// Cell side, metres (> 0).
     pub cell_size_m: f32,
-    /// Window side in cells; rounded up to a power of two (>= 16).
+    /// Window side in cells; rounded up to a power of two (16 to [`MAX_SIDE`]).
     pub side_cells: usize,
     /// Log-odds added to a cell holding an end point (> 0).
     pub l_occ: f32,
-    /// Log-odds added to a cell a beam crosses (< 0).
+    /// Log-odds added to a cell a beam crosses (< 0; a positive value is read as 0).
     pub l_free: f32,
     /// Instants of history kept (`T_BEFORE`, >= 1).
     pub t_before: usize,
@@ -85,13 +94,44 @@ struct Change {
     prev: u64,
 }
 
-/// The part of a cell the ray traversal reads (8 bytes; the change links live apart).
-#[derive(Clone, Copy, Debug, Default)]
-struct Cell {
-    /// Current log-odds, fixed point ([`FIX_SCALE`]).
-    l: i16,
-    /// The stamp of the last instant that updated this cell (per-instant deduplication).
-    touched: u16,
+/// The part of a cell the ray traversal reads, in 4 bytes (the change links live apart): in
+/// the low half the current log-odds in fixed point ([`FIX_SCALE`]) offset by the clamp, so
+/// that it runs from 0 (`-L_CLAMP`) to `2 * CLAMP_FIX` (`L_CLAMP`) and a free update is one
+/// saturating subtraction; in the high half the stamp of the last instant that updated the
+/// cell (per-instant deduplication).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Cell(u32);
+
+impl Default for Cell {
+    /// Unknown (log-odds 0), never updated.
+    fn default() -> Self {
+        Cell::new(0, 0)
+    }
+}
+
+impl Cell {
+    #[inline(always)]
+    fn new(l: i16, touched: u16) -> Self {
+        Cell((touched as u32) << 16 | (l as i32 + CLAMP_FIX) as u32)
+    }
+
+    /// Current log-odds, fixed point.
+    #[inline(always)]
+    fn l(self) -> i16 {
+        Cell::from_offset(self.0 & 0xffff)
+    }
+
+    /// The log-odds of an offset value (the low half).
+    #[inline(always)]
+    fn from_offset(u: u32) -> i16 {
+        (u as i32 - CLAMP_FIX) as i16
+    }
+
+    /// The stamp of the last instant that updated this cell.
+    #[inline(always)]
+    fn touched(self) -> u16 {
+        (self.0 >> 16) as u16
+    }
 }
 
 #[inline]
@@ -114,6 +154,10 @@ pub struct OccupancyGrid {
     mask: i64,
     /// Global cell coordinates of the window's lower-left cell.
     origin: [i64; 2],
+    /// Global cell coordinates of slot 0: the window's lower-left cell when the grid was
+    /// created, so that the toroidal seam (where slots wrap) starts at the window's edge, away
+    /// from the robot, rather than at the frame's origin, where robots start.
+    base: [i64; 2],
     cells: Vec<Cell>,
     /// Per cell: its newest change, packed by [`pack`]; 0 = none.
     last: Vec<u64>,
@@ -132,6 +176,10 @@ pub struct OccupancyGrid {
     hit_cells: Vec<[i64; 2]>,
     /// Scratch of the traversal: the seam-free traversals of the current instant.
     pending: Vec<Trace>,
+    /// Scratch of the traversal: `pending` grouped by length.
+    sorted: Vec<Trace>,
+    /// Scratch of the traversal: the changes of a group of traversals.
+    log: Box<[u64; LOG_CHUNK]>,
 }
 
 impl OccupancyGrid {
@@ -140,7 +188,7 @@ impl OccupancyGrid {
     /// The configuration is used as given except that `side_cells` is rounded up to a power of
     /// two of at least 16 and `t_before` to at least 1; non-positive sizes fall back to 5 cm.
     pub fn new(cfg: GridConfig, centre: [f64; 2]) -> Self {
-        let side = cfg.side_cells.max(16).next_power_of_two();
+        let side = cfg.side_cells.clamp(16, MAX_SIDE).next_power_of_two();
         let cell = if cfg.cell_size_m.is_finite() && cfg.cell_size_m > 0.0 {
             cfg.cell_size_m
         } else {
@@ -159,6 +207,7 @@ impl OccupancyGrid {
             shift: side.trailing_zeros(),
             mask: side as i64 - 1,
             origin: [0, 0],
+            base: [0, 0],
             cells: vec![Cell::default(); side * side],
             last: vec![0; side * side],
             changes: (0..cfg.t_before).map(|_| Vec::new()).collect(),
@@ -169,8 +218,14 @@ impl OccupancyGrid {
             hit_cells: Vec::new(),
             changed: Vec::new(),
             pending: Vec::new(),
+            sorted: Vec::new(),
+            log: vec![0; LOG_CHUNK]
+                .into_boxed_slice()
+                .try_into()
+                .expect("LOG_CHUNK entries"),
         };
         grid.origin = grid.desired_origin(centre);
+        grid.base = grid.origin;
         grid
     }
 
@@ -196,8 +251,8 @@ impl OccupancyGrid {
     #[inline]
     pub fn cell_of(&self, p: [f64; 2]) -> [i64; 2] {
         [
-            (p[0] * self.inv_cell).floor() as i64,
-            (p[1] * self.inv_cell).floor() as i64,
+            floor_i64(p[0] * self.inv_cell),
+            floor_i64(p[1] * self.inv_cell),
         ]
     }
 
@@ -226,19 +281,19 @@ impl OccupancyGrid {
 
     #[inline]
     fn index(&self, c: [i64; 2]) -> usize {
-        (((c[1] & self.mask) as usize) << self.shift) | (c[0] & self.mask) as usize
+        slot(c, self.base, self.mask, self.shift)
     }
 
     fn desired_origin(&self, centre: [f64; 2]) -> [i64; 2] {
         let half = (self.side / 2) as i64;
         let c = [
             if centre[0].is_finite() {
-                (centre[0] * self.inv_cell).floor() as i64
+                floor_i64(centre[0] * self.inv_cell)
             } else {
                 0
             },
             if centre[1].is_finite() {
-                (centre[1] * self.inv_cell).floor() as i64
+                floor_i64(centre[1] * self.inv_cell)
             } else {
                 0
             },
@@ -249,7 +304,7 @@ impl OccupancyGrid {
     /// Current log-odds of a cell (0 = unknown outside the window).
     pub fn log_odds_at(&self, c: [i64; 2]) -> f32 {
         if self.contains(c) {
-            from_fix(self.cells[self.index(c)].l)
+            from_fix(self.cells[self.index(c)].l())
         } else {
             0.0
         }
@@ -270,7 +325,7 @@ impl OccupancyGrid {
             return;
         }
         let idx = self.index(c);
-        let mut value = self.cells[idx].l;
+        let mut value = self.cells[idx].l();
         let mut link = self.last[idx];
         let newest = unpack(link).0;
         if (link == 0 || newest + n as u32 <= self.time) && self.time > n as u32 {
@@ -319,7 +374,7 @@ impl OccupancyGrid {
             (new[0], self.origin[0])
         };
         for gx in x_lo..x_hi {
-            let col = (gx & self.mask) as usize;
+            let col = ((gx - self.base[0]) & self.mask) as usize;
             for row in 0..self.side {
                 self.cells[(row << self.shift) | col] = Cell::default();
                 self.last[(row << self.shift) | col] = 0;
@@ -331,7 +386,7 @@ impl OccupancyGrid {
             (new[1], self.origin[1])
         };
         for gy in y_lo..y_hi {
-            let row = ((gy & self.mask) as usize) << self.shift;
+            let row = (((gy - self.base[1]) & self.mask) as usize) << self.shift;
             self.cells[row..row + self.side]
                 .iter_mut()
                 .for_each(|c| *c = Cell::default());
@@ -348,39 +403,41 @@ impl OccupancyGrid {
     pub fn integrate(&mut self, centre: [f64; 2], rays: &[Ray]) {
         self.time += 1;
         if self.stamp == u16::MAX {
-            self.cells.iter_mut().for_each(|c| c.touched = 0);
+            self.cells.iter_mut().for_each(|c| *c = Cell::new(c.l(), 0));
             self.stamp = 0;
         }
         self.stamp += 1;
         self.hit_cells.clear();
         self.recentre(centre);
         let finite = |p: [f64; 2]| p[0].is_finite() && p[1].is_finite();
+        self.changed.clear();
         let mut w = Writer {
             cells: &mut self.cells,
             changed: &mut self.changed,
+            log: &mut self.log,
             pending: &mut self.pending,
+            sorted: &mut self.sorted,
             stamp: self.stamp,
         };
-        w.changed.clear();
         for r in rays
             .iter()
             .filter(|r| r.hit && finite(r.end) && finite(r.origin))
         {
             let c = [
-                (r.end[0] * self.inv_cell).floor() as i64,
-                (r.end[1] * self.inv_cell).floor() as i64,
+                floor_i64(r.end[0] * self.inv_cell),
+                floor_i64(r.end[1] * self.inv_cell),
             ];
             let (lx, ly) = (c[0] - self.origin[0], c[1] - self.origin[1]);
             if (lx as u64) < self.side as u64 && (ly as u64) < self.side as u64 {
-                let idx =
-                    (((c[1] & self.mask) as usize) << self.shift) | (c[0] & self.mask) as usize;
+                let idx = slot(c, self.base, self.mask, self.shift);
                 if w.apply(idx, self.d_occ) {
                     self.hit_cells.push(c);
                 }
             }
         }
         let win = Window {
-            origin: self.origin,
+            origin: [self.origin[0] - self.base[0], self.origin[1] - self.base[1]],
+            base: [self.base[0] as f64, self.base[1] as f64],
             side: self.side as u64,
             mask: self.mask,
             shift: self.shift,
@@ -392,7 +449,7 @@ impl OccupancyGrid {
         // Link the changes of this instant into the cells' histories.
         let list = &mut self.changes[self.time as usize % self.cfg.t_before];
         list.clear();
-        for &(idx, old) in self.changed.iter() {
+        for &(idx, old) in &self.changed {
             let idx = idx as usize;
             list.push(Change {
                 old,
@@ -405,19 +462,37 @@ impl OccupancyGrid {
     /// The global cells an exact traversal from `a` to `b` visits, end cell included (for
     /// tests and tools; the update itself does not allocate).
     pub fn traversal(&self, a: [f64; 2], b: [f64; 2]) -> Vec<[i64; 2]> {
-        let mut dda = Dda::new(a, b, self.inv_cell);
+        // As the update quantises: relative to slot 0, bounded so that the error term fits.
+        let rel = |p: [f64; 2]| {
+            let q = quantise([
+                p[0] * self.inv_cell - self.base[0] as f64,
+                p[1] * self.inv_cell - self.base[1] as f64,
+            ]);
+            q.map(|v| v.clamp(-(1 << 40), 1 << 40))
+        };
+        let mut dda = Dda::from_fixed(rel(a), rel(b));
         let mut out = Vec::with_capacity(dda.steps as usize + 1);
         for _ in 0..=dda.steps {
-            out.push([dda.ix, dda.iy]);
+            out.push([dda.ix + self.base[0], dda.iy + self.base[1]]);
             dda.step();
         }
         out
     }
 }
 
-/// The window's addressing, copied out of the grid for the traversal loop.
+/// The slot of global cell `c` in a toroidal window whose slot 0 is global cell `base`.
+#[inline]
+fn slot(c: [i64; 2], base: [i64; 2], mask: i64, shift: u32) -> usize {
+    ((((c[1] - base[1]) & mask) as usize) << shift) | ((c[0] - base[0]) & mask) as usize
+}
+
+/// The window's addressing, copied out of the grid for the traversal loop. Coordinates are in
+/// cells relative to the grid's `base` (slot 0).
 struct Window {
+    /// The window's lower-left cell, relative to `base`.
     origin: [i64; 2],
+    /// Global coordinates of slot 0, as floats (subtracted from the rays' cell coordinates).
+    base: [f64; 2],
     side: u64,
     mask: i64,
     shift: u32,
@@ -427,181 +502,242 @@ struct Window {
 /// the traversal loop keeps its state in registers.
 struct Writer<'a> {
     cells: &'a mut [Cell],
+    /// This instant's changes: (slot, old value).
     changed: &'a mut Vec<(u32, i16)>,
+    /// Where the traversal loop writes changes before they join `changed`.
+    log: &'a mut [u64; LOG_CHUNK],
     /// Seam-free traversals waiting for [`Writer::run_pending`].
     pending: &'a mut Vec<Trace>,
+    /// Scratch of [`Writer::run_pending`].
+    sorted: &'a mut Vec<Trace>,
     stamp: u16,
 }
 
 /// A traversal that does not cross the window's toroidal seam: one linear slot stepped by
-/// `+-1` (x) or `+-side` (y), in cell units, `visits` cells.
+/// `+-1` (x) or `+-side` (y), `visits` cells, driven by the integer error term of [`Dda`].
 #[derive(Clone, Copy, Debug)]
 struct Trace {
     idx: usize,
-    tx: f64,
-    ty: f64,
-    dx: f64,
-    dy: f64,
+    e: i64,
+    inc_x: i64,
+    inc_y: i64,
     dcol: isize,
     drow: isize,
     visits: usize,
 }
 
+impl Trace {
+    /// A traversal of no cell.
+    const EMPTY: Trace = Trace {
+        idx: 0,
+        e: 0,
+        inc_x: 0,
+        inc_y: 0,
+        dcol: 0,
+        drow: 0,
+        visits: 0,
+    };
+
+    /// Visits the current cell and steps to the next one.
+    #[inline(always)]
+    fn step(&mut self, cells: &mut [Cell], log: &mut Log<'_>, stamp_hi: u32, lower: u32) {
+        free(cells, log, self.idx, stamp_hi, lower);
+        // All ones for an x step. Masks rather than selects: the compiler turns a select into
+        // a jump, which the ray's direction makes unpredictable, or into a load from a table
+        // of the two fields, which keeps the lanes out of registers.
+        let m = self.e >> 63;
+        self.idx = self
+            .idx
+            .wrapping_add_signed(self.drow + ((self.dcol - self.drow) & m as isize));
+        self.e += self.inc_y + ((self.inc_x - self.inc_y) & m);
+    }
+}
+
 /// Traversals stepped together by [`Writer::run_pending`]: each step of one traversal waits
-/// for its previous step (a compare and a float add), so several independent ones keep the
-/// core busy.
-const LANES: usize = 6;
+/// for its previous step, so several independent ones keep the core busy.
+const LANES: usize = 4;
+
+/// The largest window side, cells (8192: the window then takes 800 MB).
+pub const MAX_SIDE: usize = 1 << 13;
+
+/// Entries of the traversal loop's change buffer: more than the visits of [`LANES`]
+/// traversals in the largest window (each at most `2 * MAX_SIDE + 1` cells), so that a group
+/// never wraps it.
+const LOG_CHUNK: usize = 1 << 17;
+
+const _: () = assert!(LOG_CHUNK > LANES * (2 * MAX_SIDE + 1));
+
+/// The changes of the traversal loop: `buf[..n]` are the changes. The buffer has a fixed
+/// power-of-two size, so that indexing it needs no bounds test and its count stays in a
+/// register; it is emptied into the instant's list after each group of traversals.
+struct Log<'a> {
+    /// Each change as `slot << 16 | old offset value` (one store).
+    buf: &'a mut [u64; LOG_CHUNK],
+    n: usize,
+}
+
+impl Log<'_> {
+    /// Moves the buffered changes to `out`.
+    fn drain_into(&mut self, out: &mut Vec<(u32, i16)>) {
+        out.extend(
+            self.buf[..self.n.min(LOG_CHUNK)]
+                .iter()
+                .map(|&v| ((v >> 16) as u32, Cell::from_offset(v as u32 & 0xffff))),
+        );
+        self.n = 0;
+    }
+}
+
+/// The free update of the traversal loop: lowers cell `idx` by `lower` (fixed point, the
+/// negated `d_free`) down to the clamp, unless this instant (stamp `stamp_hi >> 16`) already
+/// updated it, and records the old value if it changed. Branch-free: the record is written
+/// every time and kept only if the value changed.
+#[inline(always)]
+fn free(cells: &mut [Cell], log: &mut Log<'_>, idx: usize, stamp_hi: u32, lower: u32) {
+    let Some(cell) = cells.get_mut(idx) else {
+        return;
+    };
+    let old = cell.0 & 0xffff;
+    // `lower` for a cell this instant has not updated yet, else 0 (a select, not a jump:
+    // about a third of the visits near the laser are repeats, unpredictably).
+    let d = std::hint::select_unpredictable(cell.0 & 0xffff_0000 != stamp_hi, lower, 0);
+    let new = old.saturating_sub(d);
+    cell.0 = stamp_hi | new;
+    if new != old {
+        log.buf[log.n & (LOG_CHUNK - 1)] = (idx as u64) << 16 | old as u64;
+        log.n += 1;
+    }
+}
 
 impl Writer<'_> {
     /// Updates cell `idx` by `delta` (fixed point) unless this instant already did; records the
-    /// old value if it changed. Branch-free but for the (rare, once saturated) change itself.
-    /// Returns whether this instant had not touched the cell yet.
+    /// old value if it changed. Returns whether this instant had not touched the cell yet.
     #[inline(always)]
     fn apply(&mut self, idx: usize, delta: i32) -> bool {
         let Some(cell) = self.cells.get_mut(idx) else {
             return false;
         };
-        let fresh = cell.touched != self.stamp;
-        let old = cell.l;
+        let fresh = cell.touched() != self.stamp;
+        let old = cell.l();
         let new = if fresh {
             (old as i32 + delta).clamp(-CLAMP_FIX, CLAMP_FIX) as i16
         } else {
             old
         };
-        *cell = Cell {
-            l: new,
-            touched: self.stamp,
-        };
+        *cell = Cell::new(new, self.stamp);
         if new != old {
             self.changed.push((idx as u32, old));
         }
         fresh
     }
 
-    /// [`Writer::apply`] for the traversal loop: a cell this instant already updated is only
-    /// read (no store), and the free update only lowers a value (`d_free < 0` is clamped from
-    /// below; a positive `d_free` falls back to the full clamp).
-    #[inline(always)]
-    fn free(&mut self, idx: usize, d_free: i32) {
-        let Some(cell) = self.cells.get_mut(idx) else {
-            return;
-        };
-        let fresh = cell.touched != self.stamp;
-        let old = cell.l;
-        let moved = (old as i32 + d_free).clamp(-CLAMP_FIX, CLAMP_FIX) as i16;
-        let new = if fresh { moved } else { old };
-        *cell = Cell {
-            l: new,
-            touched: self.stamp,
-        };
-        if new != old {
-            self.changed.push((idx as u32, old));
-        }
-    }
 
     /// Runs the pending seam-free traversals, [`LANES`] at a time (longest first, so that
     /// the traversals of a group are of similar length). Free updates commute (each cell is
     /// updated once per instant by the same `d_free`), so the order does not change the grid.
     fn run_pending(&mut self, d_free: i32) {
         let mut pending = std::mem::take(self.pending);
-        pending.sort_unstable_by_key(|t| std::cmp::Reverse(t.visits));
-        for group in pending.chunks(LANES) {
-            let mut lanes = [Trace {
-                idx: 0,
-                tx: 0.0,
-                ty: 0.0,
-                dx: 0.0,
-                dy: 0.0,
-                dcol: 0,
-                drow: 0,
-                visits: 0,
-            }; LANES];
-            lanes[..group.len()].copy_from_slice(group);
+        let mut sorted = std::mem::take(self.sorted);
+        longest_first(&pending, &mut sorted);
+        let (stamp_hi, lower) = ((self.stamp as u32) << 16, d_free.min(0).unsigned_abs());
+        let cells = &mut *self.cells;
+        let mut log = Log {
+            buf: self.log,
+            n: 0,
+        };
+        for group in sorted.chunks(LANES) {
+            // Built lane by lane (not copied as a slice) so that the lanes live in registers.
+            let mut lanes: [Trace; LANES] =
+                std::array::from_fn(|k| group.get(k).copied().unwrap_or(Trace::EMPTY));
             // The group's shortest traversal: every lane steps this many times together.
             let common = lanes.iter().map(|t| t.visits).min().unwrap_or(0);
             for _ in 0..common {
                 for t in lanes.iter_mut() {
-                    self.free(t.idx, d_free);
-                    let go_x = t.tx < t.ty;
-                    t.idx = t
-                        .idx
-                        .wrapping_add_signed(if go_x { t.dcol } else { t.drow });
-                    (t.tx, t.ty) = advance(go_x, t.tx, t.ty, t.dx, t.dy);
+                    t.step(cells, &mut log, stamp_hi, lower);
                 }
             }
-            for t in lanes.iter_mut() {
+            // The rest, one lane at a time, on a copy: stepping `lanes` through a reference
+            // would keep it in memory during the loop above too.
+            for mut t in lanes {
                 for _ in common..t.visits {
-                    self.free(t.idx, d_free);
-                    let go_x = t.tx < t.ty;
-                    t.idx = t
-                        .idx
-                        .wrapping_add_signed(if go_x { t.dcol } else { t.drow });
-                    (t.tx, t.ty) = advance(go_x, t.tx, t.ty, t.dx, t.dy);
+                    t.step(cells, &mut log, stamp_hi, lower);
                 }
             }
+            log.drain_into(self.changed);
         }
         pending.clear();
         *self.pending = pending;
+        *self.sorted = sorted;
     }
 
     /// Amanatides-Woo traversal from the ray's origin to its end, updating free cells (the end
-    /// cell too for a "no return"). Stops where the ray leaves the window.
+    /// cell too for a "no return"), clipped to the window.
     #[inline]
     fn trace_free(&mut self, win: &Window, r: &Ray, inv_cell: f64, d_free: i32) {
-        let o = [r.origin[0] * inv_cell, r.origin[1] * inv_cell];
-        let e = [r.end[0] * inv_cell, r.end[1] * inv_cell];
+        let o = [
+            r.origin[0] * inv_cell - win.base[0],
+            r.origin[1] * inv_cell - win.base[1],
+        ];
+        let e = [
+            r.end[0] * inv_cell - win.base[0],
+            r.end[1] * inv_cell - win.base[1],
+        ];
         // The window in cell units, shrunk a little so that clipped points stay inside.
         let lo = [win.origin[0] as f64 + 1e-6, win.origin[1] as f64 + 1e-6];
         let hi = [
             lo[0] + win.side as f64 - 2e-6,
             lo[1] + win.side as f64 - 2e-6,
         ];
-        let inside = |p: [f64; 2]| p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1];
-        if !inside(o) {
-            return self.trace_checked(win, o, e, r.hit, d_free);
-        }
-        // Clip the end to the window (Liang-Barsky exit): the loop then needs no window test,
-        // as a traversal never leaves the bounding box of its end cells.
-        let (end, include_end) = if inside(e) {
-            (e, !r.hit)
-        } else {
-            let d = [e[0] - o[0], e[1] - o[1]];
-            let mut t = 1.0f64;
-            for a in 0..2 {
-                if d[a] > 0.0 {
-                    t = t.min((hi[a] - o[a]) / d[a]);
-                } else if d[a] < 0.0 {
-                    t = t.min((lo[a] - o[a]) / d[a]);
+        // Liang-Barsky: the part of the segment inside the window, o + t (e - o), t in [t0, t1].
+        let d = [e[0] - o[0], e[1] - o[1]];
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for a in 0..2 {
+            if d[a] == 0.0 {
+                if o[a] < lo[a] || o[a] > hi[a] {
+                    return;
                 }
+            } else {
+                let (ta, tb) = ((lo[a] - o[a]) / d[a], (hi[a] - o[a]) / d[a]);
+                t0 = t0.max(ta.min(tb));
+                t1 = t1.min(ta.max(tb));
             }
-            ([o[0] + t * d[0], o[1] + t * d[1]], true)
+        }
+        if t0 > t1 {
+            return;
+        }
+        let at = |t: f64| [o[0] + t * d[0], o[1] + t * d[1]];
+        let (start, end) = (if t0 > 0.0 { at(t0) } else { o }, at(t1));
+        let include_end = t1 < 1.0 || !r.hit;
+        let end = if t1 < 1.0 { end } else { e };
+        // Quantised end points are clamped into the window: for absurd coordinates the clip
+        // above may be off by more than its margin.
+        let lo_q = [win.origin[0] << Q_BITS, win.origin[1] << Q_BITS];
+        let hi_q = [
+            ((win.origin[0] + win.side as i64) << Q_BITS) - 1,
+            ((win.origin[1] + win.side as i64) << Q_BITS) - 1,
+        ];
+        let clamp = |p: [i64; 2]| {
+            [
+                p[0].clamp(lo_q[0], hi_q[0]),
+                p[1].clamp(lo_q[1], hi_q[1]),
+            ]
         };
-        let dda = Dda::new(o, end, 1.0);
+        let dda = Dda::from_fixed(clamp(quantise(start)), clamp(quantise(end)));
         let steps = dda.steps - !include_end as i64;
         if steps < 0 {
             return;
         }
-        let (mut tx, mut ty) = (dda.t_max_x, dda.t_max_y);
-        let (dx, dy) = (dda.t_delta_x, dda.t_delta_y);
-        let mask = win.mask as usize;
-        // The last cell the traversal can reach (the end cell, or the one before it).
-        let (ex, ey) = (end[0].floor() as i64, end[1].floor() as i64);
-        // One cell of margin: rounding may take a traversal one cell past its end cell's row or
-        // column.
-        let same_tile = |a: i64, b: i64| {
-            let (lo, hi) = (a.min(b) - 1, a.max(b) + 1);
-            (lo >> win.shift) == (hi >> win.shift)
-        };
+        let (ex, ey) = (dda.ex, dda.ey);
+        let same_tile = |a: i64, b: i64| (a.min(b) >> win.shift) == (a.max(b) >> win.shift);
         if same_tile(dda.ix, ex) && same_tile(dda.iy, ey) {
             // The ray does not cross the toroidal seam: one linear slot, stepped by +-1 or
             // +-side, and no masks.
             let idx = (((dda.iy & win.mask) as usize) << win.shift) | (dda.ix & win.mask) as usize;
             self.pending.push(Trace {
                 idx,
-                tx,
-                ty,
-                dx,
-                dy,
+                e: dda.e,
+                inc_x: dda.inc_x,
+                inc_y: dda.inc_y,
                 dcol: dda.step_x as isize,
                 drow: dda.step_y as isize * (1isize << win.shift),
                 visits: steps as usize + 1,
@@ -609,49 +745,129 @@ impl Writer<'_> {
             return;
         }
         // The slot is kept as (row offset, column) and stepped with wrap-around masks.
+        let mask = win.mask as usize;
         let row_mask = mask << win.shift;
         let mut col = (dda.ix & win.mask) as usize;
         let mut row = ((dda.iy & win.mask) as usize) << win.shift;
         let dcol = (dda.step_x as usize) & mask;
         let drow = ((dda.step_y as usize) << win.shift) & row_mask;
+        let mut err = dda.e;
+        let (stamp_hi, lower) = ((self.stamp as u32) << 16, d_free.min(0).unsigned_abs());
+        let mut log = Log {
+            buf: self.log,
+            n: 0,
+        };
         for _ in 0..steps + 1 {
-            self.free(row | col, d_free);
-            let go_x = tx < ty;
+            free(self.cells, &mut log, row | col, stamp_hi, lower);
+            let go_x = err < 0;
             col = (col + if go_x { dcol } else { 0 }) & mask;
             row = (row + if go_x { 0 } else { drow }) & row_mask;
-            (tx, ty) = advance(go_x, tx, ty, dx, dy);
+            err += if go_x { dda.inc_x } else { dda.inc_y };
         }
-    }
-
-    /// [`Writer::trace_free`] for a ray starting outside the window (cell units): tests the
-    /// window at every cell.
-    fn trace_checked(&mut self, win: &Window, o: [f64; 2], e: [f64; 2], hit: bool, d_free: i32) {
-        let mut dda = Dda::new(o, e, 1.0);
-        let steps = dda.steps - hit as i64;
-        for _ in 0..steps + 1 {
-            let (ix, iy) = (dda.ix, dda.iy);
-            let inside = ((ix - win.origin[0]) as u64) < win.side
-                && ((iy - win.origin[1]) as u64) < win.side;
-            if inside {
-                let idx = (((iy & win.mask) as usize) << win.shift) | (ix & win.mask) as usize;
-                self.apply(idx, d_free);
-            }
-            dda.step();
-        }
+        log.drain_into(self.changed);
     }
 }
 
-/// One Amanatides-Woo step of the crossing parameters: `tx + dx` if the step is along x, else
-/// `ty + dy` (the other one gets `+ 0.0`, as a select would). Bit masks rather than a select:
-/// the compiler turns a float select into a jump, which the ray's direction makes
-/// unpredictable.
-#[inline(always)]
-fn advance(go_x: bool, tx: f64, ty: f64, dx: f64, dy: f64) -> (f64, f64) {
-    let m = (go_x as u64).wrapping_neg();
-    (
-        tx + f64::from_bits(dx.to_bits() & m),
-        ty + f64::from_bits(dy.to_bits() & !m),
-    )
+/// Bits of the traversal's fixed point: end points are quantised to `2^-20` cell (50 nm at
+/// 5 cm cells), which makes the traversal exact integer arithmetic.
+const Q_BITS: u32 = 20;
+
+/// A point in cell units, quantised to the traversal's fixed point.
+#[inline]
+fn quantise(p: [f64; 2]) -> [i64; 2] {
+    let q = (1i64 << Q_BITS) as f64;
+    [floor_i64(p[0] * q + 0.5), floor_i64(p[1] * q + 0.5)]
+}
+
+/// Amanatides & Woo's exact traversal of the cells a segment crosses, on end points in fixed
+/// point ([`Q_BITS`]), in integer arithmetic: the choice between an x and a y step compares
+/// the parameters `t_x`, `t_y` at which the segment next crosses a column and a row boundary,
+/// through the error term `e = (t_x - t_y) |dx| |dy|` scaled to integers (ties step along y).
+/// The number of steps is fixed by the end cell (`|dx| + |dy|` cells), so it always
+/// terminates, and the walk ends exactly in the end cell.
+///
+/// The fixed-point coordinates must stay within `2^42` of each other (a window of 4096 cells
+/// is `2^32`), so that the error term fits an `i64`.
+struct Dda {
+    ix: i64,
+    iy: i64,
+    step_x: i64,
+    step_y: i64,
+    /// `e < 0`: the next step is along x.
+    e: i64,
+    /// Added to `e` by an x step (`2^Q_BITS |dy|`).
+    inc_x: i64,
+    /// Added to `e` by a y step (`-2^Q_BITS |dx|`).
+    inc_y: i64,
+    steps: i64,
+    /// The end cell.
+    ex: i64,
+    ey: i64,
+}
+
+impl Dda {
+    /// The traversal from `a` to `b`, both in fixed point.
+    fn from_fixed(a: [i64; 2], b: [i64; 2]) -> Self {
+        let q = 1i64 << Q_BITS;
+        let (ix, iy) = (a[0] >> Q_BITS, a[1] >> Q_BITS);
+        let (ex, ey) = (b[0] >> Q_BITS, b[1] >> Q_BITS);
+        let (adx, ady) = ((b[0] - a[0]).abs(), (b[1] - a[1]).abs());
+        // Distance to the next boundary along each axis (the step's direction for 0 length
+        // does not matter: an axis with no extent is never stepped).
+        let axis = |from: i64, to: i64, i: i64| -> (i64, i64) {
+            if to >= from {
+                (1, ((i + 1) << Q_BITS) - from)
+            } else {
+                (-1, from - (i << Q_BITS))
+            }
+        };
+        let (step_x, dist_x) = axis(a[0], b[0], ix);
+        let (step_y, dist_y) = axis(a[1], b[1], iy);
+        Self {
+            ix,
+            iy,
+            step_x,
+            step_y,
+            e: dist_x * ady - dist_y * adx,
+            inc_x: q * ady,
+            inc_y: -q * adx,
+            steps: (ex - ix).abs() + (ey - iy).abs(),
+            ex,
+            ey,
+        }
+    }
+
+    #[inline(always)]
+    fn step(&mut self) {
+        let go_x = self.e < 0;
+        self.ix += if go_x { self.step_x } else { 0 };
+        self.iy += if go_x { 0 } else { self.step_y };
+        self.e += if go_x { self.inc_x } else { self.inc_y };
+    }
+}
+
+/// Length classes of [`longest_first`]: traversals of `4k..4k + 3` visits share class `k`.
+const LENGTH_CLASSES: usize = 256;
+
+/// `traces` into `out`, longest first by classes of 4 visits (a counting sort: a comparison
+/// sort of the traces cost as much as a tenth of the whole update). Within a class the order
+/// is the input order.
+fn longest_first(traces: &[Trace], out: &mut Vec<Trace>) {
+    let class = |t: &Trace| LENGTH_CLASSES - 1 - (t.visits / 4).min(LENGTH_CLASSES - 1);
+    let mut start = [0usize; LENGTH_CLASSES + 1];
+    for t in traces {
+        start[class(t) + 1] += 1;
+    }
+    for k in 0..LENGTH_CLASSES {
+        start[k + 1] += start[k];
+    }
+    out.clear();
+    out.resize(traces.len(), traces.first().copied().unwrap_or(Trace::EMPTY));
+    for t in traces {
+        let k = class(t);
+        out[start[k]] = *t;
+        start[k] += 1;
+    }
 }
 
 /// Where each beam of one scan must start tracing free space, metres from the laser, so that
@@ -686,63 +902,6 @@ pub fn fan_starts(ranges: &[f32], increment: f64, cell: f64, out: &mut Vec<f32>)
             out[i] = cov.max(0.0) as f32;
             i += 2 * h;
         }
-    }
-}
-
-/// Amanatides & Woo's exact traversal of the cells a segment crosses, in cell units. The
-/// number of steps is fixed by the end cell (`|dx| + |dy|` cells), so it always terminates;
-/// stepping is branch-free (the x-or-y choice is a select, not a jump).
-struct Dda {
-    ix: i64,
-    iy: i64,
-    step_x: i64,
-    step_y: i64,
-    t_max_x: f64,
-    t_max_y: f64,
-    t_delta_x: f64,
-    t_delta_y: f64,
-    steps: i64,
-}
-
-impl Dda {
-    fn new(a: [f64; 2], b: [f64; 2], inv_cell: f64) -> Self {
-        let (x0, y0) = (a[0] * inv_cell, a[1] * inv_cell);
-        let (x1, y1) = (b[0] * inv_cell, b[1] * inv_cell);
-        let (ix, iy) = (x0.floor() as i64, y0.floor() as i64);
-        let (ex, ey) = (x1.floor() as i64, y1.floor() as i64);
-        let (dx, dy) = (x1 - x0, y1 - y0);
-        let axis = |d: f64, p0: f64, i: i64| -> (i64, f64, f64) {
-            if d > 0.0 {
-                (1, (i as f64 + 1.0 - p0) / d, 1.0 / d)
-            } else if d < 0.0 {
-                (-1, (p0 - i as f64) / -d, -1.0 / d)
-            } else {
-                (1, f64::INFINITY, f64::INFINITY)
-            }
-        };
-        let (step_x, t_max_x, t_delta_x) = axis(dx, x0, ix);
-        let (step_y, t_max_y, t_delta_y) = axis(dy, y0, iy);
-        Self {
-            ix,
-            iy,
-            step_x,
-            step_y,
-            t_max_x,
-            t_max_y,
-            t_delta_x,
-            t_delta_y,
-            steps: (ex - ix).abs() + (ey - iy).abs(),
-        }
-    }
-
-    #[inline(always)]
-    fn step(&mut self) {
-        let go_x = self.t_max_x < self.t_max_y;
-        let (fx, fy) = (go_x as i64, !go_x as i64);
-        self.ix += fx * self.step_x;
-        self.iy += fy * self.step_y;
-        self.t_max_x += if go_x { self.t_delta_x } else { 0.0 };
-        self.t_max_y += if go_x { 0.0 } else { self.t_delta_y };
     }
 }
 
