@@ -26,7 +26,8 @@ pub const L_CLAMP: f32 = 4.594_727;
 /// with its instant stamp fits in 4 bytes and the grid in the cache).
 pub const FIX_SCALE: f32 = 1024.0;
 
-const CLAMP_FIX: i32 = 4705;
+/// [`L_CLAMP`] in fixed point: stored log-odds lie within `+-CLAMP_FIX`.
+pub const CLAMP_FIX: i32 = 4705;
 
 #[inline]
 fn to_fix(l: f32) -> i32 {
@@ -45,6 +46,21 @@ fn from_fix(v: i16) -> f32 {
 pub fn floor_i64(x: f64) -> i64 {
     let t = x as i64;
     t.saturating_sub(((t as f64) > x) as i64)
+}
+
+/// [`probability`] of a fixed-point log-odds value within `+-`[`CLAMP_FIX`] (of
+/// [`OccupancyGrid::history_fixed`], or its negation), from a table: the same `f32` as
+/// `probability(v as f32 / FIX_SCALE)`, without the `exp`. Values outside the clamp are
+/// clamped.
+#[inline]
+pub fn probability_fixed(v: i32) -> f32 {
+    static TABLE: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        (-CLAMP_FIX..=CLAMP_FIX)
+            .map(|v| probability(v as f32 / FIX_SCALE))
+            .collect()
+    });
+    table[(v.clamp(-CLAMP_FIX, CLAMP_FIX) + CLAMP_FIX) as usize]
 }
 
 /// Converts a log-odds value to a probability.
@@ -319,41 +335,84 @@ impl OccupancyGrid {
     /// `t_b = 1..=out.len()` (`out.len() <= T_BEFORE`). Cells outside the window, and instants
     /// before the first scan, read 0 (unknown).
     pub fn history(&self, c: [i64; 2], out: &mut [f32]) {
-        let n = out.len().min(self.cfg.t_before);
+        let mut fixed = [0i16; 64];
+        for (chunk, start) in out.chunks_mut(64).zip((0..).step_by(64)) {
+            let part = &mut fixed[..chunk.len()];
+            self.history_fixed_from(c, start, part);
+            chunk
+                .iter_mut()
+                .zip(part.iter())
+                .for_each(|(v, &f)| *v = from_fix(f));
+        }
+    }
+
+    /// [`OccupancyGrid::history`] in fixed point ([`FIX_SCALE`] steps of log-odds, within
+    /// `+-`[`CLAMP_FIX`]): what `P_new` works on, so that window minima compare integers and a
+    /// table gives the probabilities.
+    pub fn history_fixed(&self, c: [i64; 2], out: &mut [i16]) {
+        self.history_fixed_from(c, 0, out);
+    }
+
+    /// `out[k]` = the fixed-point log-odds of cell `c` at `t_b = first + k + 1` instants
+    /// before now (0 past `T_BEFORE`).
+    fn history_fixed_from(&self, c: [i64; 2], first: usize, out: &mut [i16]) {
+        let t_before = self.cfg.t_before;
+        let n = (first + out.len()).min(t_before).saturating_sub(first);
         if !self.contains(c) {
-            out.iter_mut().for_each(|v| *v = 0.0);
+            out.fill(0);
             return;
         }
         let idx = self.index(c);
         let mut value = self.cells[idx].l();
         let mut link = self.last[idx];
         let newest = unpack(link).0;
-        if (link == 0 || newest + n as u32 <= self.time) && self.time > n as u32 {
+        let deepest = (first + n) as u32;
+        if (link == 0 || newest + deepest <= self.time) && self.time > deepest {
             // No change within the history asked for: every instant reads the current value.
-            out[..n].iter_mut().for_each(|v| *v = from_fix(value));
-            out[n..].iter_mut().for_each(|v| *v = 0.0);
+            out[..n].fill(value);
+            out[n..].fill(0);
             return;
         }
-        for (k, slot) in out.iter_mut().enumerate().take(n) {
-            let t_b = k as u32 + 1;
-            let target = self.time.saturating_sub(t_b);
-            // Undo every change made after instant `target`.
-            while link != 0 {
-                let (stamp, i) = unpack(link);
-                if stamp <= target {
-                    break;
-                }
-                let ch = self.changes[stamp as usize % self.cfg.t_before][i];
-                value = ch.old;
-                link = ch.prev;
+        // One walk down the cell's changes, newest first: the value before a change made at
+        // instant `s` is the value of every instant from `s - 1` back to the next change.
+        let mut k = 0;
+        while k < n {
+            let stamp = if link == 0 { 0 } else { unpack(link).0 };
+            // t_b = first + k + 1 reads `value` while its instant `time - t_b` >= `stamp`.
+            let upto = (self.time.saturating_sub(stamp) as usize)
+                .saturating_sub(first)
+                .min(n);
+            while k < upto {
+                // Instants before the first scan (t_b >= time) are unknown.
+                let t_b = (first + k) as u32 + 1;
+                out[k] = if self.time > t_b { value } else { 0 };
+                k += 1;
             }
-            *slot = if self.time > t_b {
-                from_fix(value)
-            } else {
-                0.0
-            };
+            // Stop before undoing a change the history does not reach: its list may hold a
+            // newer instant's changes by now.
+            if link == 0 || k == n {
+                break;
+            }
+            let (stamp, i) = unpack(link);
+            let ch = self.changes[stamp as usize % t_before][i];
+            value = ch.old;
+            link = ch.prev;
         }
-        out[n..].iter_mut().for_each(|v| *v = 0.0);
+        out[n..].fill(0);
+    }
+
+    /// The fixed-point log-odds of cell `c` if it has not changed during the last `n`
+    /// instants and there are more than `n` (its history then reads this value for every
+    /// `t_b <= n`), else None.
+    #[inline]
+    pub fn unchanged_for(&self, c: [i64; 2], n: usize) -> Option<i16> {
+        if !self.contains(c) || self.time as usize <= n {
+            return None;
+        }
+        let idx = self.index(c);
+        let link = self.last[idx];
+        (link == 0 || unpack(link).0 as usize + n <= self.time as usize)
+            .then(|| self.cells[idx].l())
     }
 
     /// Moves the window so that `centre` is in its middle, resetting the cells that enter.
@@ -875,14 +934,23 @@ fn longest_first(traces: &[Trace], out: &mut Vec<Trace>) {
 /// the same cells; tracing all of them from the laser would visit most cells many times).
 ///
 /// `ranges[i]` is how far beam `i` sees (its range, `range_max` for a "no return", 0 for an
-/// invalid reading); beams are consecutive, `increment` radians apart. Beams on a coarse
-/// lattice (every `2^k`-th, and the last) start at the laser; a beam halfway between two beams
-/// of the next coarser level starts where those two stop covering the sector between them:
-/// at the smaller of their ranges and of the distance where their spacing reaches one cell,
-/// less two cells of margin. Every cell the full fan visits within that distance touches one
-/// of the two bracketing rays, so the set of visited cells is unchanged (up to cells met only
-/// at a corner).
-pub fn fan_starts(ranges: &[f32], increment: f64, cell: f64, out: &mut Vec<f32>) {
+/// invalid reading); beams are consecutive, `increment` radians apart, beam `i` pointing at
+/// `first_angle + i * increment` in the grid's frame. Beams on a coarse lattice (every
+/// `2^k`-th, and the last) start at the laser; a beam halfway between two beams of the next
+/// coarser level starts where those two stop covering the sector between them: at the smaller
+/// of their ranges and of the distance where their spacing reaches the narrowest width of a
+/// cell across the beams, less two cells of margin. A square cell of side `s` is
+/// `s (|cos a| + |sin a|)` wide across beams of direction `a` (from `s` along the axes to
+/// `s sqrt 2` along the diagonals), so no cell fits between two rays closer than that: every
+/// cell the full fan visits within that distance touches one of the two bracketing rays, and
+/// the set of visited cells is unchanged (up to cells met only at a corner).
+pub fn fan_starts(
+    ranges: &[f32],
+    first_angle: f64,
+    increment: f64,
+    cell: f64,
+    out: &mut Vec<f32>,
+) {
     let n = ranges.len();
     out.clear();
     out.resize(n, 0.0);
@@ -891,6 +959,28 @@ pub fn fan_starts(ranges: &[f32], increment: f64, cell: f64, out: &mut Vec<f32>)
     }
     let z_max = ((n - 1).ilog2()).min(8);
     let margin = 2.0 * cell;
+    // Per beam: the width of a cell across it (in cells) and its quadrant. Directions by
+    // rotation, one sin_cos per scan.
+    let first_angle = if first_angle.is_finite() {
+        first_angle
+    } else {
+        0.0
+    };
+    let (mut sa, mut ca) = first_angle.sin_cos();
+    let (sd, cd) = increment.sin_cos();
+    let quarter = std::f64::consts::FRAC_PI_2;
+    let mut beam_width = Vec::with_capacity(n);
+    for j in 0..n {
+        let quadrant = floor_i64((first_angle + j as f64 * increment) / quarter);
+        beam_width.push((ca.abs() + sa.abs(), quadrant));
+        (sa, ca) = (sa * cd + ca * sd, ca * cd - sa * sd);
+    }
+    // The narrowest width across the beams between j0 and j1: the width is concave within
+    // each quadrant, so its minimum is at an end, or 1 where the sector holds an axis.
+    let width = |j0: usize, j1: usize| -> f64 {
+        let ((w0, q0), (w1, q1)) = (beam_width[j0], beam_width[j1]);
+        if q0 != q1 { 1.0 } else { w0.min(w1).clamp(1.0, std::f64::consts::SQRT_2) }
+    };
     for z in (0..z_max).rev() {
         let h = 1usize << z;
         // Spacing of the bracketing level: 2h beams.
@@ -898,6 +988,7 @@ pub fn fan_starts(ranges: &[f32], increment: f64, cell: f64, out: &mut Vec<f32>)
         let mut i = h;
         while i < n - 1 {
             let (j0, j1) = (i - h, (i + h).min(n - 1));
+            let reach = reach * width(j0, j1);
             let cov = (ranges[j0].min(ranges[j1]) as f64).min(reach) - margin;
             out[i] = cov.max(0.0) as f32;
             i += 2 * h;
@@ -1103,26 +1194,49 @@ mod tests {
     #[test]
     fn fan_starts_by_hand() {
         let mut out = Vec::new();
-        // 9 beams 0.01 rad apart, 5 cm cells: beam spacing 2^k beams reaches one cell at
-        // 0.05 / (2^k * 0.01) m; two cells (0.1 m) of margin.
-        fan_starts(&[10.0; 9], 0.01, 0.05, &mut out);
-        let expect = [0.0, 2.4, 1.15, 2.4, 0.525, 2.4, 1.15, 2.4, 0.0];
+        // 9 beams 0.01 rad apart, 5 cm cells: beams 2h apart, the narrower of them pointing at
+        // angle a, stay within a cell's width w = |cos a| + |sin a| cells of each other up to
+        // 0.05 w / (2h * 0.01) m; two cells (0.1 m) of margin. Along the x axis (beams at 0 to
+        // 0.08 rad) w is 1 at beam 0 and 1.0198 at beam 2, ...
+        let w = |a: f64| a.cos() + a.sin();
+        fan_starts(&[10.0; 9], 0.0, 0.01, 0.05, &mut out);
+        let expect = [
+            0.0,
+            2.5 - 0.1,                     // beams 0 and 2: w(0) = 1
+            1.25 - 0.1,                    // beams 0 and 4
+            2.5 * w(0.02) - 0.1,           // beams 2 and 4
+            0.625 - 0.1,                   // beams 0 and 8
+            2.5 * w(0.04) - 0.1,           // beams 4 and 6
+            1.25 * w(0.04) - 0.1,          // beams 4 and 8
+            2.5 * w(0.06) - 0.1,           // beams 6 and 8
+            0.0,
+        ];
         for (got, want) in out.iter().zip(expect) {
-            assert!((got - want).abs() < 1e-5, "{out:?}");
+            assert!((*got as f64 - want).abs() < 1e-5, "{out:?}");
         }
+        // ... and around 45 degrees it is about sqrt 2: the beams start further out.
+        let a0 = std::f64::consts::FRAC_PI_4 - 0.04;
+        fan_starts(&[10.0; 9], a0, 0.01, 0.05, &mut out);
+        assert!((out[1] as f64 - (2.5 * w(a0) - 0.1)).abs() < 1e-5, "{out:?}");
+        assert!((out[4] as f64 - (0.625 * w(a0) - 0.1)).abs() < 1e-5, "{out:?}");
+        assert!(out[3] > 3.43 && out[3] < 3.44, "{out:?}");
+        // A sector holding an axis takes the narrowest width, 1 cell.
+        fan_starts(&[10.0; 9], -0.01, 0.01, 0.05, &mut out);
+        assert!((out[1] - 2.4).abs() < 1e-5, "{out:?}");
         // An obstacle at 0.3 m on beam 4 stops the cover of its neighbours' sectors there.
         let mut r = [10.0f32; 9];
         r[4] = 0.3;
-        fan_starts(&r, 0.01, 0.05, &mut out);
-        let expect = [0.0, 2.4, 0.2, 0.2, 0.525, 0.2, 0.2, 2.4, 0.0];
+        fan_starts(&r, 0.0, 0.01, 0.05, &mut out);
+        let far = (2.5 * w(0.06) - 0.1) as f32;
+        let expect = [0.0, 2.4, 0.2, 0.2, 0.525, 0.2, 0.2, far, 0.0];
         for (got, want) in out.iter().zip(expect) {
             assert!((got - want).abs() < 1e-5, "{out:?}");
         }
         // An invalid beam (range 0, no ray) leaves its neighbours to trace from the laser.
         r[4] = 0.0;
-        fan_starts(&r, 0.01, 0.05, &mut out);
+        fan_starts(&r, 0.0, 0.01, 0.05, &mut out);
         assert_eq!([out[2], out[3], out[5], out[6]], [0.0; 4]);
-        fan_starts(&[1.0, 1.0], 0.01, 0.05, &mut out);
+        fan_starts(&[1.0, 1.0], 0.0, 0.01, 0.05, &mut out);
         assert_eq!(out, vec![0.0, 0.0]);
     }
 

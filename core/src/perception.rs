@@ -571,7 +571,14 @@ impl Perception {
                     Reading::Invalid => 0.0,
                 })
                 .collect();
-            fan_starts(&seen, s.angle_increment, cell, &mut self.starts[slot]);
+            let first_angle = self.hist.laser_poses[s.laser].map_or(0.0, |p| p.theta) + s.angle_min;
+            fan_starts(
+                &seen,
+                first_angle,
+                s.angle_increment,
+                cell,
+                &mut self.starts[slot],
+            );
         }
         self.rays.clear();
         for b in &self.hist.beams {

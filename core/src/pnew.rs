@@ -7,7 +7,7 @@
 //! and of the ring of cells at Chebyshev distance `n + 1` ([`window_minima`]): each cell of the
 //! largest window is read once.
 
-use crate::grid::{OccupancyGrid, probability};
+use crate::grid::{OccupancyGrid, probability_fixed};
 
 /// Eq. (1): `P_new(t, t_b) = P_occ(t) * (1 - P_occ(t - t_b))` for one cell.
 #[inline]
@@ -85,8 +85,8 @@ pub fn window_min_brute(patch: &[f32], w: usize, cx: usize, cy: usize, n: usize)
 /// Reusable buffers for [`pnew_block`] (no allocation per pattern once warm).
 #[derive(Clone, Debug, Default)]
 pub struct PnewScratch {
-    free: Vec<f32>,
-    mins: Vec<f32>,
+    free: Vec<i16>,
+    mins: Vec<i16>,
 }
 
 /// Eq. (2) for every cell of a pattern: returns `(instants, p_new)` with `p_new` laid out as
@@ -116,35 +116,48 @@ pub fn pnew_block(
     let (x0, y0) = (x0 - n, y0 - n);
     let w = (x1 + n - x0 + 1) as usize;
     let h = (y1 + n - y0 + 1) as usize;
-    // free[(py * w + px) * stride + t_b - 1] = -L(t - t_b) over the patch: the instants of a
-    // cell side by side, so that one window pass takes the minima of every instant at once
-    // (LANES instants per vector). 1 - P_occ = sigmoid(-L) is monotonic in -L, so the window
-    // minimum is taken on -L and one sigmoid is applied to it.
+    // free[(py * w + px) * stride + t_b - 1] = -L(t - t_b) over the patch, in fixed point: the
+    // instants of a cell side by side, so that one window pass takes the minima of every
+    // instant at once (LANES instants per vector). 1 - P_occ = sigmoid(-L) is monotonic in -L,
+    // so the window minimum is taken on -L and one sigmoid (a table) is applied to it. The
+    // buffer only grows: every value read is written first (lanes past `instants` hold
+    // leftovers, whose minima are never read).
     let stride = instants.div_ceil(LANES) * LANES;
-    scratch.free.clear();
-    scratch.free.resize(w * h * stride, 0.0);
+    if scratch.free.len() < w * h * stride {
+        scratch.free.resize(w * h * stride, 0);
+    }
     for py in 0..h {
         for px in 0..w {
             let base = (py * w + px) * stride;
+            let c = [x0 + px as i64, y0 + py as i64];
+            if let Some(l) = grid.unchanged_for(c, instants) {
+                // Most cells: one value for every instant, written a vector at a time.
+                for chunk in scratch.free[base..base + stride].chunks_exact_mut(LANES) {
+                    chunk.copy_from_slice(&[-l; LANES]);
+                }
+                continue;
+            }
             let slot = &mut scratch.free[base..base + instants];
-            grid.history([x0 + px as i64, y0 + py as i64], slot);
+            grid.history_fixed(c, slot);
             slot.iter_mut().for_each(|l| *l = -*l);
         }
     }
-    scratch.mins.clear();
-    scratch.mins.resize((n_max + 1) * stride, 0.0);
+    if scratch.mins.len() < (n_max + 1) * stride {
+        scratch.mins.resize((n_max + 1) * stride, 0);
+    }
     let block = t_before * n_cells;
+    let patch = &scratch.free[..w * h * stride];
     for (ci, c) in cells.iter().enumerate() {
         let p_now = grid.p_occ(*c);
         let (cx, cy) = ((c[0] - x0) as usize, (c[1] - y0) as usize);
-        window_minima_lanes(&scratch.free, w, stride, cx, cy, n_max, &mut scratch.mins);
+        window_minima_lanes::<i16, LANES>(patch, w, stride, cx, cy, n_max, &mut scratch.mins);
         for k in 0..instants {
-            // The minimum only falls as the window grows: one sigmoid per distinct value.
-            let mut last = (f32::NAN, 0.0f32);
+            // The minimum only falls as the window grows: one product per distinct value.
+            let mut last = (i16::MIN, 0.0f32);
             for nn in 0..=n_max {
                 let m = scratch.mins[nn * stride + k];
                 if m != last.0 {
-                    last = (m, p_now * probability(m));
+                    last = (m, p_now * probability_fixed(m as i32));
                 }
                 p_new[nn * block + k * n_cells + ci] = last.1;
             }
@@ -153,24 +166,25 @@ pub fn pnew_block(
     (instants, p_new)
 }
 
-/// Instants handled together by [`window_minima_lanes`].
-const LANES: usize = 8;
+/// Instants handled together by [`window_minima_lanes`] (16 fixed-point values: two SSE2
+/// vectors).
+const LANES: usize = 16;
 
 /// [`window_minima`] for every instant at once: `patch` holds `stride` values per cell
-/// (`stride` a multiple of [`LANES`]), and `out[n * stride + k]` gets the minimum of value `k`
-/// over the window of Chebyshev radius `n` around `(cx, cy)`, for `n = 0..=n_max`. Every
-/// window must lie inside the patch (as [`pnew_block`] builds it); if not, nothing is written.
-fn window_minima_lanes(
-    patch: &[f32],
+/// (`stride` a multiple of `L`), and `out[n * stride + k]` gets the minimum of value `k` over
+/// the window of Chebyshev radius `n` around `(cx, cy)`, for `n = 0..=n_max`. Every window
+/// must lie inside the patch (as [`pnew_block`] builds it); if not, nothing is written.
+fn window_minima_lanes<T: Copy + PartialOrd + Default, const L: usize>(
+    patch: &[T],
     w: usize,
     stride: usize,
     cx: usize,
     cy: usize,
     n_max: usize,
-    out: &mut [f32],
+    out: &mut [T],
 ) {
     let h = patch.len() / (w * stride).max(1);
-    if !stride.is_multiple_of(LANES)
+    if !stride.is_multiple_of(L)
         || cx < n_max
         || cy < n_max
         || cx + n_max >= w
@@ -179,21 +193,21 @@ fn window_minima_lanes(
     {
         return;
     }
-    let at = |x: usize, y: usize, j: usize| -> [f32; LANES] {
+    let at = |x: usize, y: usize, j: usize| -> [T; L] {
         let base = (y * w + x) * stride + j;
-        let mut v = [0.0; LANES];
-        v.copy_from_slice(&patch[base..base + LANES]);
+        let mut v = [T::default(); L];
+        v.copy_from_slice(&patch[base..base + L]);
         v
     };
-    // `if a < b` rather than f32::min: the values are finite, and this is one `minps`.
-    let min = |m: &mut [f32; LANES], v: [f32; LANES]| {
+    // `if b < a` rather than a `min` method: one `pminsw` (or `minps`) per vector.
+    let min = |m: &mut [T; L], v: [T; L]| {
         for (a, b) in m.iter_mut().zip(v) {
             *a = if b < *a { b } else { *a };
         }
     };
-    for j in (0..stride).step_by(LANES) {
+    for j in (0..stride).step_by(L) {
         let mut m = at(cx, cy, j);
-        out[j..j + LANES].copy_from_slice(&m);
+        out[j..j + L].copy_from_slice(&m);
         for r in 1..=n_max {
             for x in cx - r..=cx + r {
                 min(&mut m, at(x, cy - r, j));
@@ -203,7 +217,7 @@ fn window_minima_lanes(
                 min(&mut m, at(cx - r, y, j));
                 min(&mut m, at(cx + r, y, j));
             }
-            out[r * stride + j..r * stride + j + LANES].copy_from_slice(&m);
+            out[r * stride + j..r * stride + j + L].copy_from_slice(&m);
         }
     }
 }
@@ -211,7 +225,7 @@ fn window_minima_lanes(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::{GridConfig, Ray};
+    use crate::grid::{GridConfig, Ray, probability};
     use proptest::prelude::*;
 
     #[test]
@@ -264,11 +278,13 @@ mod tests {
             seed in proptest::collection::vec(-5.0f32..5.0, 12 * 12 * 16),
             cx in 0usize..12, cy in 0usize..12,
         ) {
-            let stride = instants.div_ceil(LANES) * LANES;
+            // Generic in the value type and the lanes: f32 in 8 lanes here, i16 in 16 in
+            // `pnew_block`.
+            let stride = instants.div_ceil(8) * 8;
             let patch: Vec<f32> = seed[..w * h * stride].to_vec();
             let (cx, cy) = (cx % w, cy % h);
             let mut out = vec![f32::NAN; (n_max + 1) * stride];
-            window_minima_lanes(&patch, w, stride, cx, cy, n_max, &mut out);
+            window_minima_lanes::<f32, 8>(&patch, w, stride, cx, cy, n_max, &mut out);
             let inside = cx >= n_max && cy >= n_max && cx + n_max < w && cy + n_max < h;
             let mut plane = vec![0.0f32; w * h];
             let mut mins = vec![0.0f32; n_max + 1];
