@@ -577,11 +577,16 @@ struct Writer<'a> {
 #[derive(Clone, Copy, Debug)]
 struct Trace {
     idx: usize,
+    /// The error term; `e < 0`: the next step is along x.
     e: i64,
-    inc_x: i64,
+    /// Added to `e` by a y step.
     inc_y: i64,
-    dcol: isize,
+    /// Added to `e` by an x step, less `inc_y`.
+    inc_xy: i64,
+    /// Added to `idx` by a y step (`+-side`).
     drow: isize,
+    /// Added to `idx` by an x step (`+-1`), less `drow`.
+    dcol_row: isize,
     visits: usize,
 }
 
@@ -590,10 +595,10 @@ impl Trace {
     const EMPTY: Trace = Trace {
         idx: 0,
         e: 0,
-        inc_x: 0,
         inc_y: 0,
-        dcol: 0,
+        inc_xy: 0,
         drow: 0,
+        dcol_row: 0,
         visits: 0,
     };
 
@@ -607,8 +612,8 @@ impl Trace {
         let m = self.e >> 63;
         self.idx = self
             .idx
-            .wrapping_add_signed(self.drow + ((self.dcol - self.drow) & m as isize));
-        self.e += self.inc_y + ((self.inc_x - self.inc_y) & m);
+            .wrapping_add_signed(self.drow + (self.dcol_row & m as isize));
+        self.e += self.inc_y + (self.inc_xy & m);
     }
 }
 
@@ -747,10 +752,13 @@ impl Writer<'_> {
             lo[0] + win.side as f64 - 2e-6,
             lo[1] + win.side as f64 - 2e-6,
         ];
-        // Liang-Barsky: the part of the segment inside the window, o + t (e - o), t in [t0, t1].
+        // Liang-Barsky: the part of the segment inside the window, o + t (e - o), t in [t0, t1]
+        // (most rays lie inside: no division then).
         let d = [e[0] - o[0], e[1] - o[1]];
         let (mut t0, mut t1) = (0.0f64, 1.0f64);
-        for a in 0..2 {
+        let inside = |p: [f64; 2]| p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1];
+        let clip = !(inside(o) && inside(e));
+        for a in (0..2).filter(|_| clip) {
             if d[a] == 0.0 {
                 if o[a] < lo[a] || o[a] > hi[a] {
                     return;
@@ -792,13 +800,14 @@ impl Writer<'_> {
             // The ray does not cross the toroidal seam: one linear slot, stepped by +-1 or
             // +-side, and no masks.
             let idx = (((dda.iy & win.mask) as usize) << win.shift) | (dda.ix & win.mask) as usize;
+            let drow = dda.step_y as isize * (1isize << win.shift);
             self.pending.push(Trace {
                 idx,
                 e: dda.e,
-                inc_x: dda.inc_x,
                 inc_y: dda.inc_y,
-                dcol: dda.step_x as isize,
-                drow: dda.step_y as isize * (1isize << win.shift),
+                inc_xy: dda.inc_x - dda.inc_y,
+                drow,
+                dcol_row: dda.step_x as isize - drow,
                 visits: steps as usize + 1,
             });
             return;
@@ -968,10 +977,10 @@ pub fn fan_starts(
     };
     let (mut sa, mut ca) = first_angle.sin_cos();
     let (sd, cd) = increment.sin_cos();
-    let quarter = std::f64::consts::FRAC_PI_2;
+    let per_quarter = std::f64::consts::FRAC_2_PI;
     let mut beam_width = Vec::with_capacity(n);
     for j in 0..n {
-        let quadrant = floor_i64((first_angle + j as f64 * increment) / quarter);
+        let quadrant = floor_i64((first_angle + j as f64 * increment) * per_quarter);
         beam_width.push((ca.abs() + sa.abs(), quadrant));
         (sa, ca) = (sa * cd + ca * sd, ca * cd - sa * sd);
     }
