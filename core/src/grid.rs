@@ -177,8 +177,11 @@ pub struct OccupancyGrid {
     cells: Vec<Cell>,
     /// Per cell: its newest change, packed by [`pack`]; 0 = none.
     last: Vec<u64>,
-    /// `changes[stamp % t_before]` holds the changes made at instant `stamp`.
+    /// `changes[stamp & ring_mask]` holds the changes made at instant `stamp` (a ring of at
+    /// least `t_before` lists, a power of two so that the walk down a cell's changes needs no
+    /// division).
     changes: Vec<Vec<Change>>,
+    ring_mask: usize,
     /// Instants integrated so far (the current instant's number).
     time: u32,
     /// The current instant's deduplication stamp (1..=u16::MAX, wrapping with a reset).
@@ -226,7 +229,10 @@ impl OccupancyGrid {
             base: [0, 0],
             cells: vec![Cell::default(); side * side],
             last: vec![0; side * side],
-            changes: (0..cfg.t_before).map(|_| Vec::new()).collect(),
+            changes: (0..cfg.t_before.next_power_of_two())
+                .map(|_| Vec::new())
+                .collect(),
+            ring_mask: cfg.t_before.next_power_of_two() - 1,
             time: 0,
             stamp: 0,
             d_occ: to_fix(cfg.l_occ),
@@ -394,7 +400,7 @@ impl OccupancyGrid {
                 break;
             }
             let (stamp, i) = unpack(link);
-            let ch = self.changes[stamp as usize % t_before][i];
+            let ch = self.changes[stamp as usize & self.ring_mask][i];
             value = ch.old;
             link = ch.prev;
         }
@@ -506,7 +512,7 @@ impl OccupancyGrid {
         }
         w.run_pending(self.d_free);
         // Link the changes of this instant into the cells' histories.
-        let list = &mut self.changes[self.time as usize % self.cfg.t_before];
+        let list = &mut self.changes[self.time as usize & self.ring_mask];
         list.clear();
         for &(idx, old) in &self.changed {
             let idx = idx as usize;
@@ -619,7 +625,7 @@ impl Trace {
 
 /// Traversals stepped together by [`Writer::run_pending`]: each step of one traversal waits
 /// for its previous step, so several independent ones keep the core busy.
-const LANES: usize = 4;
+const LANES: usize = 5;
 
 /// The largest window side, cells (8192: the window then takes 800 MB).
 pub const MAX_SIDE: usize = 1 << 13;

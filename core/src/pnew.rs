@@ -150,7 +150,7 @@ pub fn pnew_block(
     for (ci, c) in cells.iter().enumerate() {
         let p_now = grid.p_occ(*c);
         let (cx, cy) = ((c[0] - x0) as usize, (c[1] - y0) as usize);
-        window_minima_lanes::<i16, LANES>(patch, w, stride, cx, cy, n_max, &mut scratch.mins);
+        window_minima_lanes(patch, w, stride, cx, cy, n_max, &mut scratch.mins);
         for k in 0..instants {
             // The minimum only falls as the window grows: one product per distinct value.
             let mut last = (i16::MIN, 0.0f32);
@@ -170,19 +170,21 @@ pub fn pnew_block(
 /// vectors).
 const LANES: usize = 16;
 
-/// [`window_minima`] for every instant at once: `patch` holds `stride` values per cell
-/// (`stride` a multiple of `L`), and `out[n * stride + k]` gets the minimum of value `k` over
-/// the window of Chebyshev radius `n` around `(cx, cy)`, for `n = 0..=n_max`. Every window
-/// must lie inside the patch (as [`pnew_block`] builds it); if not, nothing is written.
-fn window_minima_lanes<T: Copy + PartialOrd + Default, const L: usize>(
-    patch: &[T],
+/// [`window_minima`] for every instant at once: `patch` holds `stride` fixed-point values
+/// per cell (`stride` a multiple of [`LANES`]), and `out[n * stride + k]` gets the minimum of
+/// value `k` over the window of Chebyshev radius `n` around `(cx, cy)`, for `n = 0..=n_max`.
+/// Every window must lie inside the patch (as [`pnew_block`] builds it); if not, nothing is
+/// written.
+fn window_minima_lanes(
+    patch: &[i16],
     w: usize,
     stride: usize,
     cx: usize,
     cy: usize,
     n_max: usize,
-    out: &mut [T],
+    out: &mut [i16],
 ) {
+    const L: usize = LANES;
     let h = patch.len() / (w * stride).max(1);
     if !stride.is_multiple_of(L)
         || cx < n_max
@@ -193,16 +195,14 @@ fn window_minima_lanes<T: Copy + PartialOrd + Default, const L: usize>(
     {
         return;
     }
-    let at = |x: usize, y: usize, j: usize| -> [T; L] {
+    let at = |x: usize, y: usize, j: usize| -> [i16; L] {
         let base = (y * w + x) * stride + j;
-        let mut v = [T::default(); L];
-        v.copy_from_slice(&patch[base..base + L]);
-        v
+        <[i16; L]>::try_from(&patch[base..base + L]).unwrap_or([i16::MAX; L])
     };
-    // `if b < a` rather than a `min` method: one `pminsw` (or `minps`) per vector.
-    let min = |m: &mut [T; L], v: [T; L]| {
-        for (a, b) in m.iter_mut().zip(v) {
-            *a = if b < *a { b } else { *a };
+    // Lane by lane on fixed-size arrays: two `pminsw` per 16 values.
+    let min = |m: &mut [i16; L], v: [i16; L]| {
+        for k in 0..L {
+            m[k] = m[k].min(v[k]);
         }
     };
     for j in (0..stride).step_by(L) {
@@ -278,28 +278,27 @@ mod tests {
             seed in proptest::collection::vec(-5.0f32..5.0, 12 * 12 * 16),
             cx in 0usize..12, cy in 0usize..12,
         ) {
-            // Generic in the value type and the lanes: f32 in 8 lanes here, i16 in 16 in
-            // `pnew_block`.
-            let stride = instants.div_ceil(8) * 8;
-            let patch: Vec<f32> = seed[..w * h * stride].to_vec();
+            // Fixed-point values (as `pnew_block` uses), compared with the float reference.
+            let stride = instants.div_ceil(LANES) * LANES;
+            let patch: Vec<i16> = seed[..w * h * stride].iter().map(|v| (v * 900.0) as i16).collect();
             let (cx, cy) = (cx % w, cy % h);
-            let mut out = vec![f32::NAN; (n_max + 1) * stride];
-            window_minima_lanes::<f32, 8>(&patch, w, stride, cx, cy, n_max, &mut out);
+            let mut out = vec![i16::MIN; (n_max + 1) * stride];
+            window_minima_lanes(&patch, w, stride, cx, cy, n_max, &mut out);
             let inside = cx >= n_max && cy >= n_max && cx + n_max < w && cy + n_max < h;
             let mut plane = vec![0.0f32; w * h];
             let mut mins = vec![0.0f32; n_max + 1];
             for k in 0..instants {
                 for (i, v) in plane.iter_mut().enumerate() {
-                    *v = patch[i * stride + k];
+                    *v = patch[i * stride + k] as f32;
                 }
                 window_minima(&plane, w, cx, cy, &mut mins);
                 for (n, &m) in mins.iter().enumerate() {
                     let got = out[n * stride + k];
                     if inside {
-                        prop_assert_eq!(got, m);
+                        prop_assert_eq!(got as f32, m);
                     } else {
                         // Windows outside the patch: nothing written.
-                        prop_assert!(got.is_nan());
+                        prop_assert_eq!(got, i16::MIN);
                     }
                 }
             }
