@@ -668,6 +668,13 @@ fn free(cells: &mut [Cell], log: &mut Log<'_>, idx: usize, stamp_hi: u32, lower:
         return;
     };
     let old = cell.0 & 0xffff;
+    if old == 0 {
+        // At the free clamp (most cells of explored free space): a free update changes
+        // nothing, so the cell is left alone, stamp included. The stamp only keeps a cell from
+        // being updated twice in one instant, and hits, which it must protect from free
+        // updates, are applied before any free update (a hit cell is not at the free clamp).
+        return;
+    }
     // `lower` for a cell this instant has not updated yet, else 0 (a select, not a jump:
     // about a third of the visits near the laser are repeats, unpredictably).
     let d = std::hint::select_unpredictable(cell.0 & 0xffff_0000 != stamp_hi, lower, 0);
