@@ -1032,6 +1032,107 @@ mod tests {
         }
     }
 
+    /// Whether the closed cell `c` (side 1, cell units) meets the segment `a`-`b`: the
+    /// segment clipped to the cell's slab in x, then in y, is not empty (with a tolerance for
+    /// the quantisation of the traversal's end points).
+    fn meets(c: [i64; 2], a: [f64; 2], b: [f64; 2]) -> bool {
+        let eps = 1e-5;
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for k in 0..2 {
+            let (lo, hi) = (c[k] as f64 - eps, c[k] as f64 + 1.0 + eps);
+            let d = b[k] - a[k];
+            if d.abs() < 1e-12 {
+                if a[k] < lo || a[k] > hi {
+                    return false;
+                }
+            } else {
+                let (u, v) = ((lo - a[k]) / d, (hi - a[k]) / d);
+                t0 = t0.max(u.min(v));
+                t1 = t1.min(u.max(v));
+            }
+        }
+        t0 <= t1
+    }
+
+    proptest::proptest! {
+        /// The integer traversal: 4-connected, from the start cell to the end cell, every
+        /// visited cell meets the segment, and it visits as many cells as the segment crosses
+        /// (`|dx| + |dy| + 1` cells).
+        #[test]
+        fn traversal_is_exact_on_random_segments(
+            a in (-3.0f64..3.0, -3.0f64..3.0),
+            b in (-3.0f64..3.0, -3.0f64..3.0),
+        ) {
+            let g = OccupancyGrid::new(cfg(3), [0.0, 0.0]);
+            let (a, b) = ([a.0, a.1], [b.0, b.1]);
+            let cells = g.traversal(a, b);
+            let first = g.cell_of(a);
+            let last = g.cell_of(b);
+            proptest::prop_assert_eq!(cells.first(), Some(&first));
+            proptest::prop_assert_eq!(cells.last(), Some(&last));
+            let expect = (last[0] - first[0]).abs() + (last[1] - first[1]).abs() + 1;
+            proptest::prop_assert_eq!(cells.len() as i64, expect);
+            for w in cells.windows(2) {
+                let d = (w[1][0] - w[0][0]).abs() + (w[1][1] - w[0][1]).abs();
+                proptest::prop_assert_eq!(d, 1);
+            }
+            let to_cells = |p: [f64; 2]| [p[0] / 0.05, p[1] / 0.05];
+            for c in &cells {
+                proptest::prop_assert!(meets(*c, to_cells(a), to_cells(b)), "cell {:?} off the segment", c);
+            }
+        }
+
+        /// The fast floor against `f64::floor`.
+        #[test]
+        fn floor_i64_matches_floor(x in -1e15f64..1e15, k in -1000i64..1000) {
+            proptest::prop_assert_eq!(floor_i64(x), x.floor() as i64);
+            // Integers and their neighbours.
+            let i = k as f64;
+            proptest::prop_assert_eq!(floor_i64(i), k);
+            proptest::prop_assert_eq!(floor_i64(i - 1e-9), k - 1);
+        }
+    }
+
+    #[test]
+    fn floor_i64_edge_cases_and_probability_table() {
+        assert_eq!(floor_i64(f64::NAN), 0);
+        assert_eq!(floor_i64(f64::INFINITY), i64::MAX);
+        assert_eq!(floor_i64(f64::NEG_INFINITY), i64::MIN);
+        assert_eq!(floor_i64(-0.0), 0);
+        assert_eq!(floor_i64(-0.5), -1);
+        // The table gives the same f32 as the formula, for every stored value, and clamps.
+        for v in -CLAMP_FIX..=CLAMP_FIX {
+            assert_eq!(probability_fixed(v), probability(v as f32 / FIX_SCALE), "{v}");
+        }
+        assert_eq!(probability_fixed(CLAMP_FIX + 100), probability_fixed(CLAMP_FIX));
+        assert!((probability_fixed(0) - 0.5).abs() < 1e-7);
+    }
+
+    #[test]
+    fn unchanged_for_tells_when_the_history_is_one_value() {
+        let mut g = OccupancyGrid::new(cfg(4), [0.0, 0.0]);
+        let ray = [Ray {
+            origin: [0.01, 0.01],
+            end: [0.26, 0.01],
+            hit: true,
+        }];
+        g.integrate([0.0, 0.0], &ray);
+        // Cell 5 changed at instant 1; cell 20 never did.
+        for _ in 0..3 {
+            g.integrate([0.0, 0.0], &[]);
+        }
+        // 4 instants: the change at instant 1 is 3 instants back.
+        assert_eq!(g.unchanged_for([5, 0], 3), Some(2048));
+        assert_eq!(g.unchanged_for([5, 0], 4), None);
+        assert_eq!(g.unchanged_for([20, 0], 3), Some(0));
+        // No more instants than asked: None (the oldest instants are unknown).
+        assert_eq!(g.unchanged_for([20, 0], 4), None);
+        assert_eq!(g.unchanged_for([1000, 0], 1), None);
+        let mut fixed = [9i16; 4];
+        g.history_fixed([5, 0], &mut fixed);
+        assert_eq!(fixed, [2048, 2048, 2048, 0]);
+    }
+
     #[test]
     fn traversal_is_exact_and_connected() {
         let g = OccupancyGrid::new(cfg(3), [0.0, 0.0]);
