@@ -7,10 +7,15 @@
 //! frames, the robot driving at 0.21 m/s; 64 frames built outside the timed closures and
 //! cycled. Target: the front end at >= 5,000 scan pairs per second on one core (200 us).
 //!
-//! Measured 2026-12-14 on the shared 2-core Xeon (2.6 GHz, loaded by other builds; criterion
-//! means): update 228 us, patterns 55 us, `P_new` alone 49 us, front end 313 us on the paper's
-//! rig (~3,200 pairs/s) and 370 us on the real rig; before the grid's interleaved traversal
-//! and the all-instants `P_new` window: front end 480-591 us, patterns 97-131 us.
+//! Measured 2026-12-14 on the shared 2-core Xeon (criterion means, machine otherwise idle):
+//! update 120 us, patterns 33 us, `P_new` alone 28 us, front end 169 us on the paper's rig
+//! (~5,900 pairs/s per core) and 163 us on the real rig; ICP 482 us. The first version: update
+//! 222 us, patterns 54 us, front end 317 us (~3,200 pairs/s). What took it there: the toroidal
+//! seam moved away from the frame's origin (rays near the robot no longer take the masked
+//! path), an integer traversal with branch-free free updates (select hints where the compiler
+//! made jumps), no update at all of cells at the free clamp, fan starts that use a cell's width
+//! across the beams, and `P_new` in fixed point (i16 window minima, a sigmoid table, one walk
+//! down a cell's changes with no division).
 //!
 //! `cargo bench -p qftr-bench --bench perception -- --warm-up-time 1 --measurement-time 3`
 

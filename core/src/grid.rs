@@ -8,7 +8,17 @@
 //! Each [`OccupancyGrid::integrate`] call is one instant `t`: every cell touched by the rays of
 //! that instant is updated exactly once, with the inverse sensor model (a cell holding a ray's
 //! end point is occupied; cells the ray crosses before it are free; a "no return" ray marks
-//! free space only). Cells are traversed exactly (Amanatides & Woo, 1987).
+//! free space only). Cells are traversed exactly (Amanatides & Woo, 1987), in integer
+//! arithmetic on end points quantised to `2^-20` cell, so that the walk always ends in the end
+//! cell and never strays from the segment.
+//!
+//! Speed (issue 3 asks for the front end at >= 5,000 scan pairs per second on one core): the
+//! toroidal seam starts at the window's edge rather than at the frame's origin, where robots
+//! start, so that most traversals are one linear index stepped by `+-1` or `+-side`; several
+//! traversals are stepped together (their steps are independent); a free update is branch-free
+//! except for cells at the free clamp, which most cells of explored space are and which a free
+//! update leaves alone; and [`fan_starts`] keeps neighbouring beams from tracing the same cells
+//! near the laser.
 //!
 //! History: the grid is never copied. Each instant keeps a list of the changes it made (cell,
 //! value before), and each cell points at its newest change, each change at the previous change
@@ -708,7 +718,6 @@ impl Writer<'_> {
         fresh
     }
 
-
     /// Runs the pending seam-free traversals, [`LANES`] at a time (longest first, so that
     /// the traversals of a group are of similar length). Free updates commute (each cell is
     /// updated once per instant by the same `d_free`), so the order does not change the grid.
@@ -796,12 +805,7 @@ impl Writer<'_> {
             ((win.origin[0] + win.side as i64) << Q_BITS) - 1,
             ((win.origin[1] + win.side as i64) << Q_BITS) - 1,
         ];
-        let clamp = |p: [i64; 2]| {
-            [
-                p[0].clamp(lo_q[0], hi_q[0]),
-                p[1].clamp(lo_q[1], hi_q[1]),
-            ]
-        };
+        let clamp = |p: [i64; 2]| [p[0].clamp(lo_q[0], hi_q[0]), p[1].clamp(lo_q[1], hi_q[1])];
         let dda = Dda::from_fixed(clamp(quantise(start)), clamp(quantise(end)));
         let steps = dda.steps - !include_end as i64;
         if steps < 0 {
@@ -943,7 +947,10 @@ fn longest_first(traces: &[Trace], out: &mut Vec<Trace>) {
         start[k + 1] += start[k];
     }
     out.clear();
-    out.resize(traces.len(), traces.first().copied().unwrap_or(Trace::EMPTY));
+    out.resize(
+        traces.len(),
+        traces.first().copied().unwrap_or(Trace::EMPTY),
+    );
     for t in traces {
         let k = class(t);
         out[start[k]] = *t;
@@ -966,13 +973,7 @@ fn longest_first(traces: &[Trace], out: &mut Vec<Trace>) {
 /// `s sqrt 2` along the diagonals), so no cell fits between two rays closer than that: every
 /// cell the full fan visits within that distance touches one of the two bracketing rays, and
 /// the set of visited cells is unchanged (up to cells met only at a corner).
-pub fn fan_starts(
-    ranges: &[f32],
-    first_angle: f64,
-    increment: f64,
-    cell: f64,
-    out: &mut Vec<f32>,
-) {
+pub fn fan_starts(ranges: &[f32], first_angle: f64, increment: f64, cell: f64, out: &mut Vec<f32>) {
     let n = ranges.len();
     out.clear();
     out.resize(n, 0.0);
@@ -1001,7 +1002,11 @@ pub fn fan_starts(
     // each quadrant, so its minimum is at an end, or 1 where the sector holds an axis.
     let width = |j0: usize, j1: usize| -> f64 {
         let ((w0, q0), (w1, q1)) = (beam_width[j0], beam_width[j1]);
-        if q0 != q1 { 1.0 } else { w0.min(w1).clamp(1.0, std::f64::consts::SQRT_2) }
+        if q0 != q1 {
+            1.0
+        } else {
+            w0.min(w1).clamp(1.0, std::f64::consts::SQRT_2)
+        }
     };
     for z in (0..z_max).rev() {
         let h = 1usize << z;
@@ -1102,9 +1107,16 @@ mod tests {
         assert_eq!(floor_i64(-0.5), -1);
         // The table gives the same f32 as the formula, for every stored value, and clamps.
         for v in -CLAMP_FIX..=CLAMP_FIX {
-            assert_eq!(probability_fixed(v), probability(v as f32 / FIX_SCALE), "{v}");
+            assert_eq!(
+                probability_fixed(v),
+                probability(v as f32 / FIX_SCALE),
+                "{v}"
+            );
         }
-        assert_eq!(probability_fixed(CLAMP_FIX + 100), probability_fixed(CLAMP_FIX));
+        assert_eq!(
+            probability_fixed(CLAMP_FIX + 100),
+            probability_fixed(CLAMP_FIX)
+        );
         assert!((probability_fixed(0) - 0.5).abs() < 1e-7);
     }
 
@@ -1325,13 +1337,13 @@ mod tests {
         fan_starts(&[10.0; 9], 0.0, 0.01, 0.05, &mut out);
         let expect = [
             0.0,
-            2.5 - 0.1,                     // beams 0 and 2: w(0) = 1
-            1.25 - 0.1,                    // beams 0 and 4
-            2.5 * w(0.02) - 0.1,           // beams 2 and 4
-            0.625 - 0.1,                   // beams 0 and 8
-            2.5 * w(0.04) - 0.1,           // beams 4 and 6
-            1.25 * w(0.04) - 0.1,          // beams 4 and 8
-            2.5 * w(0.06) - 0.1,           // beams 6 and 8
+            2.5 - 0.1,            // beams 0 and 2: w(0) = 1
+            1.25 - 0.1,           // beams 0 and 4
+            2.5 * w(0.02) - 0.1,  // beams 2 and 4
+            0.625 - 0.1,          // beams 0 and 8
+            2.5 * w(0.04) - 0.1,  // beams 4 and 6
+            1.25 * w(0.04) - 0.1, // beams 4 and 8
+            2.5 * w(0.06) - 0.1,  // beams 6 and 8
             0.0,
         ];
         for (got, want) in out.iter().zip(expect) {
@@ -1340,8 +1352,14 @@ mod tests {
         // ... and around 45 degrees it is about sqrt 2: the beams start further out.
         let a0 = std::f64::consts::FRAC_PI_4 - 0.04;
         fan_starts(&[10.0; 9], a0, 0.01, 0.05, &mut out);
-        assert!((out[1] as f64 - (2.5 * w(a0) - 0.1)).abs() < 1e-5, "{out:?}");
-        assert!((out[4] as f64 - (0.625 * w(a0) - 0.1)).abs() < 1e-5, "{out:?}");
+        assert!(
+            (out[1] as f64 - (2.5 * w(a0) - 0.1)).abs() < 1e-5,
+            "{out:?}"
+        );
+        assert!(
+            (out[4] as f64 - (0.625 * w(a0) - 0.1)).abs() < 1e-5,
+            "{out:?}"
+        );
         assert!(out[3] > 3.43 && out[3] < 3.44, "{out:?}");
         // A sector holding an axis takes the narrowest width, 1 cell.
         fan_starts(&[10.0; 9], -0.01, 0.01, 0.05, &mut out);
