@@ -111,14 +111,20 @@ pub fn detection_line(label: &str, d: &DetectionFigures) -> String {
     )
 }
 
-/// The timing of each stage, one line.
-pub fn timing_line(t: &Timing, simulated_s: f64) -> String {
+/// The timing of each stage, one line; `frames` (the instants of scans the examples were
+/// built from) gives the front end's rate.
+pub fn timing_line(t: &Timing, simulated_s: f64, frames: usize) -> String {
     let mut s = format!(
-        "time: simulate {} ({:.0} s simulated, {}), examples {}, learn {}",
+        "time: simulate {} ({:.0} s simulated, {}), examples {}{}, learn {}",
         seconds(t.simulate),
         simulated_s,
         real_time_ratio(simulated_s, t.simulate),
         seconds(t.examples),
+        if frames > 0 && t.examples > 0.0 {
+            format!(" ({:.0} frames/s)", frames as f64 / t.examples)
+        } else {
+            String::new()
+        },
         seconds(t.learn)
     );
     if t.fresh_seed > 0.0 {
@@ -177,7 +183,11 @@ pub fn summary(report: &Report) -> String {
         s.push('\n');
         s.push_str(&measure_table(report));
     }
-    s.push_str(&timing_line(&report.timing_s, report.simulated_s));
+    s.push_str(&timing_line(
+        &report.timing_s,
+        report.simulated_s,
+        report.scans.total,
+    ));
     s.push('\n');
     s
 }
@@ -208,6 +218,22 @@ pub fn measure_table(report: &Report) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn timing_line_gives_the_front_end_rate() {
+        let t = Timing {
+            simulate: 0.05,
+            examples: 0.1,
+            learn: 0.8,
+            fresh_seed: 0.0,
+            total: 1.0,
+        };
+        let line = timing_line(&t, 67.0, 670);
+        assert!(line.contains("examples 0.100 s (6700 frames/s)"), "{line}");
+        assert!(line.contains("1340x real time"), "{line}");
+        // No frames (or no time): no rate.
+        assert!(!timing_line(&t, 67.0, 0).contains("frames/s"));
+    }
 
     #[test]
     fn paper_row_is_printed_beside_ours() {
