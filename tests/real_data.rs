@@ -36,10 +36,12 @@ fn stderr(o: &std::process::Output) -> String {
 }
 
 /// Trains on `scenarios/files/wheelchair.toml` with seed 1 (50 simulated seconds, the paper's
-/// GA) and scores `leigh-moving-1` with the scenario's perception settings. Measured (seed 1):
-/// all scans precision 0.300, recall 0.579, F1 0.395 (tp 77, fp 180, fn 56); annotated scans
-/// precision 0.583, F1 0.581. The knowledge base of `paper-hall` with the default perception
-/// scored F1 0.167 / 0.419. The thresholds sit a few points below the measured figures.
+/// GA) and scores `leigh-moving-1` with the perception settings the knowledge base records
+/// (the scenario's: no `--perception` needed). Measured (seed 1): all scans precision 0.295,
+/// recall 0.571, F1 0.389 (tp 76, fp 182, fn 57); annotated scans precision 0.580, F1 0.576.
+/// The knowledge base of `paper-hall` with the default perception scored F1 0.167 / 0.419.
+/// The thresholds sit a few points below the measured figures. Asking for other settings
+/// (`--perception paper-hall`) warns that the rules were learned on other patterns.
 #[test]
 fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     let real = shared_dir().join("data/real/leigh-moving-1");
@@ -76,12 +78,16 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
             log.to_str().expect("utf-8 path"),
             "--truth",
             truth.to_str().expect("utf-8 path"),
-            "--perception",
-            scenario,
             "--json",
         ],
     );
     assert!(o.status.success(), "eval: {}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let kb = std::fs::read_to_string(tmp.path().join("kb.json")).expect("kb.json");
+    assert!(
+        kb.contains("\"perception\"") && kb.contains("\"unseen_not_free\": true"),
+        "{kb}"
+    );
     let r: PersonReport = serde_json::from_slice(&o.stdout).expect("eval --json");
     let p = &r.person_level;
     let (a, n) = (&p.all, &p.annotated);
@@ -106,14 +112,34 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     assert!(a.tp + a.fn_ > 100, "{msg}");
     assert!(
         a.f1 >= 0.35,
-        "F1 over all scans fell below 0.35 (measured 0.395): {msg}"
+        "F1 over all scans fell below 0.35 (measured 0.389): {msg}"
     );
     assert!(
         n.f1 >= 0.53,
-        "F1 over annotated scans fell below 0.53 (measured 0.581): {msg}"
+        "F1 over annotated scans fell below 0.53 (measured 0.576): {msg}"
     );
     assert!(
         a.recall >= 0.5,
-        "recall fell below 0.5 (measured 0.579): {msg}"
+        "recall fell below 0.5 (measured 0.571): {msg}"
+    );
+    // Other perception settings than the knowledge base's: a warning naming what differs.
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "detect",
+            "--kb",
+            "kb.json",
+            "--log",
+            log.to_str().expect("utf-8 path"),
+            "--perception",
+            "paper-hall",
+        ],
+    );
+    assert!(o.status.success(), "detect: {}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning: the perception settings of `paper-hall` differ")
+            && err.contains("cell_size_m 0.05 vs 0.1"),
+        "{err}"
     );
 }

@@ -9,6 +9,7 @@ use std::fmt;
 
 use crate::fuzzy::Trapezoid;
 use crate::pattern::Pattern;
+use crate::perception::PerceptionParams;
 use crate::qftp::{Persistence, Qftp};
 use serde::{Deserialize, Serialize};
 
@@ -176,14 +177,29 @@ pub struct KnowledgeBase {
     /// A pattern is a moving object when its best DOF is at least this (default 0.5).
     #[serde(default = "default_threshold")]
     pub threshold: f32,
+    /// The perception settings (grid, `P_new`, segmentation) of the patterns the rules were
+    /// learned on, so that a detector builds the same kind of patterns; None when unknown
+    /// (knowledge bases written before this field, or built by hand), and the defaults then
+    /// apply.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<PerceptionParams>,
 }
 
 impl KnowledgeBase {
-    /// A knowledge base with the default threshold 0.5.
+    /// A knowledge base with the default threshold 0.5 and no perception settings.
     pub fn new(rules: Vec<Rule>) -> Self {
         Self {
             rules,
             threshold: DEFAULT_THRESHOLD,
+            perception: None,
+        }
+    }
+
+    /// The same rules, recording the perception settings they were learned with.
+    pub fn with_perception(self, perception: PerceptionParams) -> Self {
+        Self {
+            perception: Some(perception),
+            ..self
         }
     }
 
@@ -217,8 +233,9 @@ impl KnowledgeBase {
         serde_json::to_string_pretty(self).expect("a knowledge base always serialises")
     }
 
-    /// Parses JSON of [`KnowledgeBase::to_json`]'s shape (a missing `threshold` is 0.5).
-    /// Trapezoids are validated; unknown trapezoid fields are errors.
+    /// Parses JSON of [`KnowledgeBase::to_json`]'s shape (a missing `threshold` is 0.5, a
+    /// missing `perception` None). Trapezoids are validated; unknown trapezoid and perception
+    /// fields are errors, and so are perception settings out of range.
     /// The threshold must be in (0, 1]: at 0 a pattern that no rule fires on would count as
     /// detected.
     pub fn from_json(s: &str) -> Result<Self, serde_json::Error> {
@@ -228,6 +245,9 @@ impl KnowledgeBase {
                 "threshold must be in (0, 1], got {}",
                 kb.threshold
             )));
+        }
+        if let Some(p) = &kb.perception {
+            p.check().map_err(serde::de::Error::custom)?;
         }
         Ok(kb)
     }
@@ -415,6 +435,7 @@ mod tests {
         let kb = KnowledgeBase {
             rules: vec![r],
             threshold: 0.0,
+            perception: None,
         };
         let p0 = pattern(0.0, 5, 4);
         assert_eq!(kb.best(&p0), (0.0, None));
@@ -573,13 +594,30 @@ mod tests {
             prop_assert!(r.dof(&q) >= before);
         }
 
+        /// A knowledge base carries its perception settings through JSON; settings out of
+        /// range are refused; one written without them reads None.
+        #[test]
+        fn perception_settings_round_trip(cell in 0.02f32..0.2, n_max in 0usize..6) {
+            let p = PerceptionParams { cell_size_m: cell, n_max, ..PerceptionParams::default() };
+            let kb = KnowledgeBase::new(vec![]).with_perception(p.clone());
+            let back = KnowledgeBase::from_json(&kb.to_json()).unwrap();
+            prop_assert_eq!(back.perception.as_ref(), Some(&p));
+            let bad = KnowledgeBase::new(vec![])
+                .with_perception(PerceptionParams { cell_size_m: -cell, ..p });
+            let err = KnowledgeBase::from_json(&bad.to_json()).unwrap_err().to_string();
+            prop_assert!(err.contains("cell_size_m"), "{}", err);
+            let old = KnowledgeBase::from_json(r#"{"rules": [], "threshold": 0.5}"#).unwrap();
+            prop_assert_eq!(old.perception, None);
+            prop_assert!(!KnowledgeBase::new(vec![]).to_json().contains("perception"));
+        }
+
         /// The JSON round trip of a knowledge base is exact (bit-equal floats).
         #[test]
         fn json_round_trip_is_exact(
             rules in prop::collection::vec(rule_strategy(), 0..5),
             threshold in 0.0f32..=1.0,
         ) {
-            let kb = KnowledgeBase { rules, threshold };
+            let kb = KnowledgeBase { rules, threshold, perception: None };
             let text = kb.to_json();
             let back = KnowledgeBase::from_json(&text).unwrap();
             prop_assert_eq!(&back, &kb);

@@ -2,7 +2,7 @@
 //! message, the detected moving objects (position in the laser and odometry frames, DOF,
 //! firing rule), as text or JSON Lines (contract: `qftr detect --json`).
 
-use super::eval::{read_kb, resolve_scenario};
+use super::eval::read_kb;
 use super::{CmdResult, InputError, Outcome};
 use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::rule::KnowledgeBase;
@@ -21,9 +21,9 @@ pub struct Args {
     /// A CARMEN log (`ROBOTLASERk` lines give the scans and poses).
     #[arg(long, value_name = "FILE.clf")]
     pub log: PathBuf,
-    /// Take the perception settings (grid, `P_new`, segmentation) from this scenario
-    /// (default: the built-in defaults, which `qftr train` and `qftr paper` use). Also
-    /// spelled `--perception`, as in `qftr eval`.
+    /// Take the perception settings (grid, `P_new`, segmentation) from this scenario instead
+    /// of the ones the knowledge base records (`qftr train` and `qftr paper` record them;
+    /// without them, the built-in defaults). Also spelled `--perception`, as in `qftr eval`.
     #[arg(long, value_name = "S", visible_alias = "perception")]
     pub scenario: Option<String>,
     /// Print one JSON object per laser message instead of text.
@@ -203,10 +203,7 @@ fn text_line(m: &ScanOut) -> String {
 /// Runs `qftr detect`.
 pub fn run(args: Args) -> CmdResult {
     let kb = read_kb(&args.kb)?;
-    let params = match &args.scenario {
-        Some(s) => resolve_scenario(s)?.perception,
-        None => PerceptionParams::default(),
-    };
+    let params = super::eval::perception_for(&kb, args.scenario.as_deref())?;
     let log = read_log(&args.log)?;
     let run = detect_log(&kb, &log, &args.log, params)?;
     let stdout = std::io::stdout();

@@ -40,8 +40,8 @@ pub struct Args {
     #[arg(long, value_name = "truth.csv", requires = "log")]
     pub truth: Option<PathBuf>,
     /// With `--log`: take the perception settings (grid, `P_new`, segmentation) from this
-    /// scenario (built-in name or TOML file; default: the built-in defaults). Use the scenario
-    /// the knowledge base was trained on.
+    /// scenario (built-in name or TOML file) instead of the ones the knowledge base records
+    /// (`qftr train` and `qftr paper` record them; without them, the built-in defaults).
     #[arg(long, value_name = "S", requires = "log")]
     pub perception: Option<String>,
     /// Bearing window scored with `--log`, degrees (default: the benchmark's -80,12).
@@ -146,10 +146,63 @@ pub fn load_dir(dir: &Path, quiet: bool) -> anyhow::Result<BuiltDataset> {
     Ok(built)
 }
 
-/// Scenario name and seed recorded in a `qftr simulate` folder's `manifest.json`.
-pub fn manifest_name_seed(dir: &Path) -> anyhow::Result<(String, u64)> {
+/// Scenario and seed recorded in a `qftr simulate` folder's `manifest.json`.
+pub fn manifest_scenario_seed(dir: &Path) -> anyhow::Result<(Scenario, u64)> {
     let m = qftr_scenarios::dataset::read_manifest(dir).map_err(scenario_error)?;
-    Ok((m.scenario.name, m.seed))
+    Ok((m.scenario, m.seed))
+}
+
+/// The perception settings for running `kb`: those of `--perception S` when given (with a
+/// warning on stderr when the knowledge base records others), else the knowledge base's,
+/// else the built-in defaults.
+pub fn perception_for(
+    kb: &KnowledgeBase,
+    chosen: Option<&str>,
+) -> anyhow::Result<PerceptionParams> {
+    match chosen {
+        Some(s) => {
+            let scen = resolve_scenario(s)?;
+            warn_if_other_perception(kb, &scen.perception, &format!("`{s}`"));
+            Ok(scen.perception)
+        }
+        None => Ok(kb.perception.clone().unwrap_or_default()),
+    }
+}
+
+/// The settings where `a` and `b` differ: `key a vs b`, in key order.
+pub fn perception_diff(a: &PerceptionParams, b: &PerceptionParams) -> Vec<String> {
+    let (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) =
+        (serde_json::to_value(a), serde_json::to_value(b))
+    else {
+        return Vec::new();
+    };
+    // Settings are f32: print them as such (0.05, not 0.05000000074505806).
+    let show = |v: Option<&serde_json::Value>| match v {
+        Some(serde_json::Value::Number(n)) if n.is_f64() => {
+            format!("{}", n.as_f64().unwrap_or(f64::NAN) as f32)
+        }
+        Some(v) => v.to_string(),
+        None => "none".to_owned(),
+    };
+    a.iter()
+        .filter(|(k, v)| b.get(*k) != Some(*v))
+        .map(|(k, v)| format!("{k} {} vs {}", show(Some(v)), show(b.get(k))))
+        .collect()
+}
+
+/// Warns on stderr when `kb` was learned with other perception settings than `used` (the
+/// settings of `what`): its rules then judge patterns of another kind.
+pub fn warn_if_other_perception(kb: &KnowledgeBase, used: &PerceptionParams, what: &str) {
+    if let Some(own) = &kb.perception {
+        let diff = perception_diff(used, own);
+        if !diff.is_empty() {
+            eprintln!(
+                "warning: the perception settings of {what} differ from those the knowledge \
+                 base was learned with ({}); its rules judge patterns of another kind",
+                diff.join(", ")
+            );
+        }
+    }
 }
 
 /// Labelled patterns from `--data DIR` or `--scenario S [--seed N]`, with the scenario's
@@ -163,6 +216,8 @@ pub struct Loaded {
     pub built: BuiltDataset,
     /// Wall-clock seconds to simulate or read it.
     pub seconds: f64,
+    /// The perception settings its patterns were built with.
+    pub perception: PerceptionParams,
 }
 
 /// Loads the data of `--data` or `--scenario`.
@@ -176,12 +231,13 @@ pub fn load(
     match (data, scenario) {
         (Some(dir), _) => {
             let built = load_dir(dir, quiet)?;
-            let (name, s) = manifest_name_seed(dir)?;
+            let (scen, s) = manifest_scenario_seed(dir)?;
             Ok(Loaded {
-                name,
+                name: scen.name,
                 seed: seed.unwrap_or(s),
                 built,
                 seconds: t0.elapsed().as_secs_f64(),
+                perception: scen.perception,
             })
         }
         (None, Some(s)) => {
@@ -193,6 +249,7 @@ pub fn load(
                 seed,
                 built,
                 seconds: t0.elapsed().as_secs_f64(),
+                perception: scen.perception,
             })
         }
         (None, None) => Err(InputError("give --data DIR or --scenario S".into()).into()),
@@ -273,10 +330,7 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
             .into());
         }
     };
-    let params = match &args.perception {
-        Some(s) => resolve_scenario(s)?.perception,
-        None => PerceptionParams::default(),
-    };
+    let params = perception_for(kb, args.perception.as_deref())?;
     let log = super::detect::read_log(log_path)?;
     let run = super::detect::detect_log(kb, &log, log_path, params)?;
     let dets: Vec<Vec<[f64; 2]>> = run
@@ -337,6 +391,7 @@ pub fn run(args: Args) -> CmdResult {
         args.seed,
         args.quiet,
     )?;
+    warn_if_other_perception(&kb, &loaded.perception, &format!("`{}`", loaded.name));
     let report = evaluate(&kb, &loaded, started);
     if args.json {
         print!("{}", report.to_json());

@@ -334,7 +334,13 @@ fn write_outputs(
     cv: &CvResult,
     kb_all: Option<&qftr_core::rule::KnowledgeBase>,
     data: &Dataset,
+    perception: &qftr_core::perception::PerceptionParams,
 ) -> anyhow::Result<()> {
+    // Each knowledge base records the perception settings of its patterns (eval and detect
+    // use them).
+    let with_perception = |kb: &qftr_core::rule::KnowledgeBase| {
+        kb.clone().with_perception(perception.clone()).to_json()
+    };
     std::fs::create_dir_all(out)
         .map_err(|e| InputError(format!("cannot create {}: {e}", out.display())))?;
     let mut figures = Vec::new();
@@ -342,7 +348,7 @@ fn write_outputs(
     for f in &cv.folds {
         write_atomic(
             &out.join(format!("kb-fold-{}.json", f.fold)),
-            f.kb.to_json().as_bytes(),
+            with_perception(&f.kb).as_bytes(),
         )?;
         let name = format!("rules-fold-{}.png", f.fold);
         let labels: Vec<_> = f.kb.rules.iter().map(rule_labels).collect();
@@ -361,7 +367,7 @@ fn write_outputs(
         figures.push(name);
     }
     if let Some(kb) = kb_all {
-        write_atomic(&out.join("kb-all.json"), kb.to_json().as_bytes())?;
+        write_atomic(&out.join("kb-all.json"), with_perception(kb).as_bytes())?;
     }
     let threshold = cv.folds.first().map(|f| f.kb.threshold).unwrap_or(0.5);
     pr_png(
@@ -491,7 +497,14 @@ pub fn run(args: Args) -> CmdResult {
         total: 0.0,
     };
     report.timing_s.total = started.elapsed().as_secs_f64();
-    write_outputs(&args.out, &report, &cv, kb_all.as_ref(), &built.dataset)?;
+    write_outputs(
+        &args.out,
+        &report,
+        &cv,
+        kb_all.as_ref(),
+        &built.dataset,
+        &scen.perception,
+    )?;
     report.timing_s.total = started.elapsed().as_secs_f64();
     if args.json {
         print!("{}", report.to_json());

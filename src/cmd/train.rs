@@ -57,6 +57,8 @@ pub fn run(args: Args) -> CmdResult {
         other => anyhow::Error::new(other),
     })?;
     bar.finish_and_clear();
+    // The rules judge patterns built with these settings: eval and detect use them.
+    let kb = kb.with_perception(loaded.perception.clone());
     write_atomic(&args.out, kb.to_json().as_bytes())?;
     let f = figures(&table_figures(&kb, &refs));
     println!(
