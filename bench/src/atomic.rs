@@ -1,7 +1,8 @@
 //! Atomic file writing: a reader never sees a half-written report.
 //!
 //! The bytes go to a temporary file in the destination's folder (same file system), which is
-//! flushed and then renamed over the destination.
+//! flushed to disk and then renamed over the destination; the folder is then flushed too, so
+//! that a crash leaves the old file or the new one, never a torn one.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -63,7 +64,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
-    result.map_err(|e| WriteError::new(path, e))
+    result.map_err(|e| WriteError::new(path, e))?;
+    qftr_scenarios::sync_dir(path.parent().unwrap_or(Path::new(".")));
+    Ok(())
 }
 
 /// Produces `path` atomically with `produce`, which must write the whole file at the path
@@ -81,10 +84,16 @@ pub fn produce_atomic<E>(
         let _ = std::fs::remove_file(&tmp);
         return Err(AtomicProduceError::Produce(e));
     }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        AtomicProduceError::Io(WriteError::new(path, e))
-    })
+    // The producer closed its file; flush it to disk before it replaces the old one.
+    std::fs::File::open(&tmp)
+        .and_then(|f| f.sync_all())
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            AtomicProduceError::Io(WriteError::new(path, e))
+        })?;
+    qftr_scenarios::sync_dir(path.parent().unwrap_or(Path::new(".")));
+    Ok(())
 }
 
 /// Why [`produce_atomic`] failed.

@@ -32,7 +32,7 @@ pub mod truth;
 
 pub use dataset::{BuiltDataset, DatasetBuilder, build_dataset, dataset_from_dir};
 pub use error::{Location, ScenarioError};
-pub use output::{Format, Manifest, parse_formats, write_dataset_dir};
+pub use output::{Format, Manifest, folder_path, parse_formats, sync_dir, write_dataset_dir};
 pub use scenario::{
     BUILTIN_NAMES, DatasetConfig, PAPER_HALL_SAMPLE_EVERY, Scenario, builtin, builtins,
     documented_keys, effective_laser, from_toml_str, load_file, resolve,

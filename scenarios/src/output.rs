@@ -107,6 +107,42 @@ fn werr(path: &Path) -> impl Fn(std::io::Error) -> ScenarioError + '_ {
     }
 }
 
+/// `out` as a folder path with a name of its own, so that the folder can be written beside
+/// itself and renamed into place: `.` components dropped (`d/.` is `d`), and a path that names
+/// no folder (`.`, `..`, `d/..`) resolved to an absolute one.
+pub fn folder_path(out: &Path) -> PathBuf {
+    // `components` drops every `.` but a leading one.
+    let cleaned: PathBuf = out
+        .components()
+        .filter(|c| !matches!(c, std::path::Component::CurDir))
+        .collect();
+    if cleaned.file_name().is_some() {
+        return cleaned;
+    }
+    let base = if cleaned.as_os_str().is_empty() {
+        PathBuf::from(".")
+    } else {
+        cleaned
+    };
+    std::fs::canonicalize(&base)
+        .or_else(|_| std::path::absolute(&base))
+        .unwrap_or(base)
+}
+
+/// Flushes a folder's entries to disk (after a rename into it), so that a crash does not undo
+/// the rename. Best effort: where a folder cannot be opened as a file (not on Unix), nothing
+/// happens.
+pub fn sync_dir(dir: &Path) {
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
 fn create(path: &Path) -> Result<BufWriter<File>, ScenarioError> {
     Ok(BufWriter::with_capacity(
         1 << 16,
@@ -123,6 +159,7 @@ pub fn write_dataset_dir(
     formats: &[Format],
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Manifest, ScenarioError> {
+    let out = &folder_path(out);
     let name = out
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -187,6 +224,8 @@ fn replace_dir(tmp: &Path, out: &Path) -> Result<(), ScenarioError> {
     } else {
         std::fs::rename(tmp, out).map_err(werr(out))?;
     }
+    sync_dir(out);
+    sync_dir(out.parent().unwrap_or(Path::new(".")));
     Ok(())
 }
 
@@ -426,6 +465,26 @@ mod tests {
             std::fs::read(c.join("scans.clf")).unwrap()
         );
         assert!(!a.join("dataset.mcap").exists());
+    }
+
+    #[test]
+    fn folder_paths_name_their_folder() {
+        assert_eq!(folder_path(Path::new("d/.")), PathBuf::from("d"));
+        assert_eq!(folder_path(Path::new("./a/./b/")), PathBuf::from("a/b"));
+        let here = std::env::current_dir().unwrap();
+        let dot = folder_path(Path::new("."));
+        assert!(dot.is_absolute() && dot.file_name().is_some(), "{dot:?}");
+        assert_eq!(
+            std::fs::canonicalize(&dot).unwrap(),
+            std::fs::canonicalize(&here).unwrap()
+        );
+        let s = builtin("quick").unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("d").join(".");
+        write_dataset_dir(&s, 1, &out, &[Format::Carmen], &mut |_, _| {}).unwrap();
+        assert!(tmp.path().join("d").join(MANIFEST).is_file());
+        // Only the folder: no temporary left beside it.
+        assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);
     }
 
     #[test]

@@ -413,8 +413,10 @@ fn remove_stale_outputs(out: &Path, folds: usize, wrote_kb_all: bool) -> anyhow:
 }
 
 /// Runs `qftr paper`.
-pub fn run(args: Args) -> CmdResult {
+pub fn run(mut args: Args) -> CmdResult {
     let started = Instant::now();
+    // `--out d/.` is the folder `d`.
+    args.out = qftr_scenarios::folder_path(&args.out);
     if args.folds < 2 {
         return Err(InputError(format!("--folds must be at least 2, got {}", args.folds)).into());
     }

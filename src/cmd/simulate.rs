@@ -30,7 +30,9 @@ pub struct Args {
 }
 
 /// Runs `qftr simulate`.
-pub fn run(args: Args) -> CmdResult {
+pub fn run(mut args: Args) -> CmdResult {
+    // `--out d/.` is the folder `d` (and is printed so).
+    args.out = qftr_scenarios::folder_path(&args.out);
     let formats = qftr_scenarios::parse_formats(&args.format)
         .map_err(|e| InputError(format!("--format {}: {e}", args.format)))?;
     let s = qftr_scenarios::resolve(&args.scenario).map_err(scenario_error)?;
