@@ -143,3 +143,51 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
         "{err}"
     );
 }
+
+/// A truth file with annotations past the end of the log (here: the log cut after its first
+/// 300 laser scans) is scored on the scans there are, with a warning counting the others.
+#[test]
+fn annotations_past_the_end_of_the_log_are_counted_in_a_warning() {
+    let real = shared_dir().join("data/real/leigh-moving-1");
+    let text = std::fs::read_to_string(real.join("scans.clf")).expect("scans.clf");
+    let mut lasers = 0;
+    let cut: String = text
+        .lines()
+        .take_while(|l| {
+            lasers += l.starts_with("ROBOTLASER1 ") as usize;
+            lasers <= 300
+        })
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let tmp = tempfile::tempdir().expect("tmp");
+    std::fs::write(tmp.path().join("cut.clf"), cut).expect("write");
+    let truth = real.join("truth.csv");
+    let past = std::fs::read_to_string(&truth)
+        .expect("truth.csv")
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').next().and_then(|s| s.parse::<usize>().ok()) >= Some(300))
+        .count();
+    assert!(past > 0);
+    // A knowledge base with no rule: nothing is detected, the scoring still runs.
+    std::fs::write(tmp.path().join("kb.json"), r#"{"rules": []}"#).expect("write");
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "eval",
+            "--kb",
+            "kb.json",
+            "--log",
+            "cut.clf",
+            "--truth",
+            truth.to_str().expect("utf-8 path"),
+        ],
+    );
+    assert!(o.status.success(), "eval: {}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!("warning: {past} annotations of"))
+            && err.contains("(300 laser scans); they are not scored"),
+        "{err}"
+    );
+}

@@ -332,6 +332,20 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
     };
     let params = perception_for(kb, args.perception.as_deref())?;
     let log = super::detect::read_log(log_path)?;
+    // Annotations of scans the log does not have cannot be scored: say so rather than drop
+    // them silently (a truth file of another log, or a log cut short).
+    let past: usize = truth.range(log.lasers.len()..).map(|(_, p)| p.len()).sum();
+    if past > 0 {
+        eprintln!(
+            "warning: {} annotation{} of {} name scans past the end of {} ({} laser scans); \
+             they are not scored",
+            past,
+            if past == 1 { "" } else { "s" },
+            truth_path.display(),
+            log_path.display(),
+            log.lasers.len()
+        );
+    }
     let run = super::detect::detect_log(kb, &log, log_path, params)?;
     let dets: Vec<Vec<[f64; 2]>> = run
         .scans
