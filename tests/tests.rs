@@ -5,3 +5,4 @@ mod util;
 mod learning;
 mod real_data;
 mod scenarios;
+mod sweep;

@@ -10,6 +10,7 @@
 //! - [`person`]: person-level scoring on real logs (DROW convention).
 //! - [`plots`]: PNG figures with a shipped font; [`atomic`]: files written by temp + rename.
 //! - [`progress`]: stderr progress bars, hidden when stderr is not a terminal.
+//! - [`sweep`]: density and group-size sweeps (`qftr sweep`, `qftr merge`).
 //!
 //! ```
 //! use qftr_bench::cv::cross_validate;
@@ -38,4 +39,5 @@ pub mod person;
 pub mod plots;
 pub mod progress;
 pub mod report;
+pub mod sweep;
 pub mod table;

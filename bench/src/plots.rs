@@ -1,6 +1,6 @@
 //! PNG figures with the shipped font (DejaVu Sans, `bench/assets/`), so figures look the same
-//! on every host: the learned rules' membership functions and the precision-recall curve
-//! over the classification threshold.
+//! on every host: the learned rules' membership functions, the precision-recall curve over
+//! the classification threshold, and a sweep's F1 against crowd size.
 
 use crate::atomic::{AtomicProduceError, produce_atomic};
 use crate::report::PrPoint;
@@ -213,6 +213,115 @@ pub fn pr_png(path: &Path, title: &str, curve: &[PrPoint], marked: f32) -> Resul
                 .draw()
                 .map_err(|e| draw_err(path, e))?;
         }
+        root.present().map_err(|e| draw_err(path, e))
+    })
+    .map_err(flatten)
+}
+
+/// The sweep's figure: mean test F1 (with one-sigma bars over seeds) against people, one line
+/// per group size and robot speed, and the breaking point's bar as a dashed line.
+pub fn sweep_png(path: &Path, report: &crate::sweep::SweepReport) -> Result<(), PlotError> {
+    font()?;
+    let mut series: Vec<(u32, f64)> = report
+        .summary
+        .iter()
+        .map(|s| (s.group_size, s.robot_speed_mps))
+        .collect();
+    series.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    series.dedup();
+    let max_people = report.summary.iter().map(|s| s.people).max().unwrap_or(1) as f64;
+    let min_people = report.summary.iter().map(|s| s.people).min().unwrap_or(0) as f64;
+    let lo = report
+        .summary
+        .iter()
+        .map(|s| s.f1.mean - s.f1.sd)
+        .fold(report.min_f1, f64::min)
+        .clamp(0.0, 0.95);
+    let lo = (lo * 10.0).floor() / 10.0;
+    produce_atomic(path, |tmp| {
+        let root = BitMapBackend::new(tmp, (1000, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+        let pad = ((max_people - min_people) * 0.05).max(0.5);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "Fresh-seed test F1 against crowd size ({}, mean and sd over seeds)",
+                    report.scenario
+                ),
+                (FAMILY, 22),
+            )
+            .margin(20)
+            .x_label_area_size(45)
+            .y_label_area_size(55)
+            .build_cartesian_2d(min_people - pad..max_people + pad, lo..1.001f64)
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .configure_mesh()
+            .light_line_style(TRANSPARENT)
+            .x_desc("people in the hall")
+            .y_desc("test F1")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .label_style((FAMILY, 15))
+            .axis_desc_style((FAMILY, 18))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                [
+                    (min_people - pad, report.min_f1),
+                    (max_people + pad, report.min_f1),
+                ],
+                8,
+                5,
+                BLACK.stroke_width(1),
+            ))
+            .map_err(|e| draw_err(path, e))?
+            .label(format!("breaking bar F1 {:.2}", report.min_f1))
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+        for (k, &(g, v)) in series.iter().enumerate() {
+            // Dark, distinct colours (the palette's light ones vanish on white).
+            let colour = [
+                BLUE,
+                RED,
+                RGBColor(0, 150, 0),
+                MAGENTA,
+                RGBColor(0, 150, 150),
+                BLACK,
+            ]
+            .get(k)
+            .map(|c| c.to_rgba())
+            .unwrap_or_else(|| Palette99::pick(k).to_rgba());
+            let mut cells: Vec<_> = report
+                .summary
+                .iter()
+                .filter(|s| s.group_size == g && s.robot_speed_mps == v)
+                .collect();
+            cells.sort_by_key(|s| s.people);
+            let points: Vec<(f64, f64)> =
+                cells.iter().map(|s| (s.people as f64, s.f1.mean)).collect();
+            chart
+                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
+                .map_err(|e| draw_err(path, e))?
+                .label(format!("groups up to {g}, robot {v} m/s"))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
+            chart
+                .draw_series(cells.iter().map(|s| {
+                    let x = s.people as f64;
+                    PathElement::new(
+                        [(x, s.f1.mean - s.f1.sd), (x, s.f1.mean + s.f1.sd)],
+                        colour.stroke_width(2),
+                    )
+                }))
+                .map_err(|e| draw_err(path, e))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .label_font((FAMILY, 16))
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.8))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
         root.present().map_err(|e| draw_err(path, e))
     })
     .map_err(flatten)
