@@ -4,5 +4,6 @@ mod util;
 
 mod learning;
 mod real_data;
+mod render;
 mod scenarios;
 mod sweep;

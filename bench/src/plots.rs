@@ -1,6 +1,6 @@
 //! PNG figures with the shipped font (DejaVu Sans, `bench/assets/`), so figures look the same
 //! on every host: the learned rules' membership functions, the precision-recall curve over
-//! the classification threshold, and a sweep's F1 against crowd size.
+//! the classification threshold, a sweep's F1 against crowd size, and a scene at one instant.
 
 use crate::atomic::{AtomicProduceError, produce_atomic};
 use crate::report::PrPoint;
@@ -321,6 +321,164 @@ pub fn sweep_png(path: &Path, report: &crate::sweep::SweepReport) -> Result<(), 
             .border_style(BLACK)
             .background_style(WHITE.mix(0.8))
             .draw()
+            .map_err(|e| draw_err(path, e))?;
+        root.present().map_err(|e| draw_err(path, e))
+    })
+    .map_err(flatten)
+}
+
+/// A person in [`SceneFigure`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PersonFigure {
+    /// Body centre, metres.
+    pub position: [f64; 2],
+    /// Standing still (a static object by the paper's definition).
+    pub standing: bool,
+    /// Leg cross-sections: centre and radius, metres.
+    pub legs: Vec<([f64; 2], f64)>,
+}
+
+/// A laser beam in [`SceneFigure`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BeamFigure {
+    /// The laser's position, metres.
+    pub origin: [f64; 2],
+    /// The end point (at the maximum range for a no return), metres.
+    pub end: [f64; 2],
+    /// Rig index of the laser.
+    pub laser: usize,
+    /// Whether the beam hit something.
+    pub hit: bool,
+}
+
+/// What [`scene_png`] draws, in the world frame (metres).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SceneFigure {
+    /// The caption.
+    pub title: String,
+    /// Hall length (x) and width (y).
+    pub size: [f64; 2],
+    /// Wall faces.
+    pub walls: Vec<[[f64; 2]; 2]>,
+    /// Static clutter: outlines (a circle as a polygon too).
+    pub objects: Vec<Vec<[f64; 2]>>,
+    /// People.
+    pub people: Vec<PersonFigure>,
+    /// The robot's true pose: x, y, heading (radians).
+    pub robot: [f64; 3],
+    /// Every beam of the instant.
+    pub beams: Vec<BeamFigure>,
+    /// Detections (moving objects), world frame.
+    pub detections: Vec<[f64; 2]>,
+}
+
+/// Draws the scene at one instant: hall, clutter, people and their legs, the robot, each
+/// laser's beams (one colour per laser, no-returns fainter) and the detections.
+pub fn scene_png(path: &Path, fig: &SceneFigure) -> Result<(), PlotError> {
+    font()?;
+    let [len, wid] = fig
+        .size
+        .map(|v| if v.is_finite() && v > 0.0 { v } else { 1.0 });
+    let (x0, x1, y0, y1) = (-1.0, len + 1.0, -1.0, wid + 1.0);
+    let width = 1400u32;
+    let height =
+        ((width as f64 - 60.0) * (y1 - y0) / (x1 - x0) + 110.0).clamp(300.0, 2000.0) as u32;
+    produce_atomic(path, |tmp| {
+        let root = BitMapBackend::new(tmp, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&fig.title, (FAMILY, 20))
+            .margin(15)
+            .x_label_area_size(35)
+            .y_label_area_size(40)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .configure_mesh()
+            .light_line_style(TRANSPARENT)
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style((FAMILY, 13))
+            .axis_desc_style((FAMILY, 15))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
+        let laser_colour = |l: usize| [BLUE, RGBColor(0, 140, 0), MAGENTA, CYAN][l % 4];
+        // Beams first, under everything else.
+        chart
+            .draw_series(fig.beams.iter().map(|b| {
+                let c = laser_colour(b.laser).mix(if b.hit { 0.18 } else { 0.06 });
+                PathElement::new([(b.origin[0], b.origin[1]), (b.end[0], b.end[1])], c)
+            }))
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .draw_series(
+                fig.beams
+                    .iter()
+                    .filter(|b| b.hit)
+                    .map(|b| Circle::new((b.end[0], b.end[1]), 1, laser_colour(b.laser).filled())),
+            )
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .draw_series(fig.walls.iter().map(|w| {
+                PathElement::new(
+                    [(w[0][0], w[0][1]), (w[1][0], w[1][1])],
+                    BLACK.stroke_width(3),
+                )
+            }))
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .draw_series(fig.objects.iter().map(|o| {
+                Polygon::new(
+                    o.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
+                    RGBColor(120, 120, 120).mix(0.6).filled(),
+                )
+            }))
+            .map_err(|e| draw_err(path, e))?;
+        // People: a faint body disc and the legs (orange walking, grey standing).
+        let px_per_m = (width as f64 - 60.0) / (x1 - x0);
+        let radius_px = |r: f64| ((r * px_per_m).round() as i32).max(2);
+        for p in &fig.people {
+            let colour = if p.standing {
+                RGBColor(110, 110, 110)
+            } else {
+                RGBColor(230, 120, 0)
+            };
+            chart
+                .draw_series([Circle::new(
+                    (p.position[0], p.position[1]),
+                    radius_px(0.22),
+                    colour.mix(0.15).filled(),
+                )])
+                .map_err(|e| draw_err(path, e))?;
+            chart
+                .draw_series(
+                    p.legs
+                        .iter()
+                        .map(|&(c, r)| Circle::new((c[0], c[1]), radius_px(r), colour.filled())),
+                )
+                .map_err(|e| draw_err(path, e))?;
+        }
+        // The robot: a 0.5 m disc with a heading line.
+        let [rx, ry, th] = fig.robot;
+        chart
+            .draw_series([Circle::new(
+                (rx, ry),
+                radius_px(0.25),
+                BLACK.stroke_width(2),
+            )])
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .draw_series([PathElement::new(
+                [(rx, ry), (rx + 0.4 * th.cos(), ry + 0.4 * th.sin())],
+                BLACK.stroke_width(2),
+            )])
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .draw_series(
+                fig.detections
+                    .iter()
+                    .map(|d| Circle::new((d[0], d[1]), radius_px(0.2), RED.stroke_width(2))),
+            )
             .map_err(|e| draw_err(path, e))?;
         root.present().map_err(|e| draw_err(path, e))
     })

@@ -38,11 +38,6 @@ impl std::error::Error for InputError {}
 /// anywhere in its chain, else 1).
 pub type CmdResult = anyhow::Result<Outcome>;
 
-/// The error of a command whose issue has not landed yet.
-pub fn not_implemented(what: &str) -> CmdResult {
-    anyhow::bail!("`qftr {what}` is not implemented yet")
-}
-
 /// Prints the outcome and maps it to an exit code.
 pub fn finish(result: CmdResult) -> ExitCode {
     match result {
