@@ -60,6 +60,11 @@ fn a_sweep_writes_its_table_and_figure_and_merges_its_shards_into_the_whole() {
         assert!((0.0..=1.0).contains(&f1), "{r}");
         // Learned on one simulation, tested on another with true negatives.
         assert!(r["test_moving"].as_u64().unwrap() > 0 && r["test"]["tn"].as_u64().is_some());
+        // Person level: walking people in range were there to find, and some were found.
+        let p = &r["person"];
+        let people = p["tp"].as_u64().unwrap() + p["fn"].as_u64().unwrap();
+        assert!(people > 0 && p["tp"].as_u64().unwrap() > 0, "{r}");
+        assert!((0.0..=1.0).contains(&p["recall"].as_f64().unwrap()), "{r}");
     }
     let csv = std::fs::read_to_string(dir.join("whole/sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 9, "{csv}");

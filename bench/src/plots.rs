@@ -218,8 +218,9 @@ pub fn pr_png(path: &Path, title: &str, curve: &[PrPoint], marked: f32) -> Resul
     .map_err(flatten)
 }
 
-/// The sweep's figure: mean test F1 (with one-sigma bars over seeds) against people, one line
-/// per group size and robot speed, and the breaking point's bar as a dashed line.
+/// The sweep's figure: mean person-level F1 (with one-sigma bars over seeds, solid) and
+/// pattern-level F1 (dashed) against people, one colour per group size and robot speed, and
+/// the breaking point's bar as a black dashed line.
 pub fn sweep_png(path: &Path, report: &crate::sweep::SweepReport) -> Result<(), PlotError> {
     font()?;
     let mut series: Vec<(u32, f64)> = report
@@ -234,7 +235,7 @@ pub fn sweep_png(path: &Path, report: &crate::sweep::SweepReport) -> Result<(), 
     let lo = report
         .summary
         .iter()
-        .map(|s| s.f1.mean - s.f1.sd)
+        .flat_map(|s| [s.f1.mean - s.f1.sd, s.person_f1.mean - s.person_f1.sd])
         .fold(report.min_f1, f64::min)
         .clamp(0.0, 0.95);
     let lo = (lo * 10.0).floor() / 10.0;
@@ -245,7 +246,7 @@ pub fn sweep_png(path: &Path, report: &crate::sweep::SweepReport) -> Result<(), 
         let mut chart = ChartBuilder::on(&root)
             .caption(
                 format!(
-                    "Fresh-seed test F1 against crowd size ({}, mean and sd over seeds)",
+                    "Fresh-seed test F1 against crowd size ({}): person level solid, pattern level dashed",
                     report.scenario
                 ),
                 (FAMILY, 22),
@@ -298,9 +299,14 @@ pub fn sweep_png(path: &Path, report: &crate::sweep::SweepReport) -> Result<(), 
                 .collect();
             cells.sort_by_key(|s| s.people);
             let points: Vec<(f64, f64)> =
+                cells.iter().map(|s| (s.people as f64, s.person_f1.mean)).collect();
+            let patterns: Vec<(f64, f64)> =
                 cells.iter().map(|s| (s.people as f64, s.f1.mean)).collect();
             chart
-                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
+                .draw_series(DashedLineSeries::new(patterns, 6, 4, colour.stroke_width(1)))
+                .map_err(|e| draw_err(path, e))?;
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(2)))
                 .map_err(|e| draw_err(path, e))?
                 .label(format!("groups up to {g}, robot {v} m/s"))
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour));
@@ -308,7 +314,10 @@ pub fn sweep_png(path: &Path, report: &crate::sweep::SweepReport) -> Result<(), 
                 .draw_series(cells.iter().map(|s| {
                     let x = s.people as f64;
                     PathElement::new(
-                        [(x, s.f1.mean - s.f1.sd), (x, s.f1.mean + s.f1.sd)],
+                        [
+                            (x, s.person_f1.mean - s.person_f1.sd),
+                            (x, s.person_f1.mean + s.person_f1.sd),
+                        ],
                         colour.stroke_width(2),
                     )
                 }))

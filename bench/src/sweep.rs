@@ -9,15 +9,30 @@
 //! so their order (rayon, shards) never changes a result, and a merge of shards gives the rows
 //! of one whole run.
 //!
+//! Two kinds of figures come out of the test simulation:
+//! - **pattern level** (the paper's): every local minimum is a pattern with a label, and the
+//!   knowledge base classifies it (true negatives included);
+//! - **person level** (what a user of the detector sees): on every sampled scan, detections
+//!   merged into people are matched one-to-one within 0.5 m to the walking people within the
+//!   lasers' range, occluded ones included (the DROW convention of the real-data scoring,
+//!   [`crate::person`]). Crowding hides legs: pattern-level figures do not see that, recall
+//!   at person level does.
+//!
 //! The breaking point of a series (one group size and speed, people growing) is the fewest
-//! people whose mean test F1 over seeds falls below the bar.
+//! people whose mean person-level F1 over seeds falls below the bar.
 
 use crate::cv::{detection_figures, figures};
+use crate::person::{Window, score};
 use crate::report::{DetectionFigures, Stat};
 use qftr_core::learner::{ValidGaParams, learn};
 use qftr_core::metrics::{detection, table_figures};
+use qftr_core::perception::Perception;
+use qftr_core::rule::KnowledgeBase;
+use qftr_scenarios::dataset::person_moves;
 use qftr_scenarios::{Scenario, ScenarioError, build_dataset};
+use qftr_sim::Simulation;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use thiserror::Error;
 
 /// Why a sweep could not run.
@@ -259,8 +274,11 @@ pub struct Row {
     pub test_static: usize,
     /// Table I % correct on the test simulation.
     pub test_percent_correct: f64,
-    /// Detection metrics on the test simulation (true negatives included).
+    /// Pattern-level detection metrics on the test simulation (true negatives included).
     pub test: DetectionFigures,
+    /// Person-level detection metrics on the test simulation (`tn` is 0: there are no
+    /// negatives at person level).
+    pub person: DetectionFigures,
 }
 
 impl Row {
@@ -306,6 +324,14 @@ pub fn run_job(
     let test = build_dataset(&s, fresh_seed(seed), &mut |_, _| {}).map_err(sim_err)?;
     let test_refs: Vec<_> = test.dataset.patterns.iter().collect();
     let f = figures(&table_figures(&kb, &test_refs));
+    let person = person_level(&s, fresh_seed(seed), &kb).map_err(|e| match e {
+        PersonLevelError::Scenario(source) => sim_err(source),
+        PersonLevelError::Perception(reason) => SweepError::Learn {
+            cell: cell.to_string(),
+            seed,
+            reason,
+        },
+    })?;
     Ok(Row {
         people: cell.people,
         group_size: cell.group_size,
@@ -318,7 +344,80 @@ pub fn run_job(
         test_static: test.dataset.static_count(),
         test_percent_correct: f.percent_correct,
         test: detection_figures(&detection(&kb, &test_refs)),
+        person,
     })
+}
+
+/// Why [`person_level`] failed.
+#[derive(Debug)]
+pub enum PersonLevelError {
+    /// The simulation failed.
+    Scenario(ScenarioError),
+    /// The front end refused a scan.
+    Perception(String),
+}
+
+/// Person-level figures of `kb` on a simulation of `s` with `seed`: on the frames the data set
+/// samples (every `sample_every`-th once `T_BEFORE` frames of history exist), the detections
+/// (patterns the knowledge base calls moving, merged into people within 0.5 m) are matched
+/// one-to-one within 0.5 m to the walking people inside the hall within the lasers' range,
+/// in the robot's frame. The knowledge base's perception settings are used when it has them.
+pub fn person_level(
+    s: &Scenario,
+    seed: u64,
+    kb: &KnowledgeBase,
+) -> Result<DetectionFigures, PersonLevelError> {
+    let mut sim = Simulation::new(&s.sim, seed)
+        .map_err(|e| PersonLevelError::Scenario(ScenarioError::from(e)))?;
+    let params = kb
+        .perception
+        .clone()
+        .unwrap_or_else(|| s.perception.clone());
+    let (every, warmup) = (s.dataset.sample_every.max(1), params.t_before);
+    let mut perception = Perception::new(params, &sim.rig())
+        .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+    let range = sim.lasers().iter().map(|l| l.max_range).fold(0.0, f64::max);
+    let (length, width) = (s.sim.hall.length_m, s.sim.hall.width_m);
+    let mut detections: Vec<Vec<[f64; 2]>> = Vec::new();
+    let mut truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
+    while let Some(f) = sim.next_frame() {
+        perception
+            .update(&f.scans, f.odom)
+            .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+        if f.index < warmup || !f.index.is_multiple_of(every) {
+            continue;
+        }
+        // Detections are in the odometry frame, people in the world: both to the robot's.
+        let from_odom = f.odom.inverse();
+        detections.push(
+            perception
+                .patterns()
+                .iter()
+                .filter(|p| kb.is_moving(p))
+                .map(|p| from_odom.transform_point(p.odom_xy))
+                .collect(),
+        );
+        let from_world = f.true_pose.inverse();
+        let people: Vec<[f64; 2]> = f
+            .people
+            .iter()
+            .filter(|p| person_moves(p, s.dataset.moving_speed_mps))
+            .filter(|p| {
+                let [x, y] = p.position;
+                (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
+            })
+            .map(|p| from_world.transform_point(p.position))
+            .filter(|q| q[0].hypot(q[1]) <= range)
+            .collect();
+        if !people.is_empty() {
+            truth.insert(detections.len() - 1, people);
+        }
+    }
+    let all = Window {
+        min: -std::f64::consts::PI,
+        max: std::f64::consts::PI,
+    };
+    Ok(score(&detections, &truth, all).all)
 }
 
 /// One cell over its seeds.
@@ -342,6 +441,12 @@ pub struct Summary {
     pub percent_correct: Stat,
     /// Rules over seeds.
     pub rules: Stat,
+    /// Person-level F1 over seeds.
+    pub person_f1: Stat,
+    /// Person-level recall over seeds.
+    pub person_recall: Stat,
+    /// Person-level precision over seeds.
+    pub person_precision: Stat,
 }
 
 /// Where a series (one group size and speed, people growing) breaks.
@@ -351,7 +456,7 @@ pub struct BreakingPoint {
     pub group_size: u32,
     /// Robot speed of the series, m/s.
     pub robot_speed_mps: f64,
-    /// The fewest people whose mean test F1 is below the bar; None if no cell is.
+    /// The fewest people whose mean person-level F1 is below the bar; None if no cell is.
     pub people: Option<u32>,
     /// The most people of the series whose mean F1 met the bar below the breaking point.
     pub last_ok: Option<u32>,
@@ -366,7 +471,7 @@ pub struct SweepReport {
     pub scenario: String,
     /// The GA's settings, as the learner serialises them.
     pub ga: serde_json::Value,
-    /// The bar of the breaking point: mean test F1 below it breaks.
+    /// The bar of the breaking point: mean person-level F1 below it breaks.
     pub min_f1: f64,
     /// The part of the sweep these rows are (1/1 for a whole or merged sweep).
     pub shard: Shard,
@@ -411,11 +516,12 @@ impl SweepReport {
     pub fn to_csv(&self) -> String {
         let mut s = String::from(
             "people,group_size,robot_speed_mps,seed,train_moving,train_static,rules,test_moving,\
-             test_static,test_percent_correct,tp,fp,fn,tn,precision,recall,f1\n",
+             test_static,test_percent_correct,tp,fp,fn,tn,precision,recall,f1,person_tp,\
+             person_fp,person_fn,person_precision,person_recall,person_f1\n",
         );
         for r in &self.rows {
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{:.4},{:.4},{:.4}\n",
+                "{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{:.4},{:.4},{:.4}\n",
                 r.people,
                 r.group_size,
                 r.robot_speed_mps,
@@ -432,7 +538,13 @@ impl SweepReport {
                 r.test.tn,
                 r.test.precision,
                 r.test.recall,
-                r.test.f1
+                r.test.f1,
+                r.person.tp,
+                r.person.fp,
+                r.person.fn_,
+                r.person.precision,
+                r.person.recall,
+                r.person.f1
             ));
         }
         s
@@ -489,6 +601,9 @@ pub fn summarise(rows: &[Row]) -> Vec<Summary> {
             recall: of(|r| r.test.recall),
             percent_correct: of(|r| r.test_percent_correct),
             rules: of(|r| r.rules as f64),
+            person_f1: of(|r| r.person.f1),
+            person_recall: of(|r| r.person.recall),
+            person_precision: of(|r| r.person.precision),
         });
         i = j;
     }
@@ -511,7 +626,7 @@ pub fn breaking_points(summary: &[Summary], min_f1: f64) -> Vec<BreakingPoint> {
                 .filter(|s| s.group_size == g && s.robot_speed_mps.to_bits() == v)
                 .collect();
             cells.sort_by_key(|s| s.people);
-            let broken = cells.iter().position(|s| s.f1.mean < min_f1);
+            let broken = cells.iter().position(|s| s.person_f1.mean < min_f1);
             let people = broken.map(|k| cells[k].people);
             let last_ok = match broken {
                 Some(0) => None,
@@ -545,6 +660,10 @@ mod tests {
             test_static: 5,
             test_percent_correct: 100.0 * f1,
             test: DetectionFigures {
+                f1,
+                ..Default::default()
+            },
+            person: DetectionFigures {
                 f1,
                 ..Default::default()
             },

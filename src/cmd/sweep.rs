@@ -42,7 +42,8 @@ pub struct Args {
     /// Run only the K-th of N disjoint parts of the jobs (merge the parts with `qftr merge`).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// A series breaks at the fewest people whose mean test F1 is below this (default 0.9).
+    /// A series breaks at the fewest people whose mean person-level F1 is below this (default
+    /// 0.9).
     #[arg(long, value_name = "F1", default_value_t = 0.9)]
     pub min_f1: f64,
     /// A reduced GA (15 iterations, population 30) and the `quick` scenario unless
@@ -81,22 +82,31 @@ pub fn write_outputs(out: &Path, report: &SweepReport) -> anyhow::Result<()> {
 /// The summary on stdout: one line per cell, then the breaking points.
 pub fn print_summary(report: &SweepReport) {
     println!(
-        "{:>7} {:>6} {:>10} {:>6} {:>16} {:>16} {:>16} {:>8}",
-        "people", "group", "speed m/s", "seeds", "test F1", "precision", "% correct", "rules"
+        "{:>7} {:>6} {:>10} {:>6} | {:>15} {:>15} {:>15} | {:>15} {:>15} {:>6}",
+        "people",
+        "group",
+        "speed m/s",
+        "seeds",
+        "person F1",
+        "person recall",
+        "person prec.",
+        "pattern F1",
+        "% correct",
+        "rules"
     );
+    let pm = |s: &qftr_bench::report::Stat, d: usize| format!("{:.d$} ± {:.d$}", s.mean, s.sd);
     for s in &report.summary {
         println!(
-            "{:>7} {:>6} {:>10} {:>6} {:>9.4} ± {:<5.3} {:>9.4} ± {:<5.3} {:>9.2} ± {:<5.2} {:>8.1}",
+            "{:>7} {:>6} {:>10} {:>6} | {:>15} {:>15} {:>15} | {:>15} {:>15} {:>6.1}",
             s.people,
             s.group_size,
             s.robot_speed_mps,
             s.seeds,
-            s.f1.mean,
-            s.f1.sd,
-            s.precision.mean,
-            s.precision.sd,
-            s.percent_correct.mean,
-            s.percent_correct.sd,
+            pm(&s.person_f1, 3),
+            pm(&s.person_recall, 3),
+            pm(&s.person_precision, 3),
+            pm(&s.f1, 3),
+            pm(&s.percent_correct, 2),
             s.rules.mean
         );
     }
@@ -107,15 +117,15 @@ pub fn print_summary(report: &SweepReport) {
         );
         match (b.people, b.last_ok) {
             (Some(p), Some(ok)) => println!(
-                "breaking point ({series}): {p} people (mean test F1 below {}; {ok} people held)",
+                "breaking point ({series}): {p} people (mean person-level F1 below {}; {ok} people held)",
                 report.min_f1
             ),
             (Some(p), None) => println!(
-                "breaking point ({series}): {p} people, the fewest swept (mean test F1 below {})",
+                "breaking point ({series}): {p} people, the fewest swept (mean person-level F1 below {})",
                 report.min_f1
             ),
             (None, _) => println!(
-                "breaking point ({series}): none up to the most people swept (mean test F1 >= {})",
+                "breaking point ({series}): none up to the most people swept (mean person-level F1 >= {})",
                 report.min_f1
             ),
         }
