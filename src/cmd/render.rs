@@ -1,7 +1,7 @@
 //! `qftr render`: a picture of a scenario at one instant: the hall, clutter, people and their
 //! legs, the robot, every beam of the lasers sampled then, and (with `--kb`) the detections.
 
-use super::eval::{perception_for, read_kb, resolve_scenario, scenario_error};
+use super::eval::{read_kb, resolve_scenario, scenario_error};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::plots::{BeamFigure, PersonFigure, SceneFigure, scene_png};
 use qftr_core::perception::Perception;
@@ -78,8 +78,15 @@ pub fn run(args: Args) -> CmdResult {
     let mut sim =
         Simulation::new(&scen.sim, seed).map_err(|e| scenario_error(ScenarioError::from(e)))?;
     let rig = sim.rig();
+    // The knowledge base's perception settings, or the scenario's when it records none.
     let mut perception = match &kb {
-        Some(kb) => Some(Perception::new(perception_for(kb, None)?, &rig)?),
+        Some(kb) => {
+            let params = kb
+                .perception
+                .clone()
+                .unwrap_or_else(|| scen.perception.clone());
+            Some(Perception::new(params, &rig)?)
+        }
         None => None,
     };
     let mut last = None;
