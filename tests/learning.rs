@@ -6,9 +6,8 @@
 //! `qftr gate` must pass and fail on it with a sentence. Input errors must exit 2 naming the
 //! file. The main job itself (`paper-hall`, seed 1) must beat the paper's Table I test figure.
 
-use crate::util::{qftr, qftr_in, shared_dir};
+use crate::util::{qftr, qftr_in, shared_dir, text};
 use std::path::{Path, PathBuf};
-use std::process::Output;
 use std::sync::OnceLock;
 
 /// Seed of the shared quick run.
@@ -35,15 +34,6 @@ struct Run {
     out: PathBuf,
     stdout: String,
     report: serde_json::Value,
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 fn quick_run() -> &'static Run {

@@ -1,15 +1,7 @@
 //! End-to-end tests of `qftr render`: a PNG of the scene at an instant, with detections when
 //! given a knowledge base, and bad input that exits 2 naming the flag.
 
-use crate::util::qftr_in;
-
-fn text(o: &std::process::Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use crate::util::{qftr_in, text};
 
 fn is_png(p: &std::path::Path) -> bool {
     std::fs::read(p).is_ok_and(|b| b.len() > 5000 && b.starts_with(b"\x89PNG"))

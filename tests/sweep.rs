@@ -2,17 +2,9 @@
 //! GA: the files a sweep writes, the same bytes whatever the thread count, shards that merge
 //! into the whole, and bad input that exits 2 naming the flag.
 
-use crate::util::qftr_in;
+use crate::util::{qftr_in, text};
 use std::path::Path;
 use std::process::{Command, Output};
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
 
 /// `qftr sweep --quick` over 2 x 2 cells and 2 seeds into `out`, with `threads` rayon threads
 /// and optionally a shard.

@@ -25,3 +25,13 @@ pub fn qftr(args: &[&str]) -> (tempfile::TempDir, Output) {
 pub fn shared_dir() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared")
 }
+
+/// A command's exit status, stdout and stderr, for assertion messages (and to search in).
+pub fn text(o: &Output) -> String {
+    format!(
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
