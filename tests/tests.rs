@@ -3,6 +3,7 @@
 mod util;
 
 mod learning;
+mod motion;
 mod real_data;
 mod render;
 mod scenarios;

@@ -44,6 +44,27 @@ const ROW_GAP: f64 = 1.1;
 const V_DENSITY: f64 = 0.3;
 /// How far past the exit wall a walker is removed, metres.
 const EXIT_MARGIN: f64 = 1.5;
+/// Going around: the sideways acceleration (m/s^2) with which a walker steers past an obstacle,
+/// the robot or a slow person in its way, and the distance (m, from the body's edge) at which
+/// it starts. People walk around what blocks them rather than pushing against it: without this
+/// a walker heading straight at a still robot or a table stops where the driving force and the
+/// repulsion balance, and stays there.
+const A_AROUND: f64 = 2.5;
+const AROUND_RANGE: f64 = 1.2;
+/// A person ahead counts as in the way when their speed along one's heading is below this
+/// fraction of one's own desired speed.
+const SLOW_AHEAD: f64 = 0.5;
+/// A group's waypoint (but its last) counts as reached within this distance of its centroid,
+/// metres (a waypoint drawn just in front of a table or the robot is not to be stood at).
+const WAYPOINT_RADIUS: f64 = 1.0;
+/// Stepping aside: a walker that has been still for `STALL_S` seconds (boxed in by people,
+/// furniture or the robot where the forces balance) turns its heading by `DETOUR_ANGLE` to one
+/// side for `DETOUR_S` seconds, the right first, then the left, alternating.
+const STALL_S: f64 = 1.0;
+const DETOUR_S: f64 = 1.5;
+const DETOUR_ANGLE: f64 = 1.2;
+/// Below this body speed a walker counts as still, m/s (the moving label's threshold).
+const STILL_MPS: f64 = 0.1;
 
 /// One person.
 pub(crate) struct Person {
@@ -66,6 +87,11 @@ pub(crate) struct Person {
     lift: [[f64; 2]; 2],
     stance: usize,
     phase: f64,
+    /// Seconds this walker has been still.
+    still_s: f64,
+    /// Seconds of stepping aside left, and to which side (-1 right, +1 left).
+    detour_s: f64,
+    detour_side: f64,
     /// Per leg and layer (`leg * layers + k`): cross-section centre and radius.
     pub(crate) legs: Vec<Option<([f64; 2], f64)>>,
 }
@@ -109,6 +135,31 @@ pub(crate) struct Crowd {
     next_person: u32,
     next_group: u32,
     rng: ChaCha8Rng,
+}
+
+/// The sideways acceleration that takes a walker heading `e` at velocity `vel` past something
+/// at distance `dist` from its body's edge, whose direction away from it is `away` (unit):
+/// along the tangent that keeps most of the heading and of the sideways motion already under
+/// way (so the side does not flip-flop), the right-hand one when the encounter is head-on
+/// (people keep to the right); zero when the walker is not heading into it or it is out of
+/// range.
+fn around(e: [f64; 2], vel: [f64; 2], away: [f64; 2], dist: f64) -> [f64; 2] {
+    let into = -dot(e, away);
+    let near = 1.0 - dist.max(0.0) / AROUND_RANGE;
+    if into <= 0.0 || near <= 0.0 {
+        return [0.0, 0.0];
+    }
+    let t = [-away[1], away[0]];
+    let along = dot(t, e) + 0.5 * dot(t, vel);
+    let right = [e[1], -e[0]];
+    let side = if along.abs() > 0.05 {
+        along.signum()
+    } else if dot(t, right) >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
+    scale(t, side * A_AROUND * into * near)
 }
 
 fn normalize(v: [f64; 2]) -> [f64; 2] {
@@ -209,6 +260,9 @@ impl Crowd {
             lift: [pos, pos],
             stance: self.rng.random_range(0..2usize),
             phase: self.rng.random_range(0.0..1.0),
+            still_s: 0.0,
+            detour_s: 0.0,
+            detour_side: 1.0,
             legs: vec![None; 2 * layers],
         };
         p.feet = [p.neutral(0), p.neutral(1)];
@@ -421,7 +475,8 @@ impl Crowd {
             centroid[g].1 = scale(centroid[g].1, 1.0 / n);
             let c = centroid[g].0;
             while group.wp + 1 < group.waypoints.len()
-                && (c[0] - group.waypoints[group.wp][0]) * group.dir >= 0.0
+                && ((c[0] - group.waypoints[group.wp][0]) * group.dir >= 0.0
+                    || norm(sub(c, group.waypoints[group.wp])) < WAYPOINT_RADIUS)
             {
                 group.wp += 1;
             }
@@ -435,7 +490,10 @@ impl Crowd {
                 continue;
             }
             let g = index_of(&self.groups, p.group);
-            let e = g.map_or([1.0, 0.0], |g| heading[g]);
+            let mut e = g.map_or([1.0, 0.0], |g| heading[g]);
+            if p.detour_s > 0.0 {
+                e = rotate(e, p.detour_side * DETOUR_ANGLE);
+            }
             // Driving force towards the goal at the desired speed.
             let mut acc = scale(sub(scale(e, p.speed), p.vel), 1.0 / TAU_RELAX);
             // Repulsion from the other people, weaker from those behind.
@@ -458,6 +516,10 @@ impl Crowd {
                     f += K_BODY * contact;
                 }
                 acc = add(acc, scale(nij, f));
+                // Going around a person who is in the way and not walking on ahead.
+                if dot(q.vel, e) < SLOW_AHEAD * p.speed {
+                    acc = add(acc, around(e, p.vel, nij, dist - 2.0 * BODY_RADIUS));
+                }
                 // Anticipation: steer away from where the other will be at the closest
                 // approach (people sidestep a head-on encounter well before contact).
                 let r = scale(d, -1.0);
@@ -510,6 +572,7 @@ impl Crowd {
                         f += K_BODY * contact;
                     }
                     acc = add(acc, scale(nrm, f.min(50.0)));
+                    acc = add(acc, around(e, p.vel, nrm, dist - BODY_RADIUS));
                     // Walking towards it: slow the approach (people do not bump into
                     // furniture or walls head-on).
                     let closing = -dot(p.vel, nrm);
@@ -544,6 +607,7 @@ impl Crowd {
             if p.standing {
                 continue;
             }
+            p.step_aside(dt);
             world.set_body_velocity(&p.handles, v);
             // Legs for the end of the step, at the body's predicted place.
             let c = add(p.pos, scale(v, dt));
@@ -655,6 +719,21 @@ impl Crowd {
 }
 
 impl Person {
+    /// Counts the time a walker has been still and starts stepping aside after [`STALL_S`].
+    fn step_aside(&mut self, dt: f64) {
+        self.detour_s = (self.detour_s - dt).max(0.0);
+        if norm(self.vel) < STILL_MPS {
+            self.still_s += dt;
+        } else {
+            self.still_s = 0.0;
+        }
+        if self.still_s >= STALL_S && self.detour_s <= 0.0 {
+            self.detour_s = DETOUR_S;
+            self.detour_side = -self.detour_side;
+            self.still_s = 0.0;
+        }
+    }
+
     /// The point under leg `leg`'s hip.
     fn neutral(&self, leg: usize) -> [f64; 2] {
         let left = [-self.heading[1], self.heading[0]];
@@ -751,6 +830,26 @@ mod tests {
         assert!(v[1][0] < v[0][0] - 0.3, "the middle walks behind in a V");
         let five = formation(5, 0.0);
         assert_eq!(five.iter().filter(|s| s[0] == 0.0).count(), 3);
+    }
+
+    fn close(a: [f64; 2], b: [f64; 2]) -> bool {
+        (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12
+    }
+
+    #[test]
+    fn around_keeps_right_head_on_and_steers_past_the_near_side() {
+        // Head-on at 0.6 m (half of AROUND_RANGE): into 1, near 0.5, to the right (-y).
+        let r = around([1.0, 0.0], [0.0, 0.0], [-1.0, 0.0], 0.6);
+        assert!(close(r, [0.0, -1.25]), "{r:?}");
+        // Already stepping left: keeps going left.
+        let r = around([1.0, 0.0], [0.0, 0.3], [-1.0, 0.0], 0.6);
+        assert!(close(r, [0.0, 1.25]), "{r:?}");
+        // Something ahead and to the right, touching: into 0.8, steer left and on.
+        let r = around([1.0, 0.0], [0.0, 0.0], [-0.8, 0.6], 0.0);
+        assert!(close(r, [2.5 * 0.8 * 0.6, 2.5 * 0.8 * 0.8]), "{r:?}");
+        // Behind, or out of range: nothing.
+        assert_eq!(around([1.0, 0.0], [0.0, 0.0], [1.0, 0.0], 0.2), [0.0, 0.0]);
+        assert_eq!(around([1.0, 0.0], [0.0, 0.0], [-1.0, 0.0], 1.3), [0.0, 0.0]);
     }
 
     proptest::proptest! {

@@ -7,6 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use crate::config::{OdometryConfig, PhaseConfig, RobotMotion};
+use crate::geom::Shape2;
 use crate::world::ROBOT_HALF;
 
 /// Turning rate of a back-and-forth robot at the end of its run, rad/s.
@@ -68,6 +69,24 @@ impl Robot {
             && x <= self.length - margin
             && y >= margin.min(self.width / 2.0)
             && y <= self.width - margin.min(self.width / 2.0)
+    }
+
+    /// The footprint people keep clear of at time `t`: the robot's body and, while its phase
+    /// drives it, the [`SAFETY_GAP`] ahead of it (people pass behind a moving base or beside
+    /// it, not through the space it is about to take).
+    pub(crate) fn keep_clear(&self, t: f64) -> Shape2 {
+        let p = self.pose;
+        let ahead = if self.phase_at(t).robot_speed_mps > 0.0 {
+            SAFETY_GAP
+        } else {
+            0.0
+        };
+        let (s, c) = p.theta.sin_cos();
+        Shape2::Box {
+            center: [p.x + c * ahead / 2.0, p.y + s * ahead / 2.0],
+            half: [ROBOT_HALF[0] + ahead / 2.0, ROBOT_HALF[1]],
+            yaw: p.theta,
+        }
     }
 
     /// Whether a body at `q` stands in the robot's way: within [`SAFETY_GAP`] ahead of its

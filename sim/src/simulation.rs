@@ -15,7 +15,7 @@ use crate::frame::{BeamLabel, Frame};
 use crate::geom::Shape2;
 use crate::robot::{Odometry, Robot};
 use crate::scene::Scene;
-use crate::world::{BODY_RADIUS, ROBOT_HALF, World};
+use crate::world::{BODY_RADIUS, World};
 
 /// Which ray caster computes a scan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -225,12 +225,7 @@ impl Simulation {
             .iter()
             .any(|p| self.robot.blocked_by(p.pos, BODY_RADIUS));
         let after = self.robot.advance(t, self.dt, blocked);
-        let robot_box = Shape2::Box {
-            center: [after.x, after.y],
-            half: ROBOT_HALF,
-            yaw: after.theta,
-        };
-        self.obstacles.push(robot_box);
+        self.obstacles.push(self.robot.keep_clear(t));
         let robot_vel = [
             (after.x - before.x) / self.dt,
             (after.y - before.y) / self.dt,

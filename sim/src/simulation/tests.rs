@@ -6,7 +6,7 @@ use super::*;
 use crate::config::{PhaseConfig, RigLaserConfig, RobotMotion};
 use crate::crowd::NewPerson;
 use crate::scene::{Part, StaticKind, StaticObject};
-use crate::world::BODY_RADIUS;
+use crate::world::{BODY_RADIUS, ROBOT_HALF};
 
 /// A still robot in an empty hall for `duration` seconds.
 fn empty_cfg(duration: f64) -> SimConfig {
@@ -487,6 +487,18 @@ fn analytic_caster_equals_rapier_beam_for_beam() {
                             continue;
                         }
                         beyond += 1;
+                        if a.1 != r.1 {
+                            // One caster grazed a target in front of what the other hit: the
+                            // nearer hit must be at grazing incidence, as for a lone hit below.
+                            let near = if a.0 < r.0 { a } else { r };
+                            let (cos, _) = incidence(&targets, origin, dir, near.1, near.0);
+                            assert!(
+                                cos < 0.05,
+                                "t {} laser {k} beam {i}: {a:?} vs {r:?}",
+                                sim.time()
+                            );
+                            continue;
+                        }
                         let bound = f32_bound(a).max(f32_bound(r));
                         assert!(
                             diff < bound,

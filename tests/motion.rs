@@ -1,0 +1,80 @@
+//! People and the robot pass each other (issue 16): in `paper-hall` seeds 1 and 2 a person who
+//! walked towards the robot stopped 0.68 m ahead of it at 46 s and stayed to the end, while the
+//! robot waited for them, so the paper's "moving" phase never moved. In every built-in scenario
+//! and seeds 1-10 the robot must now cover at least 90 % of the distance its phases ask for, and
+//! nobody labelled walking may stand still for more than 3 s.
+
+use qftr_scenarios::builtins;
+use qftr_sim::{RobotMotion, Simulation};
+use std::collections::HashMap;
+
+/// Below this body speed a walker counts as still (the label's moving threshold).
+const STILL_MPS: f64 = 0.1;
+/// The longest a walker may stay still, seconds.
+const MAX_STILL_S: f64 = 3.0;
+
+/// What one run shows: the distance the robot covered and asked for, and the longest time any
+/// walker stayed still (with who and when).
+struct Motion {
+    covered_m: f64,
+    planned_m: f64,
+    longest_still: (f64, u32, f64),
+}
+
+fn run(sim_cfg: &qftr_sim::SimConfig, seed: u64) -> Motion {
+    let mut sim = Simulation::new(sim_cfg, seed).expect("scenario builds");
+    let planned_m = sim_cfg
+        .phase
+        .iter()
+        .filter(|p| p.motion == RobotMotion::Straight)
+        .map(|p| p.robot_speed_mps * p.duration_s)
+        .sum();
+    let mut covered_m = 0.0;
+    let mut last = sim.true_pose();
+    let mut still_since: HashMap<u32, f64> = HashMap::new();
+    let mut longest_still = (0.0, 0, 0.0);
+    while let Some(f) = sim.next_frame() {
+        covered_m += (f.true_pose.x - last.x).hypot(f.true_pose.y - last.y);
+        last = f.true_pose;
+        for p in f.people.iter().filter(|p| !p.standing) {
+            let speed = p.velocity[0].hypot(p.velocity[1]);
+            if speed < STILL_MPS {
+                let since = *still_since.entry(p.id).or_insert(f.time);
+                if f.time - since > longest_still.0 {
+                    longest_still = (f.time - since, p.id, f.time);
+                }
+            } else {
+                still_since.remove(&p.id);
+            }
+        }
+    }
+    Motion {
+        covered_m,
+        planned_m,
+        longest_still,
+    }
+}
+
+#[test]
+fn robot_drives_and_walkers_walk_in_every_builtin() {
+    let mut failures = Vec::new();
+    for s in builtins() {
+        for seed in 1..=10 {
+            let m = run(&s.sim, seed);
+            if m.covered_m < 0.9 * m.planned_m {
+                failures.push(format!(
+                    "{} seed {seed}: the robot covered {:.2} m of {:.2} m",
+                    s.name, m.covered_m, m.planned_m
+                ));
+            }
+            let (still, id, at) = m.longest_still;
+            if still > MAX_STILL_S {
+                failures.push(format!(
+                    "{} seed {seed}: walker {id} stood still for {still:.1} s (until {at:.1} s)",
+                    s.name
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
