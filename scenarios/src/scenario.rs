@@ -66,8 +66,9 @@ impl Default for DatasetConfig {
     }
 }
 
-/// `sample_every` of `paper-hall`, calibrated so that its moving examples land near 1232.
-pub const PAPER_HALL_SAMPLE_EVERY: usize = 5;
+/// `sample_every` of `paper-hall`, calibrated so that its moving examples land near 1232 (seeds
+/// 1-3 with people who no longer stall: 1159, 1151, 1181; every 5th scan gave 1414, 1396, 1424).
+pub const PAPER_HALL_SAMPLE_EVERY: usize = 6;
 
 /// The names of the built-in scenarios.
 pub const BUILTIN_NAMES: [&str; 5] = [
