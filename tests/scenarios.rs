@@ -153,7 +153,7 @@ fn paper_hall_folder_is_deterministic_and_reads_back() {
 
     // DROW: one line per scan of each laser in every file.
     for laser in ["front", "rear"] {
-        for ext in ["csv", "wp", "wc", "wa", "odom"] {
+        for ext in ["csv", "wp", "wc", "wa", "odom2"] {
             let p = a.join(format!("drow/paper-hall-{laser}.{ext}"));
             let text = std::fs::read_to_string(&p).expect("drow file");
             assert_eq!(text.lines().count(), 670, "{}", p.display());

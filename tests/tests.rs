@@ -2,6 +2,7 @@
 
 mod util;
 
+mod exports;
 mod learning;
 mod motion;
 mod real_data;

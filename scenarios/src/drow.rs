@@ -1,14 +1,25 @@
-//! DROW-style export (`qftr simulate --format drow`), for learned detectors (DROW, DR-SPAAM).
+//! DROW-style export (`qftr simulate --format drow` or `drow-450`), for learned detectors
+//! (DROW, DR-SPAAM), laid out as the DROW data set is and read by DR-SPAAM's `DROWHandle`.
 //!
-//! One sequence per laser of the rig, laid out as the DROW data set is, in `drow/`:
-//! - `<scenario>-<laser>.csv`: one scan per line, `seq,time,range_0,...,range_{n-1}`;
-//! - `<scenario>-<laser>.wp`: person annotations, one line per scan, `seq,[[r,phi],...]`: the
-//!   centre of every person that at least one beam of the scan hits, in polar coordinates in
-//!   the laser's frame (`r` metres, `phi` radians, 0 straight ahead, positive to the left; the
-//!   scan's beam `i` has bearing `angle_min + i * angle_increment`, see `manifest.json`);
+//! One sequence per laser of the rig, in `drow/` (or `drow-450/`):
+//! - `<scenario>-<laser>.csv`: one scan per line, `seq,time,range_0,...,range_{n-1}`; a beam
+//!   with no return is [`NO_RETURN`] (29.96 m, what DROW's SICK S300 logs hold), as in DROW;
+//! - `<scenario>-<laser>.wp`: person annotations, one line per scan, `seq,[[r,phi],...]` (JSON
+//!   after the first comma): the centre of every person that at least one beam of the written
+//!   scan hits, in polar coordinates in the laser's frame (`r` metres, `phi` radians, 0 straight
+//!   ahead, positive to the left, DROW's convention);
 //! - `<scenario>-<laser>.wc`, `.wa`: wheelchair and walker annotations (DROW's other classes):
 //!   present with `seq,[]` lines, since the simulator has neither;
-//! - `<scenario>-<laser>.odom`: `seq,time,x,y,theta`, the odometry pose.
+//! - `<scenario>-<laser>.odom2`: `seq,time,x,y,a`, the *scanner's* pose in the odometry frame
+//!   (the robot's odometry pose composed with the laser's mounting), as DROW's `.odom2` files.
+//!
+//! **Beam angles.** Beam `i` of a line has bearing `angle_min + i * angle_increment` (radians,
+//! in the laser's frame, counter-clockwise), the values `manifest.json` records for the
+//! sequence under `drow`. `drow` keeps each laser's own beams. DR-SPAAM's loader does not read
+//! angles: it assumes DROW's layout, 450 beams 0.5 degrees apart centred ahead (`-112.25` to
+//! `+112.25` degrees). `drow-450` ([`DROW_LAYOUT`]) resamples every laser to that layout (each
+//! DROW beam takes the nearest beam of the laser within half a step, otherwise no return), so
+//! DR-SPAAM trains and evaluates on the export unchanged.
 //!
 //! `seq` is the scan's index among the laser lines of `scans.clf` (and `scan` of
 //! `truth.jsonl`), so the three formats cross-reference.
@@ -20,22 +31,70 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use qftr_sim::{BeamLabel, Frame};
+use serde::{Deserialize, Serialize};
 
 use crate::error::ScenarioError;
 use crate::output::RigEntry;
 
+/// The range DROW's logs hold for a beam with no return, metres.
+pub const NO_RETURN: f32 = 29.96;
+
+/// A scan layout: beams, first bearing and step (radians, in the laser's frame).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BeamLayout {
+    /// Beams per scan.
+    pub beams: usize,
+    /// Bearing of beam 0, radians.
+    pub angle_min: f64,
+    /// Bearing step between beams, radians.
+    pub angle_increment: f64,
+}
+
+impl BeamLayout {
+    /// The bearing of beam `i`, radians.
+    pub fn angle(&self, i: usize) -> f64 {
+        self.angle_min + i as f64 * self.angle_increment
+    }
+}
+
+/// DROW's own layout (a SICK S300: 450 beams 0.5 degrees apart over 224.5 degrees, centred
+/// ahead), the one DR-SPAAM's `DROWHandle.get_laser_phi` assumes.
+pub const DROW_LAYOUT: BeamLayout = BeamLayout {
+    beams: 450,
+    angle_min: -449.0 * 0.5 * std::f64::consts::PI / 180.0 / 2.0,
+    angle_increment: 0.5 * std::f64::consts::PI / 180.0,
+};
+
+/// One written sequence, as `manifest.json` records it under `drow`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DrowSequence {
+    /// The laser's rig index.
+    pub laser: usize,
+    /// The files' common path, relative to the dataset folder, without extension.
+    pub stem: String,
+    /// The layout of the `.csv` lines.
+    pub layout: BeamLayout,
+    /// Whether the laser's beams were resampled to [`DROW_LAYOUT`].
+    pub resampled: bool,
+    /// The range written for no return, metres.
+    pub no_return_m: f32,
+}
+
 struct Seq {
     files: [(PathBuf, BufWriter<File>); 5],
     mount: qftr_core::scan::LaserMount,
+    layout: BeamLayout,
 }
 
 /// Writes the DROW-style files of a run.
 pub struct DrowWriter {
     seqs: Vec<Seq>,
     names: Vec<String>,
+    sequences: Vec<DrowSequence>,
+    resample: bool,
 }
 
-const EXT: [&str; 5] = ["csv", "wp", "wc", "wa", "odom"];
+const EXT: [&str; 5] = ["csv", "wp", "wc", "wa", "odom2"];
 
 fn werr(path: &Path, source: std::io::Error) -> ScenarioError {
     ScenarioError::Write {
@@ -56,17 +115,47 @@ fn sanitize(s: &str) -> String {
         .collect()
 }
 
+/// The source beam that DROW beam `j` takes when `scan`'s beams (`from`) are resampled to `to`:
+/// the nearest one within half a step of `to`'s bearing (ties to the lower index), or `None`
+/// outside the laser's field of view.
+pub fn nearest_beam(from: &BeamLayout, to: &BeamLayout, j: usize) -> Option<usize> {
+    if from.beams == 0 || from.angle_increment <= 0.0 {
+        return None;
+    }
+    let x = (to.angle(j) - from.angle_min) / from.angle_increment;
+    let i = (x + 0.5 - 1e-9).floor().clamp(0.0, (from.beams - 1) as f64);
+    ((x - i).abs() <= 0.5 + 1e-9).then_some(i as usize)
+}
+
+/// A reading as DROW writes it: the range, or [`NO_RETURN`] for a beam with no return (at or
+/// beyond the laser's maximum range, or not a number).
+fn drow_range(r: f32, range_max: f32) -> f32 {
+    if r.is_finite() && r > 0.0 && r < range_max {
+        r
+    } else {
+        NO_RETURN
+    }
+}
+
 impl DrowWriter {
-    /// Creates `dir` and one sequence of files per laser.
-    pub fn create(dir: &Path, scenario: &str, rig: &[RigEntry]) -> Result<Self, ScenarioError> {
+    /// Creates `dir` and one sequence of files per laser; `resample` writes every laser in
+    /// [`DROW_LAYOUT`]. `folder` is `dir`'s name inside the dataset folder.
+    pub fn create(
+        dir: &Path,
+        folder: &str,
+        scenario: &str,
+        rig: &[RigEntry],
+        resample: bool,
+    ) -> Result<Self, ScenarioError> {
         std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
         let mut seqs = Vec::new();
         let mut names = Vec::new();
+        let mut sequences = Vec::new();
         for r in rig {
             let stem = format!("{}-{}", sanitize(scenario), sanitize(&r.name));
             let mut open = |ext: &str| -> Result<(PathBuf, BufWriter<File>), ScenarioError> {
                 let p = dir.join(format!("{stem}.{ext}"));
-                names.push(format!("drow/{stem}.{ext}"));
+                names.push(format!("{folder}/{stem}.{ext}"));
                 let f = File::create(&p).map_err(|e| werr(&p, e))?;
                 Ok((p, BufWriter::new(f)))
             };
@@ -77,17 +166,41 @@ impl DrowWriter {
                 open(EXT[3])?,
                 open(EXT[4])?,
             ];
+            let own = BeamLayout {
+                beams: r.beams,
+                angle_min: r.angle_min,
+                angle_increment: r.angle_increment,
+            };
+            let layout = if resample { DROW_LAYOUT } else { own };
+            sequences.push(DrowSequence {
+                laser: r.index,
+                stem: format!("{folder}/{stem}"),
+                layout,
+                resampled: resample,
+                no_return_m: NO_RETURN,
+            });
             seqs.push(Seq {
                 files,
                 mount: r.mount,
+                layout,
             });
         }
-        Ok(Self { seqs, names })
+        Ok(Self {
+            seqs,
+            names,
+            sequences,
+            resample,
+        })
     }
 
     /// The files, relative to the dataset folder.
     pub fn files(&self) -> Vec<String> {
         self.names.clone()
+    }
+
+    /// The sequences written, for `manifest.json`.
+    pub fn sequences(&self) -> Vec<DrowSequence> {
+        self.sequences.clone()
     }
 
     /// Writes the scans of `frame`; `first_scan` is the index of its first scan in the log.
@@ -97,22 +210,33 @@ impl DrowWriter {
                 continue;
             };
             let id = first_scan + k;
+            let own = BeamLayout {
+                beams: scan.ranges.len(),
+                angle_min: scan.angle_min,
+                angle_increment: scan.angle_increment,
+            };
+            // Which source beam each written beam shows.
+            let source: Vec<Option<usize>> = if self.resample {
+                (0..seq.layout.beams)
+                    .map(|j| nearest_beam(&own, &seq.layout, j))
+                    .collect()
+            } else {
+                (0..own.beams).map(Some).collect()
+            };
             let mut line = format!("{id},{}", frame.time);
-            for r in &scan.ranges {
+            for i in &source {
+                let r = i.map_or(NO_RETURN, |i| drow_range(scan.ranges[i], scan.range_max));
                 let _ = write!(line, ",{r}");
             }
-            let hit: BTreeSet<u32> = frame
-                .labels
-                .get(k)
-                .map(|l| {
-                    l.iter()
-                        .filter_map(|b| match b {
-                            BeamLabel::Leg { person, .. } => Some(*person),
-                            _ => None,
-                        })
-                        .collect()
+            let labels = frame.labels.get(k);
+            let hit: BTreeSet<u32> = source
+                .iter()
+                .flatten()
+                .filter_map(|&i| match labels.and_then(|l| l.get(i)) {
+                    Some(BeamLabel::Leg { person, .. }) => Some(*person),
+                    _ => None,
                 })
-                .unwrap_or_default();
+                .collect();
             // The laser's true pose in the world: the annotations are ground truth.
             let laser_pose = frame.true_pose.compose(&seq.mount.pose());
             let people: Vec<String> = frame
@@ -124,7 +248,7 @@ impl DrowWriter {
                     format!("[{},{}]", x.hypot(y), y.atan2(x))
                 })
                 .collect();
-            let o = frame.odom;
+            let o = frame.odom.compose(&seq.mount.pose());
             let lines = [
                 line,
                 format!("{id},[{}]", people.join(",")),
@@ -148,5 +272,57 @@ impl DrowWriter {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn drow_layout_is_dr_spaams() {
+        // DR-SPAAM: linspace(-fov / 2, fov / 2, 450) with fov = 449 * 0.5 degrees.
+        let deg = |r: f64| r.to_degrees();
+        assert!((deg(DROW_LAYOUT.angle(0)) + 112.25).abs() < 1e-9);
+        assert!((deg(DROW_LAYOUT.angle(449)) - 112.25).abs() < 1e-9);
+        assert!((deg(DROW_LAYOUT.angle(225)) - 0.25).abs() < 1e-9);
+    }
+
+    #[test]
+    fn resampling_takes_the_nearest_beam_inside_the_field_of_view() {
+        // The paper's laser: 361 beams 0.5 degrees apart from -90 degrees.
+        let paper = BeamLayout {
+            beams: 361,
+            angle_min: -std::f64::consts::FRAC_PI_2,
+            angle_increment: 0.5f64.to_radians(),
+        };
+        // DROW beam 0 at -112.25: outside; beam 44 at -90.25 is half a step from beam 0 (the
+        // only neighbour), beam 45 at -89.75 ties between 0 and 1: ties go to the lower index.
+        assert_eq!(nearest_beam(&paper, &DROW_LAYOUT, 0), None);
+        assert_eq!(nearest_beam(&paper, &DROW_LAYOUT, 43), None);
+        assert_eq!(nearest_beam(&paper, &DROW_LAYOUT, 44), Some(0));
+        assert_eq!(nearest_beam(&paper, &DROW_LAYOUT, 45), Some(0));
+        assert_eq!(nearest_beam(&paper, &DROW_LAYOUT, 46), Some(1));
+        // DROW beam 225 at +0.25 degrees: between 180 (0) and 181 (0.5): 180.
+        assert_eq!(nearest_beam(&paper, &DROW_LAYOUT, 225), Some(180));
+        // +89.75 ties between 359 and 360; +90.25 is half a step past the last beam.
+        assert_eq!(nearest_beam(&paper, &DROW_LAYOUT, 404), Some(359));
+        assert_eq!(nearest_beam(&paper, &DROW_LAYOUT, 405), Some(360));
+        assert_eq!(nearest_beam(&paper, &DROW_LAYOUT, 406), None);
+        // A beam never lies more than half a step from the bearing it stands for.
+        for j in 0..DROW_LAYOUT.beams {
+            if let Some(i) = nearest_beam(&paper, &DROW_LAYOUT, j) {
+                let d = (paper.angle(i) - DROW_LAYOUT.angle(j)).abs();
+                assert!(d <= paper.angle_increment / 2.0 + 1e-9, "{j} -> {i}: {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn no_return_is_drows() {
+        assert_eq!(drow_range(8.0, 8.0), NO_RETURN);
+        assert_eq!(drow_range(f32::NAN, 8.0), NO_RETURN);
+        assert_eq!(drow_range(f32::INFINITY, 8.0), NO_RETURN);
+        assert_eq!(drow_range(7.5, 8.0), 7.5);
     }
 }

@@ -1,8 +1,14 @@
 //! MCAP export for Foxglove and ROS 2 users (`qftr simulate --format mcap`): a dataset opens in
 //! Foxglove with no ROS install.
 //!
-//! Channels (JSON message encoding, JSON-schema schemas named after the Foxglove types):
-//! - `/laser/<name>` (`foxglove.LaserScan`): each laser's scans, in frame `laser_<name>`;
+//! Messages are the official Foxglove schemas (the Foxglove SDK's `foxglove::schemas` types),
+//! protobuf-encoded, each channel's schema the SDK's own `FileDescriptorSet`, so Foxglove and
+//! any MCAP reader with protobuf support decode them with the schemas Foxglove publishes.
+//! Channels:
+//! - `/laser/<name>` (`foxglove.LaserScan`): each laser's scans, in frame `laser_<name>`. A
+//!   beam with no return (the scan's maximum range) is written as NaN: `foxglove.LaserScan` has
+//!   no range limits, so Foxglove draws every finite range (and +inf) as a point and skips only
+//!   NaN ([`NO_RETURN`]);
 //! - `/tf` (`foxglove.FrameTransforms`): `world -> base_link` (true pose) and
 //!   `base_link -> laser_<name>` (mountings), every frame, so scans show in the world;
 //! - `/robot/true_pose`, `/robot/odom_pose` (`foxglove.PoseInFrame`, frame `world`: odometry
@@ -18,97 +24,61 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+use foxglove::schemas::{
+    Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, LaserScan, Pose,
+    PoseInFrame, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, Timestamp, Vector3,
+};
+use foxglove::{Decode, Encode};
 use qftr_core::scan::Pose2;
 use qftr_sim::{Frame, Scene, Shape2};
-use serde_json::{Value, json};
 
 use crate::error::ScenarioError;
 use crate::output::RigEntry;
 
-fn time(t: f64) -> Value {
-    let ns = (t.max(0.0) * 1e9).round() as u64;
-    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+/// The range written for a beam with no return: NaN, the one value Foxglove's 3D panel never
+/// draws for a `foxglove.LaserScan` (it keeps ranges in [-inf, +inf]).
+pub const NO_RETURN: f64 = f64::NAN;
+
+fn time(t: f64) -> Timestamp {
+    let ns = nanos(t);
+    Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
 }
 
 fn nanos(t: f64) -> u64 {
     (t.max(0.0) * 1e9).round() as u64
 }
 
-fn pose(x: f64, y: f64, z: f64, yaw: f64) -> Value {
+fn pose(x: f64, y: f64, z: f64, yaw: f64) -> Pose {
     let (s, c) = (yaw / 2.0).sin_cos();
-    json!({"position": {"x": x, "y": y, "z": z}, "orientation": {"x": 0.0, "y": 0.0, "z": s, "w": c}})
+    Pose {
+        position: Some(Vector3 { x, y, z }),
+        orientation: Some(Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: s,
+            w: c,
+        }),
+    }
 }
 
-fn vec3_schema() -> Value {
-    json!({"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}})
+fn color(rgba: [f64; 4]) -> Option<Color> {
+    Some(Color {
+        r: rgba[0],
+        g: rgba[1],
+        b: rgba[2],
+        a: rgba[3],
+    })
 }
 
-fn time_schema() -> Value {
-    json!({"type": "object", "title": "time", "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}})
-}
-
-fn pose_schema() -> Value {
-    json!({"type": "object", "title": "foxglove.Pose", "properties": {
-        "position": vec3_schema(),
-        "orientation": {"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}, "w": {"type": "number"}}}
-    }})
-}
-
-fn color_schema() -> Value {
-    json!({"type": "object", "properties": {"r": {"type": "number"}, "g": {"type": "number"}, "b": {"type": "number"}, "a": {"type": "number"}}})
-}
-
-/// The JSON schema of a Foxglove message type used here.
-pub fn schema(name: &str) -> Value {
+/// The official schema of a Foxglove message type used here: `(name, encoding, data)`, the
+/// data a protobuf `FileDescriptorSet` from the Foxglove SDK.
+pub fn schema(name: &str) -> Option<foxglove::Schema> {
     match name {
-        "foxglove.LaserScan" => json!({
-            "title": "foxglove.LaserScan", "description": "A single scan from a planar laser range-finder", "type": "object",
-            "properties": {
-                "timestamp": time_schema(), "frame_id": {"type": "string"}, "pose": pose_schema(),
-                "start_angle": {"type": "number"}, "end_angle": {"type": "number"},
-                "ranges": {"type": "array", "items": {"type": "number"}},
-                "intensities": {"type": "array", "items": {"type": "number"}}
-            }
-        }),
-        "foxglove.PoseInFrame" => json!({
-            "title": "foxglove.PoseInFrame", "description": "A timestamped pose for an object or reference frame in 3D space", "type": "object",
-            "properties": {"timestamp": time_schema(), "frame_id": {"type": "string"}, "pose": pose_schema()}
-        }),
-        "foxglove.FrameTransforms" => json!({
-            "title": "foxglove.FrameTransforms", "description": "An array of FrameTransform messages", "type": "object",
-            "properties": {"transforms": {"type": "array", "items": {"type": "object", "title": "foxglove.FrameTransform", "properties": {
-                "timestamp": time_schema(), "parent_frame_id": {"type": "string"}, "child_frame_id": {"type": "string"},
-                "translation": vec3_schema(), "rotation": pose_schema()["properties"]["orientation"].clone()
-            }}}}
-        }),
-        _ => {
-            let primitive = |extra: Value| {
-                let mut p =
-                    json!({"pose": pose_schema(), "size": vec3_schema(), "color": color_schema()});
-                if let (Some(m), Value::Object(e)) = (p.as_object_mut(), extra) {
-                    m.extend(e);
-                }
-                json!({"type": "object", "properties": p})
-            };
-            json!({
-                "title": "foxglove.SceneUpdate", "description": "An update to the entities displayed in a 3D scene", "type": "object",
-                "properties": {
-                    "deletions": {"type": "array", "items": {"type": "object", "title": "foxglove.SceneEntityDeletion", "properties": {
-                        "timestamp": time_schema(), "type": {"type": "integer", "description": "0 MATCHING_ID, 1 ALL"}, "id": {"type": "string"}
-                    }}},
-                    "entities": {"type": "array", "items": {"type": "object", "title": "foxglove.SceneEntity", "properties": {
-                        "timestamp": time_schema(), "frame_id": {"type": "string"}, "id": {"type": "string"},
-                        "lifetime": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
-                        "frame_locked": {"type": "boolean"},
-                        "metadata": {"type": "array", "items": {"type": "object", "properties": {"key": {"type": "string"}, "value": {"type": "string"}}}},
-                        "arrows": {"type": "array"}, "spheres": {"type": "array"}, "lines": {"type": "array"},
-                        "triangles": {"type": "array"}, "texts": {"type": "array"}, "models": {"type": "array"},
-                        "cubes": {"type": "array", "items": primitive(json!({}))},
-                        "cylinders": {"type": "array", "items": primitive(json!({"bottom_scale": {"type": "number"}, "top_scale": {"type": "number"}}))}
-                    }}}
-                }
-            })
-        }
+        "foxglove.LaserScan" => LaserScan::get_schema(),
+        "foxglove.PoseInFrame" => PoseInFrame::get_schema(),
+        "foxglove.FrameTransforms" => FrameTransforms::get_schema(),
+        "foxglove.SceneUpdate" => SceneUpdate::get_schema(),
+        _ => None,
     }
 }
 
@@ -141,20 +111,53 @@ fn merr(path: &Path) -> impl Fn(mcap::McapError) -> ScenarioError + '_ {
     }
 }
 
-fn cylinder(x: f64, y: f64, z: f64, diameter: f64, height: f64, rgba: [f64; 4]) -> Value {
-    json!({"pose": pose(x, y, z, 0.0), "size": {"x": diameter, "y": diameter, "z": height},
-           "bottom_scale": 1.0, "top_scale": 1.0, "color": {"r": rgba[0], "g": rgba[1], "b": rgba[2], "a": rgba[3]}})
+fn cylinder(
+    x: f64,
+    y: f64,
+    z: f64,
+    diameter: f64,
+    height: f64,
+    rgba: [f64; 4],
+) -> CylinderPrimitive {
+    CylinderPrimitive {
+        pose: Some(pose(x, y, z, 0.0)),
+        size: Some(Vector3 {
+            x: diameter,
+            y: diameter,
+            z: height,
+        }),
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color: color(rgba),
+    }
 }
 
-fn cube(x: f64, y: f64, z: f64, size: [f64; 3], yaw: f64, rgba: [f64; 4]) -> Value {
-    json!({"pose": pose(x, y, z, yaw), "size": {"x": size[0], "y": size[1], "z": size[2]},
-           "color": {"r": rgba[0], "g": rgba[1], "b": rgba[2], "a": rgba[3]}})
+fn cube(x: f64, y: f64, z: f64, size: [f64; 3], yaw: f64, rgba: [f64; 4]) -> CubePrimitive {
+    CubePrimitive {
+        pose: Some(pose(x, y, z, yaw)),
+        size: Some(Vector3 {
+            x: size[0],
+            y: size[1],
+            z: size[2],
+        }),
+        color: color(rgba),
+    }
 }
 
-fn entity(t: f64, id: String, cylinders: Vec<Value>, cubes: Vec<Value>) -> Value {
-    json!({"timestamp": time(t), "frame_id": "world", "id": id, "lifetime": {"sec": 0, "nsec": 0},
-           "frame_locked": false, "metadata": [], "arrows": [], "cubes": cubes, "spheres": [],
-           "cylinders": cylinders, "lines": [], "triangles": [], "texts": [], "models": []})
+fn entity(
+    t: f64,
+    id: String,
+    cylinders: Vec<CylinderPrimitive>,
+    cubes: Vec<CubePrimitive>,
+) -> SceneEntity {
+    SceneEntity {
+        timestamp: Some(time(t)),
+        frame_id: "world".into(),
+        id,
+        cubes,
+        cylinders,
+        ..SceneEntity::default()
+    }
 }
 
 impl McapExporter {
@@ -176,14 +179,19 @@ impl McapExporter {
             let sid = match schema_ids.get(sname) {
                 Some(&id) => id,
                 None => {
-                    let data = serde_json::to_vec(&schema(sname)).unwrap_or_default();
-                    let id = writer.add_schema(sname, "jsonschema", &data).map_err(&e)?;
+                    let sc = schema(sname).ok_or_else(|| ScenarioError::Mcap {
+                        path: path.to_path_buf(),
+                        message: format!("no schema for {sname}"),
+                    })?;
+                    let id = writer
+                        .add_schema(&sc.name, &sc.encoding, &sc.data)
+                        .map_err(&e)?;
                     schema_ids.insert(sname, id);
                     id
                 }
             };
             let id = writer
-                .add_channel(sid, &topic, "json", &BTreeMap::new())
+                .add_channel(sid, &topic, "protobuf", &BTreeMap::new())
                 .map_err(&e)?;
             ids.insert(topic, id);
         }
@@ -197,11 +205,15 @@ impl McapExporter {
         Ok(me)
     }
 
-    fn put(&mut self, topic: &str, t: f64, msg: &Value) -> Result<(), ScenarioError> {
+    fn put(&mut self, topic: &str, t: f64, msg: &impl Encode) -> Result<(), ScenarioError> {
         let Some(&channel_id) = self.ids.get(topic) else {
             return Ok(());
         };
-        let data = serde_json::to_vec(msg).unwrap_or_default();
+        let mut data = Vec::with_capacity(msg.encoded_len().unwrap_or(256));
+        msg.encode(&mut data).map_err(|err| ScenarioError::Mcap {
+            path: self.path.clone(),
+            message: format!("encoding a message on {topic}: {err}"),
+        })?;
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: self.seq,
@@ -264,8 +276,10 @@ impl McapExporter {
                 }
             }
         }
-        let msg =
-            json!({"deletions": [], "entities": [entity(0.0, "hall".into(), cylinders, cubes)]});
+        let msg = SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![entity(0.0, "hall".into(), cylinders, cubes)],
+        };
         self.put("/scene", 0.0, &msg)
     }
 
@@ -278,16 +292,36 @@ impl McapExporter {
             };
             let end =
                 scan.angle_min + scan.angle_increment * scan.ranges.len().saturating_sub(1) as f64;
-            let msg = json!({
-                "timestamp": time(t), "frame_id": format!("laser_{}", r.name), "pose": pose(0.0, 0.0, 0.0, 0.0),
-                "start_angle": scan.angle_min, "end_angle": end, "ranges": scan.ranges, "intensities": []
-            });
+            let msg = LaserScan {
+                timestamp: Some(time(t)),
+                frame_id: format!("laser_{}", r.name),
+                pose: Some(pose(0.0, 0.0, 0.0, 0.0)),
+                start_angle: scan.angle_min,
+                end_angle: end,
+                ranges: scan
+                    .ranges
+                    .iter()
+                    .map(|&x| {
+                        if x.is_finite() && x > 0.0 && x < scan.range_max {
+                            f64::from(x)
+                        } else {
+                            NO_RETURN
+                        }
+                    })
+                    .collect(),
+                intensities: Vec::new(),
+            };
             self.put(&format!("/laser/{}", r.name), t, &msg)?;
         }
         let tf = |parent: &str, child: String, p: Pose2, z: f64| {
             let q = pose(p.x, p.y, z, p.theta);
-            json!({"timestamp": time(t), "parent_frame_id": parent, "child_frame_id": child,
-                   "translation": q["position"].clone(), "rotation": q["orientation"].clone()})
+            FrameTransform {
+                timestamp: Some(time(t)),
+                parent_frame_id: parent.into(),
+                child_frame_id: child,
+                translation: q.position,
+                rotation: q.orientation,
+            }
         };
         let mut transforms = vec![tf("world", "base_link".into(), frame.true_pose, 0.0)];
         for r in rig {
@@ -298,19 +332,24 @@ impl McapExporter {
                 r.mount.height,
             ));
         }
-        self.put("/tf", t, &json!({"transforms": transforms}))?;
+        self.put("/tf", t, &FrameTransforms { transforms })?;
         for (topic, p) in [
             ("/robot/true_pose", frame.true_pose),
             ("/robot/odom_pose", frame.odom),
         ] {
-            self.put(topic, t, &json!({"timestamp": time(t), "frame_id": "world", "pose": pose(p.x, p.y, 0.0, p.theta)}))?;
+            let msg = PoseInFrame {
+                timestamp: Some(time(t)),
+                frame_id: "world".into(),
+                pose: Some(pose(p.x, p.y, 0.0, p.theta)),
+            };
+            self.put(topic, t, &msg)?;
         }
         let height_of = |laser: u16| {
             rig.get(usize::from(laser))
                 .map(|r| r.mount.height)
                 .unwrap_or(0.4)
         };
-        let entities: Vec<Value> = frame
+        let entities: Vec<SceneEntity> = frame
             .people
             .iter()
             .map(|p| {
@@ -333,7 +372,14 @@ impl McapExporter {
                 entity(t, format!("person-{}", p.id), cyl, vec![])
             })
             .collect();
-        let msg = json!({"deletions": [{"timestamp": time(t), "type": 1, "id": ""}], "entities": entities});
+        let msg = SceneUpdate {
+            deletions: vec![SceneEntityDeletion {
+                timestamp: Some(time(t)),
+                r#type: foxglove::schemas::scene_entity_deletion::Type::All as i32,
+                id: String::new(),
+            }],
+            entities,
+        };
         self.put("/people", t, &msg)
     }
 
@@ -342,6 +388,46 @@ impl McapExporter {
         self.writer.finish().map_err(merr(&self.path))?;
         Ok(())
     }
+}
+
+/// Decodes one message of a Foxglove schema used here (checks it is well formed).
+fn decode(schema: &str, data: &[u8]) -> Result<(), String> {
+    let r = match schema {
+        "foxglove.LaserScan" => LaserScan::decode(data).map(drop),
+        "foxglove.PoseInFrame" => PoseInFrame::decode(data).map(drop),
+        "foxglove.FrameTransforms" => FrameTransforms::decode(data).map(drop),
+        "foxglove.SceneUpdate" => SceneUpdate::decode(data).map(drop),
+        other => return Err(format!("unknown schema `{other}`")),
+    };
+    r.map_err(|e| e.to_string())
+}
+
+/// Reads the `foxglove.LaserScan` messages of an MCAP file: `(topic, log time ns, scan)`, in
+/// file order (what a Foxglove user sees; no-return beams are NaN).
+pub fn read_laser_scans(path: &Path) -> Result<Vec<(String, u64, LaserScan)>, ScenarioError> {
+    let bytes = std::fs::read(path).map_err(|source| ScenarioError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |m: String| ScenarioError::BadDataset {
+        file: path.display().to_string(),
+        line: None,
+        reason: m,
+    };
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| bad(e.to_string()))? {
+        let m = m.map_err(|e| bad(e.to_string()))?;
+        if m.channel
+            .schema
+            .as_ref()
+            .is_some_and(|s| s.name == "foxglove.LaserScan")
+        {
+            let scan = LaserScan::decode(&m.data[..])
+                .map_err(|e| bad(format!("message on {}: {e}", m.channel.topic)))?;
+            out.push((m.channel.topic.clone(), m.log_time, scan));
+        }
+    }
+    Ok(out)
 }
 
 /// Channels and message counts of an MCAP file: `(topic, schema name, messages)`, in channel
@@ -359,14 +445,14 @@ pub fn summarize(path: &Path) -> Result<Vec<(String, String, usize)>, ScenarioEr
     let mut counts: BTreeMap<u16, (String, String, usize)> = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).map_err(|e| bad(e.to_string()))? {
         let m = m.map_err(|e| bad(e.to_string()))?;
-        serde_json::from_slice::<Value>(&m.data)
-            .map_err(|e| bad(format!("message on {}: {e}", m.channel.topic)))?;
         let schema = m
             .channel
             .schema
             .as_ref()
             .map(|s| s.name.clone())
             .unwrap_or_default();
+        decode(&schema, &m.data)
+            .map_err(|e| bad(format!("message on {}: {e}", m.channel.topic)))?;
         counts
             .entry(m.channel.id)
             .or_insert_with(|| (m.channel.topic.clone(), schema, 0))

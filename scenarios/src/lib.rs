@@ -9,7 +9,7 @@
 //!   truth, in memory; [`dataset_from_dir`] does the same from a `qftr simulate` folder, with the
 //!   same result.
 //! - [`write_dataset_dir`]: the `qftr simulate` folder (`scans.clf`, `truth.jsonl`,
-//!   `manifest.json`, and `drow/` or `dataset.mcap` on request), written atomically.
+//!   `manifest.json`, and `drow/`, `drow-450/` or `dataset.mcap` on request), written atomically.
 //! - Formats: [`carmen`] (CARMEN logs, read and written), [`truth`] (`truth.jsonl`), [`drow`]
 //!   (DROW-style CSV), [`foxglove`] (MCAP with Foxglove JSON schemas).
 //!

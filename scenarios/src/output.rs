@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::carmen::CarmenWriter;
 use crate::dataset::expected_frames;
-use crate::drow::DrowWriter;
+use crate::drow::{DrowSequence, DrowWriter};
 use crate::error::ScenarioError;
 use crate::foxglove::McapExporter;
 use crate::scenario::{Scenario, effective_laser};
@@ -28,9 +28,13 @@ use crate::truth::frame_lines;
 pub enum Format {
     /// `scans.clf` (CARMEN log) and `truth.jsonl` (the default).
     Carmen,
-    /// `drow/`: DROW-style CSV scans and person annotations, one sequence per laser.
+    /// `drow/`: DROW-style CSV scans and person annotations, one sequence per laser, each in
+    /// its laser's own beams.
     Drow,
-    /// `dataset.mcap`: Foxglove / ROS 2 MCAP with JSON-schema channels.
+    /// `drow-450/`: the same, every laser resampled to DROW's 450-beam layout (what DR-SPAAM's
+    /// loader assumes).
+    Drow450,
+    /// `dataset.mcap`: Foxglove MCAP with the official Foxglove schemas (protobuf).
     Mcap,
 }
 
@@ -40,8 +44,11 @@ impl std::str::FromStr for Format {
         match s.trim().to_ascii_lowercase().as_str() {
             "carmen" | "clf" => Ok(Format::Carmen),
             "drow" | "csv" => Ok(Format::Drow),
+            "drow-450" | "drow450" => Ok(Format::Drow450),
             "mcap" => Ok(Format::Mcap),
-            other => Err(format!("unknown format `{other}` (carmen, drow, mcap)")),
+            other => Err(format!(
+                "unknown format `{other}` (carmen, drow, drow-450, mcap)"
+            )),
         }
     }
 }
@@ -54,7 +61,7 @@ pub fn parse_formats(list: &str) -> Result<Vec<Format>, String> {
         .map(str::parse)
         .collect::<Result<Vec<Format>, _>>()?;
     if v.is_empty() {
-        return Err("no format given (carmen, drow, mcap)".into());
+        return Err("no format given (carmen, drow, drow-450, mcap)".into());
     }
     v.sort();
     v.dedup();
@@ -72,6 +79,19 @@ pub struct RigEntry {
     pub message: String,
     /// Its mounting on the robot.
     pub mount: LaserMount,
+    /// Beams per scan.
+    #[serde(default)]
+    pub beams: usize,
+    /// Bearing of beam 0 in the laser's frame, radians; beam `i` is at
+    /// `angle_min + i * angle_increment` (counter-clockwise, 0 straight ahead).
+    #[serde(default)]
+    pub angle_min: f64,
+    /// Bearing step between beams, radians.
+    #[serde(default)]
+    pub angle_increment: f64,
+    /// Maximum range, metres (a reading at it is no return).
+    #[serde(default)]
+    pub range_max: f64,
 }
 
 /// `manifest.json`.
@@ -95,6 +115,10 @@ pub struct Manifest {
     pub rig: Vec<RigEntry>,
     /// The files written, relative to the folder.
     pub files: Vec<String>,
+    /// The DROW sequences written (`--format drow` / `drow-450`): each one's files, beam
+    /// layout and no-return value.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drow: Vec<DrowSequence>,
 }
 
 /// The manifest's name in a dataset folder.
@@ -239,17 +263,19 @@ fn write_into(
     let start = std::time::Instant::now();
     let mut sim = Simulation::new(&s.sim, seed)?;
     let rig_mounts = sim.rig();
-    let rig: Vec<RigEntry> = s
-        .sim
-        .rig
+    let rig: Vec<RigEntry> = sim
+        .lasers()
         .iter()
-        .zip(&rig_mounts)
         .enumerate()
-        .map(|(index, (r, &mount))| RigEntry {
+        .map(|(index, l)| RigEntry {
             index,
-            name: r.name.clone(),
+            name: l.name.clone(),
             message: format!("ROBOTLASER{}", index + 1),
-            mount,
+            mount: l.mount,
+            beams: l.beams,
+            angle_min: l.angle_min(),
+            angle_increment: l.increment,
+            range_max: l.max_range,
         })
         .collect();
     let accuracy: Vec<f64> = s
@@ -287,13 +313,18 @@ fn write_into(
         files.push("scans.clf".to_string());
         files.push("truth.jsonl".to_string());
     }
-    let mut drow = if formats.contains(&Format::Drow) {
-        let d = DrowWriter::create(&dir.join("drow"), &s.name, &rig)?;
-        files.extend(d.files());
-        Some(d)
-    } else {
-        None
-    };
+    let mut drow = Vec::new();
+    for (format, folder, resample) in [
+        (Format::Drow, "drow", false),
+        (Format::Drow450, "drow-450", true),
+    ] {
+        if formats.contains(&format) {
+            let d = DrowWriter::create(&dir.join(folder), folder, &s.name, &rig, resample)?;
+            files.extend(d.files());
+            drow.push(d);
+        }
+    }
+    let drow_sequences: Vec<DrowSequence> = drow.iter().flat_map(DrowWriter::sequences).collect();
     let mut mcap = if formats.contains(&Format::Mcap) {
         files.push("dataset.mcap".to_string());
         Some(McapExporter::create(
@@ -343,7 +374,7 @@ fn write_into(
                 writeln!(t, "{json}").map_err(werr(&truth_path))?;
             }
         }
-        if let Some(d) = drow.as_mut() {
+        for d in &mut drow {
             d.frame(&frame, scans)?;
         }
         if let Some(m) = mcap.as_mut() {
@@ -367,7 +398,7 @@ fn write_into(
             .sync_all()
             .map_err(werr(&truth_path))?;
     }
-    if let Some(d) = drow {
+    for d in drow {
         d.finish()?;
     }
     if let Some(m) = mcap {
@@ -384,6 +415,7 @@ fn write_into(
         frames,
         rig,
         files,
+        drow: drow_sequences,
     };
     let path = dir.join(MANIFEST);
     let json = serde_json::to_string_pretty(&manifest).map_err(|e| ScenarioError::Write {

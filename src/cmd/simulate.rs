@@ -1,5 +1,5 @@
 //! `qftr simulate`: a ground-truthed dataset folder (`scans.clf`, `truth.jsonl`,
-//! `manifest.json`; `drow/` and `dataset.mcap` with `--format`), written atomically.
+//! `manifest.json`; `drow/`, `drow-450/` and `dataset.mcap` with `--format`), written atomically.
 
 use std::path::PathBuf;
 
@@ -18,7 +18,8 @@ pub struct Args {
     /// Output folder (replaced if it is an earlier dataset; written atomically).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Formats, comma-separated: carmen (scans.clf + truth.jsonl), drow, mcap.
+    /// Formats, comma-separated: carmen (scans.clf + truth.jsonl), drow (each laser's own
+    /// beams), drow-450 (resampled to DROW's 450-beam layout, as DR-SPAAM reads it), mcap.
     #[arg(long, value_name = "LIST", default_value = "carmen")]
     pub format: String,
     /// Print manifest.json on stdout instead of the summary.
