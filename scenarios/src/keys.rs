@@ -514,6 +514,7 @@ fn extra_sim_keys(fixed: &[KeyDoc]) -> Vec<KeyDoc> {
 /// Every key: the fixed ones, the simulator's extra ones, then `[perception]`.
 pub fn all_keys() -> Vec<KeyDoc> {
     let mut keys = fixed_keys();
+    keys.extend(crate::artefact_keys::keys());
     let extra = extra_sim_keys(&keys);
     keys.extend(extra);
     keys.extend(perception_keys());

@@ -20,6 +20,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod artefact_keys;
 pub mod carmen;
 pub mod dataset;
 pub mod drow;

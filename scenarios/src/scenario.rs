@@ -359,7 +359,8 @@ fn type_name(v: &toml::Value) -> &'static str {
 }
 
 /// The sections of a scenario file: tables, and lists of tables.
-const TABLES: [&str; 7] = [
+const TABLES: [&str; 8] = [
+    "artefacts",
     "hall",
     "crowd",
     "laser",

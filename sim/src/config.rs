@@ -31,6 +31,8 @@ pub struct SimConfig {
     pub odometry: OdometryConfig,
     /// Physics.
     pub physics: PhysicsConfig,
+    /// Laser artefacts: materials, intermittent returns, invalid readings, timing.
+    pub artefacts: crate::artefacts::ArtefactsConfig,
 }
 
 /// The hall: a rectangle with openings at both short ends.
@@ -134,6 +136,11 @@ pub struct RigLaserConfig {
     pub min_range_m: Option<f64>,
     /// Overrides `[laser] range_noise_sd_m`.
     pub range_noise_sd_m: Option<f64>,
+    /// Start of a blocked sector of the field of view (the robot's own body), degrees in
+    /// the laser's frame; its beams read invalid (0) with `[artefacts] model = "physical"`.
+    pub blocked_from_deg: Option<f64>,
+    /// End of the blocked sector, degrees (>= `blocked_from_deg`).
+    pub blocked_to_deg: Option<f64>,
 }
 
 /// Odometry: a per-run bias plus per-step noise on the true motion.
@@ -154,6 +161,16 @@ pub struct OdometryConfig {
     /// Largest per-run heading bias per metre travelled, radians per metre (drawn uniformly
     /// within +-): the slow turn of a robot whose wheels differ slightly.
     pub bias_heading_per_m: f64,
+    /// Wheel-radius calibration error, as a fraction: travelled distance reads `1 + this`
+    /// times the true one.
+    pub wheel_radius_error: f64,
+    /// Track-width calibration error, as a fraction: rotation reads `1 / (1 + this)` times
+    /// the true one.
+    pub track_width_error: f64,
+    /// Wheel slip when accelerating: distance error sd per m/s of speed change, metres.
+    pub slip_accel: f64,
+    /// Wheel slip when turning: rotation error sd as a fraction of the rotation.
+    pub slip_turn: f64,
 }
 
 /// Physics stepping.
@@ -200,6 +217,7 @@ impl Default for SimConfig {
             ],
             odometry: OdometryConfig::default(),
             physics: PhysicsConfig::default(),
+            artefacts: crate::artefacts::ArtefactsConfig::default(),
         }
     }
 }
@@ -264,6 +282,8 @@ impl Default for RigLaserConfig {
             max_range_m: None,
             min_range_m: None,
             range_noise_sd_m: None,
+            blocked_from_deg: None,
+            blocked_to_deg: None,
         }
     }
 }
@@ -277,6 +297,10 @@ impl Default for OdometryConfig {
             noise_distance: 0.01,
             noise_heading: 0.01,
             bias_heading_per_m: 0.01,
+            wheel_radius_error: 0.0,
+            track_width_error: 0.0,
+            slip_accel: 0.0,
+            slip_turn: 0.0,
         }
     }
 }
@@ -366,6 +390,8 @@ pub struct LaserSpec {
     pub min_range: f64,
     /// Range noise standard deviation, metres.
     pub noise_sd: f64,
+    /// Blocked sector of bearings in the laser's frame, radians (`None`: none).
+    pub blocked: Option<(f64, f64)>,
 }
 
 impl LaserSpec {
@@ -542,6 +568,26 @@ impl SimConfig {
             non_negative(v, f)?;
             need(v <= max, f, format!("must be at most {max}, got {v}"))?;
         }
+        for (v, f) in [
+            (o.wheel_radius_error, "odometry.wheel_radius_error"),
+            (o.track_width_error, "odometry.track_width_error"),
+        ] {
+            need(
+                v.is_finite() && v.abs() <= 0.2,
+                f,
+                format!("must be in [-0.2, 0.2], got {v}"),
+            )?;
+        }
+        for (v, f) in [
+            (o.slip_accel, "odometry.slip_accel"),
+            (o.slip_turn, "odometry.slip_turn"),
+        ] {
+            non_negative(v, f)?;
+            need(v <= 1.0, f, format!("must be at most 1, got {v}"))?;
+        }
+        self.artefacts
+            .check()
+            .map_err(|(f, reason)| SimError::config(f, reason))?;
         Ok(())
     }
 
@@ -627,6 +673,19 @@ impl SimConfig {
                     format!("must be finite, got {v}"),
                 )?;
             }
+            match (r.blocked_from_deg, r.blocked_to_deg) {
+                (None, None) => {}
+                (Some(a), Some(b)) => need(
+                    a.is_finite() && b.is_finite() && a <= b && b - a <= 360.0,
+                    format!("rig[{i}].blocked_to_deg"),
+                    format!("the blocked sector [{a}, {b}] must be finite with from <= to"),
+                )?,
+                _ => need(
+                    false,
+                    format!("rig[{i}].blocked_from_deg"),
+                    "blocked_from_deg and blocked_to_deg go together",
+                )?,
+            }
             need(
                 r.x_m.abs() <= 2.0 && r.y_m.abs() <= 2.0,
                 format!("rig[{i}].x_m"),
@@ -660,6 +719,10 @@ impl SimConfig {
                     max_range: r.max_range_m.unwrap_or(l.max_range_m),
                     min_range: r.min_range_m.unwrap_or(l.min_range_m),
                     noise_sd: r.range_noise_sd_m.unwrap_or(l.range_noise_sd_m),
+                    blocked: r
+                        .blocked_from_deg
+                        .zip(r.blocked_to_deg)
+                        .map(|(a, b)| (a.to_radians(), b.to_radians())),
                 }
             })
             .collect()

@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 /// What one beam hit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BeamLabel {
-    /// Nothing within range (the reading is max range).
+    /// Nothing within range (the reading is max range), or, with artefacts, an invalid
+    /// reading (0) or a beam that got no return.
     Nothing,
     /// A wall of the hall.
     Wall,

@@ -1,5 +1,7 @@
 //! qftr-sim: a rapier2d hallway with people walking as leg pairs, a robot with lasers,
-//! odometry drift and ground truth for every beam. It knows nothing of QFTR.
+//! odometry drift and ground truth for every beam, and a real scanner's artefacts
+//! ([`artefacts`], [`material`]: intermittent returns, invalid readings, mixed pixels, timing).
+//! It knows nothing of QFTR.
 //!
 //! - [`SimConfig`] (module [`config`]): the resolved scenario; its defaults are `paper-hall`.
 //! - [`Simulation`]: built from a configuration and a seed; [`Simulation::next_frame`] steps
@@ -28,17 +30,21 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod artefacts;
 mod caster;
 pub mod config;
 mod crowd;
 mod error;
 mod frame;
 pub mod geom;
+pub mod material;
+mod odometry_errors;
 mod robot;
 mod scene;
 mod simulation;
 mod world;
 
+pub use artefacts::{ArtefactModel, ArtefactsConfig};
 pub use config::*;
 pub use error::SimError;
 pub use frame::{BeamLabel, Frame, LegTruth, PersonTruth};

@@ -1,18 +1,21 @@
 //! The simulation loop: physics at `physics.rate_hz`, each laser sampled on its own schedule,
 //! a [`Frame`] per sampling instant.
 
-use qftr_core::scan::{LaserMount, LaserScan, Pose2};
+use qftr_core::scan::{LaserMount, LaserScan, Pose2, normalize_angle};
 use rand::RngExt;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+use crate::artefacts::{self as art, BeamDraws};
 use crate::caster::{self, Beams, Target};
 use crate::config::{LaserSpec, SimConfig};
 use crate::crowd::Crowd;
 use crate::error::SimError;
 use crate::frame::{BeamLabel, Frame};
 use crate::geom::Shape2;
+use crate::material;
+use crate::odometry_errors::OdometryErrors;
 use crate::robot::{Odometry, Robot};
 use crate::scene::Scene;
 use crate::world::{BODY_RADIUS, ROBOT_HALF, World};
@@ -34,6 +37,10 @@ const STREAM_HALL: u64 = 1;
 const STREAM_CROWD: u64 = 2;
 const STREAM_NOISE: u64 = 3;
 const STREAM_ODOM: u64 = 4;
+// Streams of the artefacts (new streams: the ones above draw what they drew without them).
+const STREAM_ARTEFACTS: u64 = 5;
+const STREAM_ODOM_ERRORS: u64 = 6;
+const STREAM_ARTEFACT_SETUP: u64 = 7;
 
 fn stream(seed: u64, k: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -64,6 +71,16 @@ pub struct Simulation {
     /// Obstacles people steer around: walls and clutter footprints (the robot is added per
     /// step).
     obstacles: Vec<Shape2>,
+    /// Per-beam draws of the artefacts.
+    art_rng: ChaCha8Rng,
+    /// The run's key for the hashed patch states and materials.
+    art_key: u64,
+    /// Per laser: its schedule's delay, physics steps (unsynchronised lasers).
+    laser_offset: Vec<u64>,
+    /// Per laser: time and world pose at its last scan (its velocity for the sweep).
+    last_laser_pose: Vec<Option<(f64, Pose2)>>,
+    /// Calibration errors, slip and lag on top of the drifting odometry.
+    odom_err: OdometryErrors,
 }
 
 impl Simulation {
@@ -125,9 +142,34 @@ impl Simulation {
             .chain(scene.objects.iter().map(|o| o.footprint))
             .collect();
         let total_steps = (cfg.duration_s() * cfg.physics.rate_hz).round() as u64;
+        let mut setup = stream(seed, STREAM_ARTEFACT_SETUP);
+        let art_key: u64 = setup.random();
+        let laser_offset: Vec<u64> = lasers
+            .iter()
+            .map(|l| {
+                let u: f64 = setup.random();
+                if cfg.artefacts.on() && cfg.artefacts.unsynchronised {
+                    (u * cfg.physics.rate_hz / l.rate_hz).floor() as u64
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let lag = if cfg.artefacts.on() {
+            cfg.artefacts.odometry_lag_s
+        } else {
+            0.0
+        };
+        let odom_err =
+            OdometryErrors::new(&cfg.odometry, lag, start, stream(seed, STREAM_ODOM_ERRORS));
         Ok(Simulation {
             cfg: cfg.clone(),
-            next_due: vec![(0, 0); lasers.len()],
+            next_due: laser_offset.iter().map(|o| (0, *o)).collect(),
+            last_laser_pose: vec![None; lasers.len()],
+            laser_offset,
+            art_rng: stream(seed, STREAM_ARTEFACTS),
+            art_key,
+            odom_err,
             lasers,
             scene,
             world,
@@ -175,9 +217,14 @@ impl Simulation {
         self.robot.pose
     }
 
-    /// The robot's odometry pose now.
+    /// The robot's odometry pose now (as a scan taken now would report it: with the
+    /// odometry errors and lag of the scenario).
     pub fn odom_pose(&self) -> Pose2 {
-        self.odom.pose
+        if self.odom_err.any() {
+            self.odom_err.reported(self.time())
+        } else {
+            self.odom.pose
+        }
     }
 
     /// The odometry's per-run biases drawn from the seed: distance fraction, heading
@@ -206,12 +253,22 @@ impl Simulation {
                     let (j, _) = self.next_due[*k];
                     let j = j + 1;
                     let at = (j as f64 * self.cfg.physics.rate_hz / self.lasers[*k].rate_hz - 1e-9)
-                        .ceil() as u64;
+                        .ceil() as u64
+                        + self.laser_offset[*k];
                     self.next_due[*k] = (j, at.max(self.step + 1));
                 }
                 return Some(self.frame(&due));
             }
+            let (odom_before, true_before) = (self.odom.pose, self.robot.pose);
             self.physics_step();
+            if self.odom_err.any() {
+                self.odom_err.update(
+                    self.time(),
+                    self.dt,
+                    (odom_before, self.odom.pose),
+                    (true_before, self.robot.pose),
+                );
+            }
         }
     }
 
@@ -270,7 +327,12 @@ impl Simulation {
             .collect();
         match caster {
             Caster::Analytic => {
-                let legs: Vec<Target> = self.leg_targets(k);
+                let divergence = if self.cfg.artefacts.on() {
+                    self.cfg.artefacts.beam_divergence_deg.to_radians()
+                } else {
+                    0.0
+                };
+                let legs: Vec<Target> = self.leg_targets(k, [pose.x, pose.y], divergence);
                 let beams = Beams {
                     origin: [pose.x, pose.y],
                     first: pose.theta + spec.angle_min(),
@@ -294,12 +356,20 @@ impl Simulation {
         hits
     }
 
-    fn leg_targets(&self, k: usize) -> Vec<Target> {
+    /// The legs laser `k` sees; with a beam `divergence` (radians) > 0 each grows by the
+    /// beam's half-footprint at its distance from `origin`.
+    fn leg_targets(&self, k: usize, origin: [f64; 2], divergence: f64) -> Vec<Target> {
         let layers = self.lasers.len();
         let mut out = Vec::with_capacity(self.crowd.people.len() * 2);
         for p in &self.crowd.people {
             for leg in 0..2 {
                 if let Some((center, radius)) = p.legs[leg * layers + k] {
+                    let radius = if divergence > 0.0 {
+                        let d = crate::geom::norm(crate::geom::sub(center, origin));
+                        art::widened_radius(radius, d, divergence)
+                    } else {
+                        radius
+                    };
                     out.push(Target {
                         shape: Shape2::Circle { center, radius },
                         label: BeamLabel::Leg {
@@ -318,6 +388,21 @@ impl Simulation {
         let mut scans = Vec::with_capacity(due.len());
         let mut labels = Vec::with_capacity(due.len());
         for &k in due {
+            if self.cfg.artefacts.on() {
+                let (ranges, beam_labels) = self.physical_scan(k, time);
+                let spec = &self.lasers[k];
+                scans.push(LaserScan {
+                    laser: k,
+                    timestamp: time,
+                    angle_min: spec.angle_min(),
+                    angle_increment: spec.increment,
+                    range_min: spec.min_range as f32,
+                    range_max: spec.max_range as f32,
+                    ranges,
+                });
+                labels.push(beam_labels);
+                continue;
+            }
             let hits = self.cast(k, Caster::Analytic);
             let spec = &self.lasers[k];
             let (min, max) = (spec.min_range, spec.max_range);
@@ -355,12 +440,114 @@ impl Simulation {
             time,
             scans,
             labels,
-            odom: self.odom.pose,
+            odom: self.odom_pose(),
             true_pose: self.robot.pose,
             people: self.crowd.truth(),
         };
         self.frames += 1;
         frame
+    }
+
+    /// One scan of laser `k` at `time` with every artefact of `[artefacts]`
+    /// (see [`crate::artefacts`]): ranges and per-beam labels (an invalid reading or a
+    /// no-return is labelled [`BeamLabel::Nothing`]).
+    fn physical_scan(&mut self, k: usize, time: f64) -> (Vec<f32>, Vec<BeamLabel>) {
+        let hits = self.cast(k, Caster::Analytic);
+        let pose = self.laser_pose(k);
+        let a = &self.cfg.artefacts;
+        let spec = &self.lasers[k];
+        let (min, max) = (spec.min_range, spec.max_range);
+        let n = hits.len();
+        // The laser's velocity since its last scan: the sweep's motion distortion.
+        let (v, w) = match self.last_laser_pose[k] {
+            Some((t0, p0)) if time > t0 => {
+                let dt = time - t0;
+                (
+                    [(pose.x - p0.x) / dt, (pose.y - p0.y) / dt],
+                    normalize_angle(pose.theta - p0.theta) / dt,
+                )
+            }
+            _ => ([0.0, 0.0], 0.0),
+        };
+        self.last_laser_pose[k] = Some((time, pose));
+        let dirs: Vec<[f64; 2]> = self.local_dirs[k]
+            .iter()
+            .map(|d| crate::geom::rotate(*d, pose.theta))
+            .collect();
+        let points: Vec<Option<([f64; 2], BeamLabel)>> = hits
+            .iter()
+            .zip(&dirs)
+            .map(|(h, d)| h.map(|(r, l)| ([pose.x + r * d[0], pose.y + r * d[1]], l)))
+            .collect();
+        let rho = a.dropout_correlation.sqrt();
+        let rest = (1.0 - a.dropout_correlation).sqrt();
+        let mut ranges = Vec::with_capacity(n);
+        let mut labels = Vec::with_capacity(n);
+        let mut draws = Vec::with_capacity(n);
+        for i in 0..n {
+            // One noise draw per beam whatever happens, so the noise stream stays aligned.
+            let z: f64 = self.noise.sample(StandardNormal);
+            let dr = BeamDraws::draw(&mut self.art_rng);
+            draws.push(dr);
+            let bearing = spec.angle_min() + i as f64 * spec.increment;
+            if art::blocked(bearing, spec.blocked) || dr.invalid < a.invalid_prob {
+                ranges.push(0.0);
+                labels.push(BeamLabel::Nothing);
+                continue;
+            }
+            // Beam i was taken tau before the scan's time: the laser then pointed w * tau
+            // less far round and stood v * tau behind.
+            let tau = if n > 1 {
+                a.sweep_s * (1.0 - i as f64 / (n - 1) as f64)
+            } else {
+                0.0
+            };
+            let j = (i as f64 - w * tau / spec.increment)
+                .round()
+                .clamp(0.0, (n - 1) as f64) as usize;
+            let reading = match (hits[j], points[j]) {
+                (Some((d, label)), Some((p, _))) if d < max => {
+                    let d = d + tau * (v[0] * dirs[j][0] + v[1] * dirs[j][1]);
+                    let mat = a
+                        .material(self.art_key, label, p)
+                        .unwrap_or(material::Material::Matte);
+                    let cos = art::incidence_cos(&points, j, dirs[j]);
+                    let reach = material::effective_reach(mat, a.reach_scale, cos);
+                    let g = rho * a.patch_state(self.art_key, label, p, time) + rest * dr.g;
+                    if material::no_return(d, reach, a.dropout_spread, g) {
+                        None
+                    } else {
+                        let r = d + art::noise_sd(spec.noise_sd, a.range_noise_per_m, d) * z;
+                        if r < min {
+                            Some((0.0, BeamLabel::Nothing))
+                        } else if r >= max {
+                            None
+                        } else {
+                            Some((r, label))
+                        }
+                    }
+                }
+                _ => None,
+            };
+            let (r, l) = reading.unwrap_or((max, BeamLabel::Nothing));
+            ranges.push(r);
+            labels.push(l);
+        }
+        // Mixed pixels: at a depth edge the far beam may report a range in between.
+        let valid = |r: f64| r >= min && r < max;
+        let before = ranges.clone();
+        for i in 0..n.saturating_sub(1) {
+            let (r0, r1) = (before[i], before[i + 1]);
+            if valid(r0)
+                && valid(r1)
+                && (r0 - r1).abs() > a.mixed_min_jump_m
+                && draws[i].mixed < a.mixed_pixel_prob
+            {
+                let (far, near) = if r0 > r1 { (i, r1) } else { (i + 1, r0) };
+                ranges[far] = art::mixed_range(near, before[far], draws[i].mix_at);
+            }
+        }
+        (ranges.into_iter().map(|r| r as f32).collect(), labels)
     }
 }
 

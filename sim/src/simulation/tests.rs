@@ -461,7 +461,7 @@ fn analytic_caster_equals_rapier_beam_for_beam() {
             let targets: Vec<Target> = sim.static_targets[k]
                 .iter()
                 .copied()
-                .chain(sim.leg_targets(k))
+                .chain(sim.leg_targets(k, [0.0, 0.0], 0.0))
                 .collect();
             let pose = sim.laser_pose(k);
             let origin = [pose.x, pose.y];
