@@ -36,6 +36,8 @@ enum Command {
     Render(cmd::render::Args),
     /// List the built-in scenarios (or document every key with --keys).
     Scenarios(cmd::scenarios::Args),
+    /// Compare a real log's raw-scan statistics with a simulation of a scenario.
+    Realism(cmd::realism::Args),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
         Some(Command::Gate(a)) => cmd::gate::run(a),
         Some(Command::Render(a)) => cmd::render::run(a),
         Some(Command::Scenarios(a)) => cmd::scenarios::run(a),
+        Some(Command::Realism(a)) => cmd::realism::run(a),
     };
     cmd::finish(result)
 }

@@ -38,6 +38,7 @@ pub mod markdown;
 pub mod person;
 pub mod plots;
 pub mod progress;
+pub mod realism;
 pub mod report;
 pub mod sweep;
 pub mod table;

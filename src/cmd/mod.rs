@@ -5,6 +5,7 @@ pub mod eval;
 pub mod gate;
 pub mod merge;
 pub mod paper;
+pub mod realism;
 pub mod render;
 pub mod scenarios;
 pub mod simulate;

@@ -1,0 +1,524 @@
+//! How far a simulation is from a real recording: raw-scan statistics of both, no
+//! annotations used (`qftr realism`).
+//!
+//! Every statistic is a sample (one value per moving scan, per blob, per pattern or per scan
+//! pair) computed the same way on the recording and on the simulation; the distance of the
+//! two samples is the two-sample Kolmogorov-Smirnov statistic (largest gap between the
+//! empirical CDFs, in [0, 1]), and the summary is the mean distance over the statistics.
+//!
+//! - `no_return`, `invalid`: per scan, the share of beams with no return (at or beyond
+//!   `range_max`) and of invalid readings (below `range_min`, REP 117).
+//! - `rehit_k1`, `rehit_k4`: per scan, the share of its end points within 5.5 m whose 0.1 m
+//!   cell (or a neighbour) is hit again 1 and 4 scans later, by odometry.
+//! - `blob_new_1s`: per blob (a leg-sized run of end points within 5.5 m, 0.05-0.5 m wide),
+//!   the share of its points whose cells were not hit by the scan of 1 s earlier.
+//! - `blobs_per_scan`, `blob_width_m`, `blob_beams`, `blob_range_m`: the blobs themselves.
+//! - `minimum_gap_m`, `pattern_pnew`: per local minimum of the detector's front end (the
+//!   scenario's perception), its gap and its `P_new` (Eq. 2, `n_neighbors` 0, the oldest
+//!   `t_b`), averaged over its cells.
+//! - `odom_error_k5_m`, `icp_heading_k5_deg`: per scan pair 5 apart, how far and how much
+//!   scan matching (ICP, `qftr_core::icp`) moves the odometry's relative pose.
+
+use std::collections::{BTreeMap, HashSet};
+use std::path::Path;
+use std::sync::OnceLock;
+
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+use qftr_core::icp::{self, IcpParams, IcpReference};
+use qftr_core::perception::{Perception, PerceptionParams};
+use qftr_core::scan::{LaserMount, LaserScan, Pose2, Reading, classify_range};
+use serde::Serialize;
+
+use crate::atomic::{AtomicProduceError, produce_atomic};
+use crate::plots::{FONT, PlotError};
+
+/// Range within which end points count (the recording's people are within it), metres.
+pub const NEAR_M: f64 = 5.5;
+/// Cell side of the re-hit and newness tests, metres.
+pub const CELL_M: f64 = 0.1;
+
+/// A sequence of laser instants with odometry: a recording or a simulation of one.
+pub struct Recording {
+    /// Each laser's mounting on the robot.
+    pub rig: Vec<LaserMount>,
+    /// The instants in time order: the scans taken then and the odometry pose.
+    pub instants: Vec<(Vec<LaserScan>, Pose2)>,
+}
+
+/// The samples of every statistic, by name.
+pub type Samples = BTreeMap<&'static str, Vec<f64>>;
+
+/// One row of the comparison.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StatRow {
+    /// The statistic's name.
+    pub name: String,
+    /// The recording's mean.
+    pub real: f64,
+    /// The simulation's mean.
+    pub sim: f64,
+    /// Two-sample Kolmogorov-Smirnov distance, in [0, 1].
+    pub distance: f64,
+    /// The recording's 90th percentile.
+    pub real_p90: f64,
+    /// The simulation's 90th percentile.
+    pub sim_p90: f64,
+    /// Sample sizes, recording and simulation.
+    pub n: [usize; 2],
+}
+
+/// The comparison: `{"summary": D, "stats": [...]}`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RealismReport {
+    /// Mean distance over the statistics.
+    pub summary: f64,
+    /// One row per statistic.
+    pub stats: Vec<StatRow>,
+}
+
+fn cell(p: [f64; 2]) -> (i64, i64) {
+    (
+        (p[0] / CELL_M).floor() as i64,
+        (p[1] / CELL_M).floor() as i64,
+    )
+}
+
+fn near_cell(set: &HashSet<(i64, i64)>, c: (i64, i64)) -> bool {
+    (-1..=1).any(|dx| (-1..=1).any(|dy| set.contains(&(c.0 + dx, c.1 + dy))))
+}
+
+/// A scan's end points within [`NEAR_M`], with their beam index, laser frame and world frame.
+struct Points {
+    local: Vec<(usize, [f64; 2])>,
+    world: Vec<[f64; 2]>,
+}
+
+fn points(scan: &LaserScan, laser_pose: Pose2) -> Points {
+    let mut local = Vec::new();
+    let mut world = Vec::new();
+    for (i, &r) in scan.ranges.iter().enumerate() {
+        if let Reading::Hit(r) = classify_range(r, scan.range_min, scan.range_max) {
+            let r = f64::from(r);
+            if r < NEAR_M {
+                let a = f64::from(scan.angle_min) + i as f64 * f64::from(scan.angle_increment);
+                let l = [r * a.cos(), r * a.sin()];
+                local.push((i, l));
+                world.push(laser_pose.transform_point(l));
+            }
+        }
+    }
+    Points { local, world }
+}
+
+/// Leg-sized blobs of a scan: runs of consecutive beams within [`NEAR_M`] whose end points
+/// are less than 0.1 m apart, 0.05-0.5 m from first to last point. Each blob as the indices
+/// of its points in `pts.local`.
+fn blobs(pts: &Points) -> Vec<Vec<usize>> {
+    let mut out = Vec::new();
+    let mut run: Vec<usize> = Vec::new();
+    let close = |a: usize, b: usize| {
+        let (ia, pa) = pts.local[a];
+        let (ib, pb) = pts.local[b];
+        ib == ia + 1 && ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2)).sqrt() < 0.1
+    };
+    let mut flush = |run: &mut Vec<usize>| {
+        if run.len() >= 2 {
+            let a = pts.local[run[0]].1;
+            let b = pts.local[run[run.len() - 1]].1;
+            let w = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            if (0.05..=0.5).contains(&w) {
+                out.push(std::mem::take(run));
+            }
+        }
+        run.clear();
+    };
+    for k in 0..pts.local.len() {
+        if let Some(&last) = run.last()
+            && !close(last, k)
+        {
+            flush(&mut run);
+        }
+        run.push(k);
+    }
+    flush(&mut run);
+    out
+}
+
+/// Computes every statistic of `rec`; perception (for the minima's gaps and `P_new`) runs
+/// with `params`.
+pub fn statistics(rec: &Recording, params: &PerceptionParams) -> Samples {
+    let mut s: Samples = BTreeMap::new();
+    let n = rec.instants.len();
+    if n == 0 {
+        return s;
+    }
+    // The scan period, for "1 s earlier".
+    let span = rec.instants[n - 1]
+        .0
+        .first()
+        .zip(rec.instants[0].0.first())
+        .map_or(0.0, |(a, b)| a.timestamp - b.timestamp);
+    let period = if n > 1 && span > 0.0 {
+        span / (n - 1) as f64
+    } else {
+        0.1
+    };
+    let one_s = ((1.0 / period).round() as usize).max(1);
+    // Moving instants: the odometry moved at least 0.1 m/s or turned 3 deg/s since the last.
+    let moving: Vec<bool> = (0..n)
+        .map(|k| {
+            if k == 0 {
+                return false;
+            }
+            let d = rec.instants[k - 1].1.inverse().compose(&rec.instants[k].1);
+            d.x.hypot(d.y) / period > 0.1 || d.theta.abs() / period > 3f64.to_radians()
+        })
+        .collect();
+    let use_all = moving.iter().filter(|m| **m).count() < 10;
+    let counts = |k: usize| use_all || moving[k];
+
+    // Laser 0 carries the scan statistics (the other lasers' would be pooled the same way).
+    let scan0 = |k: usize| rec.instants[k].0.iter().find(|s| s.laser == 0);
+    let mount = rec.rig.first().copied().unwrap_or_default();
+    let pose = |k: usize| rec.instants[k].1.compose(&mount.pose());
+    let pts: Vec<Option<Points>> = (0..n)
+        .map(|k| scan0(k).map(|sc| points(sc, pose(k))))
+        .collect();
+    let cells: Vec<HashSet<(i64, i64)>> = pts
+        .iter()
+        .map(|p| {
+            p.as_ref()
+                .map_or_else(HashSet::new, |p| p.world.iter().map(|w| cell(*w)).collect())
+        })
+        .collect();
+
+    for k in 0..n {
+        if !counts(k) {
+            continue;
+        }
+        let Some(sc) = scan0(k) else { continue };
+        let beams = sc.ranges.len().max(1) as f64;
+        let mut nr = 0usize;
+        let mut inv = 0usize;
+        for &r in &sc.ranges {
+            match classify_range(r, sc.range_min, sc.range_max) {
+                Reading::NoReturn => nr += 1,
+                Reading::Invalid => inv += 1,
+                Reading::Hit(_) => {}
+            }
+        }
+        s.entry("no_return").or_default().push(nr as f64 / beams);
+        s.entry("invalid").or_default().push(inv as f64 / beams);
+        let Some(p) = &pts[k] else { continue };
+        for (name, d) in [("rehit_k1", 1usize), ("rehit_k4", 4)] {
+            if k + d < n && !p.world.is_empty() {
+                let hit = p
+                    .world
+                    .iter()
+                    .filter(|w| near_cell(&cells[k + d], cell(**w)))
+                    .count();
+                s.entry(name)
+                    .or_default()
+                    .push(hit as f64 / p.world.len() as f64);
+            }
+        }
+        let bl = blobs(p);
+        s.entry("blobs_per_scan").or_default().push(bl.len() as f64);
+        for b in &bl {
+            let a = p.local[b[0]].1;
+            let z = p.local[b[b.len() - 1]].1;
+            s.entry("blob_width_m")
+                .or_default()
+                .push(((a[0] - z[0]).powi(2) + (a[1] - z[1]).powi(2)).sqrt());
+            s.entry("blob_beams").or_default().push(b.len() as f64);
+            let c = b
+                .iter()
+                .map(|&i| p.local[i].1[0].hypot(p.local[i].1[1]))
+                .sum::<f64>()
+                / b.len() as f64;
+            s.entry("blob_range_m").or_default().push(c);
+            if k >= one_s {
+                let new = b
+                    .iter()
+                    .filter(|&&i| !near_cell(&cells[k - one_s], cell(p.world[i])))
+                    .count();
+                s.entry("blob_new_1s")
+                    .or_default()
+                    .push(new as f64 / b.len() as f64);
+            }
+        }
+        // Scan matching of this scan against the one 5 scans before.
+        if k >= 5
+            && let Some(prev) = &pts[k - 5]
+            && prev.world.len() >= 20
+            && p.local.len() >= 20
+        {
+            let ip = IcpParams::default();
+            let reference = IcpReference::new(&prev.world, 0.25, ip.normal_neighbour_m);
+            // The current points in the robot's frame; the prediction is the odometry's pose.
+            let robot_pts: Vec<[f64; 2]> = p
+                .local
+                .iter()
+                .map(|(_, l)| mount.pose().transform_point(*l))
+                .collect();
+            let predicted = rec.instants[k].1;
+            if let Ok(r) = icp::align(&reference, &robot_pts, predicted, &ip)
+                && r.converged
+            {
+                let d = predicted.inverse().compose(&r.pose);
+                s.entry("odom_error_k5_m").or_default().push(d.x.hypot(d.y));
+                s.entry("icp_heading_k5_deg")
+                    .or_default()
+                    .push(d.theta.abs().to_degrees());
+            }
+        }
+    }
+
+    // The detector's front end: local minima, their gap and P_new.
+    if let Ok(mut perception) = Perception::new(params.clone(), &rec.rig) {
+        for (k, (scans, odom)) in rec.instants.iter().enumerate() {
+            if perception.update(scans, *odom).is_err() || !counts(k) {
+                continue;
+            }
+            for pat in perception.patterns() {
+                if pat.laser_xy[0].hypot(pat.laser_xy[1]) > NEAR_M {
+                    continue;
+                }
+                s.entry("minimum_gap_m")
+                    .or_default()
+                    .push(f64::from(pat.gap));
+                if pat.instants > 0 {
+                    let view = pat.view(0);
+                    let row = view.row(pat.instants);
+                    if !row.is_empty() {
+                        let m = row.iter().map(|v| f64::from(*v)).sum::<f64>() / row.len() as f64;
+                        s.entry("pattern_pnew").or_default().push(m);
+                    }
+                }
+            }
+        }
+    }
+    s
+}
+
+/// The two-sample Kolmogorov-Smirnov statistic: the largest gap between the empirical
+/// distribution functions of `a` and `b` (1 when one of them is empty).
+pub fn ks(a: &[f64], b: &[f64]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return 1.0;
+    }
+    let mut a: Vec<f64> = a.to_vec();
+    let mut b: Vec<f64> = b.to_vec();
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    let (mut i, mut j, mut d) = (0usize, 0usize, 0.0f64);
+    while i < a.len() && j < b.len() {
+        let x = a[i].min(b[j]);
+        while i < a.len() && a[i] <= x {
+            i += 1;
+        }
+        while j < b.len() && b[j] <= x {
+            j += 1;
+        }
+        d = d.max((i as f64 / a.len() as f64 - j as f64 / b.len() as f64).abs());
+    }
+    d
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// The `q`-quantile (nearest rank) of `v`, 0 for an empty sample.
+pub fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let i = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1;
+    s[i]
+}
+
+/// The names of the statistics, in report order.
+pub const STATS: [&str; 14] = [
+    "no_return",
+    "invalid",
+    "rehit_k1",
+    "rehit_k4",
+    "blob_new_1s",
+    "blobs_per_scan",
+    "blob_width_m",
+    "blob_beams",
+    "blob_range_m",
+    "minimum_gap_m",
+    "pattern_pnew",
+    "odom_error_k5_m",
+    "icp_heading_k5_deg",
+    "moving_scans",
+];
+
+/// Compares the samples of a recording and a simulation.
+pub fn compare(real: &Samples, sim: &Samples) -> RealismReport {
+    let empty = Vec::new();
+    let stats: Vec<StatRow> = STATS
+        .iter()
+        .filter(|n| **n != "moving_scans")
+        .map(|name| {
+            let a = real.get(name).unwrap_or(&empty);
+            let b = sim.get(name).unwrap_or(&empty);
+            StatRow {
+                name: (*name).to_string(),
+                real: mean(a),
+                sim: mean(b),
+                distance: ks(a, b),
+                real_p90: quantile(a, 0.9),
+                sim_p90: quantile(b, 0.9),
+                n: [a.len(), b.len()],
+            }
+        })
+        .collect();
+    let summary = mean(&stats.iter().map(|s| s.distance).collect::<Vec<_>>());
+    RealismReport { summary, stats }
+}
+
+fn font() -> Result<(), PlotError> {
+    static OK: OnceLock<bool> = OnceLock::new();
+    if *OK.get_or_init(|| register_font("sans-serif", FontStyle::Normal, FONT).is_ok()) {
+        Ok(())
+    } else {
+        Err(PlotError::Font)
+    }
+}
+
+fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError::Draw {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    }
+}
+
+/// Histograms of every statistic, recording (blue) beside simulation (orange), one panel per
+/// statistic, written to `path` (PNG).
+pub fn realism_png(
+    path: &Path,
+    report: &RealismReport,
+    real: &Samples,
+    sim: &Samples,
+) -> Result<(), PlotError> {
+    font()?;
+    let empty = Vec::new();
+    produce_atomic(path, |tmp| {
+        let root = BitMapBackend::new(tmp, (1500, 1000)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+        let panels = root.split_evenly((3, 5));
+        for (row, area) in report.stats.iter().zip(panels.iter()) {
+            let a = real.get(row.name.as_str()).unwrap_or(&empty);
+            let b = sim.get(row.name.as_str()).unwrap_or(&empty);
+            let lo = a.iter().chain(b).copied().fold(f64::INFINITY, f64::min);
+            let hi = quantile(&a.iter().chain(b).copied().collect::<Vec<_>>(), 0.99);
+            let (lo, hi) = if lo.is_finite() && hi > lo {
+                (lo, hi)
+            } else {
+                (0.0, 1.0)
+            };
+            let bins = 20usize;
+            let w = (hi - lo) / bins as f64;
+            let hist = |v: &[f64]| -> Vec<f64> {
+                let mut h = vec![0.0; bins];
+                for x in v {
+                    let i = (((x - lo) / w).floor().max(0.0) as usize).min(bins - 1);
+                    h[i] += 1.0;
+                }
+                let n = v.len().max(1) as f64;
+                h.iter().map(|c| c / n).collect()
+            };
+            let (ha, hb) = (hist(a), hist(b));
+            let top = ha
+                .iter()
+                .chain(&hb)
+                .copied()
+                .fold(0.0f64, f64::max)
+                .max(1e-3)
+                * 1.1;
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{} (KS {:.2})", row.name, row.distance),
+                    ("sans-serif", 16),
+                )
+                .margin(8)
+                .x_label_area_size(25)
+                .y_label_area_size(35)
+                .build_cartesian_2d(lo..hi, 0.0..top)
+                .map_err(|e| draw_err(path, e))?;
+            chart
+                .configure_mesh()
+                .light_line_style(TRANSPARENT)
+                .x_labels(4)
+                .y_labels(3)
+                .label_style(("sans-serif", 11))
+                .draw()
+                .map_err(|e| draw_err(path, e))?;
+            for (h, color, off) in [(&ha, BLUE, 0.0), (&hb, RGBColor(230, 120, 20), 0.5)] {
+                chart
+                    .draw_series(h.iter().enumerate().map(|(i, v)| {
+                        let x0 = lo + (i as f64 + off) * w;
+                        Rectangle::new([(x0, 0.0), (x0 + w / 2.0, *v)], color.mix(0.8).filled())
+                    }))
+                    .map_err(|e| draw_err(path, e))?;
+            }
+        }
+        if let Some(area) = panels.get(report.stats.len()) {
+            let style = ("sans-serif", 18).into_font();
+            for (i, line) in [
+                "blue: recording".to_string(),
+                "orange: simulation".to_string(),
+                format!("summary distance {:.3}", report.summary),
+            ]
+            .iter()
+            .enumerate()
+            {
+                area.draw(&Text::new(
+                    line.clone(),
+                    (20, 40 + 30 * i as i32),
+                    style.clone(),
+                ))
+                .map_err(|e| draw_err(path, e))?;
+            }
+        }
+        root.present().map_err(|e| draw_err(path, e))
+    })
+    .map_err(|e| match e {
+        AtomicProduceError::Produce(p) => p,
+        AtomicProduceError::Io(w) => PlotError::Write(w),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ks_of_hand_made_samples() {
+        // {1,2,3,4} against {3,4,5,6}: at x = 2 the CDFs are 0.5 and 0: D = 0.5.
+        assert!((ks(&[1.0, 2.0, 3.0, 4.0], &[3.0, 4.0, 5.0, 6.0]) - 0.5).abs() < 1e-12);
+        assert_eq!(ks(&[1.0, 2.0], &[1.0, 2.0]), 0.0);
+        assert_eq!(ks(&[1.0], &[2.0]), 1.0);
+        assert_eq!(ks(&[], &[2.0]), 1.0);
+        // Ties: {0,0,1} against {0,1,1}: at 0, 2/3 against 1/3.
+        assert!((ks(&[0.0, 0.0, 1.0], &[0.0, 1.0, 1.0]) - 1.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn quantiles_by_nearest_rank() {
+        let v: Vec<f64> = (1..=10).map(f64::from).collect();
+        assert_eq!(quantile(&v, 0.9), 9.0);
+        assert_eq!(quantile(&v, 0.5), 5.0);
+        assert_eq!(quantile(&[], 0.5), 0.0);
+    }
+}
