@@ -1,10 +1,10 @@
 //! End-to-end test of the detector on the real recording (sim-to-real): train in simulation
-//! on the shipped wheelchair scenario (the recording's laser geometry, rate and speed, and its
-//! perception settings), then score the real log leigh-moving-1 at person level (DROW
+//! on the built-in `wheelchair` scenario (the recording's laser geometry, rate and speed, the
+//! physical laser model calibrated with `qftr realism` on raw scans, and its perception
+//! settings), then score the real log leigh-moving-1 at person level (DROW
 //! convention, see the data set's README).
 
 use crate::util::{qftr_in, shared_dir};
-use std::path::Path;
 
 /// Person-level precision, recall and F1 of one set of scans.
 #[derive(serde::Deserialize)]
@@ -35,11 +35,13 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Trains on `scenarios/files/wheelchair.toml` with seed 1 (50 simulated seconds, the paper's
-/// GA) and scores `leigh-moving-1` with the perception settings the knowledge base records
-/// (the scenario's: no `--perception` needed). Measured (seed 1): all scans precision 0.295,
-/// recall 0.571, F1 0.389 (tp 76, fp 182, fn 57); annotated scans precision 0.580, F1 0.576.
-/// The knowledge base of `paper-hall` with the default perception scored F1 0.167 / 0.419.
+/// Trains on the built-in `wheelchair` with seed 1 (50 simulated seconds, the paper's GA)
+/// and scores `leigh-moving-1` with the perception settings the knowledge base records (the
+/// scenario's: no `--perception` needed). Measured (seed 1): all scans precision 0.418,
+/// recall 0.421, F1 0.419 (tp 56, fp 78, fn 77); annotated scans precision 0.651, F1 0.511.
+/// (The clean-laser `wheelchair.toml` of before issue 10 gave 0.295 / 0.571 / 0.389 and
+/// 0.580 / 0.576.) The knowledge base of `paper-hall` with the default perception scored F1
+/// 0.167 / 0.419.
 /// The thresholds sit a few points below the measured figures. Asking for other settings
 /// (`--perception paper-hall`) warns that the rules were learned on other patterns.
 #[test]
@@ -51,8 +53,7 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
         "the real recording is missing from {}",
         real.display()
     );
-    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/files/wheelchair.toml");
-    let scenario = scenario.to_str().expect("utf-8 path");
+    let scenario = "wheelchair";
     let tmp = tempfile::tempdir().expect("tmp");
     let o = qftr_in(
         tmp.path(),
@@ -111,16 +112,20 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     assert_eq!((a.tp, a.fn_), (n.tp, n.fn_), "{msg}");
     assert!(a.tp + a.fn_ > 100, "{msg}");
     assert!(
-        a.f1 >= 0.35,
-        "F1 over all scans fell below 0.35 (measured 0.389): {msg}"
+        a.f1 >= 0.39,
+        "F1 over all scans fell below 0.39 (measured 0.419): {msg}"
     );
     assert!(
-        n.f1 >= 0.53,
-        "F1 over annotated scans fell below 0.53 (measured 0.576): {msg}"
+        n.f1 >= 0.48,
+        "F1 over annotated scans fell below 0.48 (measured 0.511): {msg}"
     );
     assert!(
-        a.recall >= 0.5,
-        "recall fell below 0.5 (measured 0.571): {msg}"
+        a.recall >= 0.39,
+        "recall fell below 0.39 (measured 0.421): {msg}"
+    );
+    assert!(
+        a.precision >= 0.39,
+        "precision over all scans fell below 0.39 (measured 0.418): {msg}"
     );
     // Other perception settings than the knowledge base's: a warning naming what differs.
     let o = qftr_in(

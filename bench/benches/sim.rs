@@ -18,7 +18,16 @@ const SEED: u64 = 2026;
 
 /// `paper-hall` advanced `warm_s` seconds into its moving phase (people spread in the hall).
 fn warmed(warm_s: f64) -> Simulation {
-    let cfg = SimConfig::default();
+    warmed_with(warm_s, false)
+}
+
+/// [`warmed`], with the physical laser model (`[artefacts] model = "physical"`) when
+/// `artefacts`.
+fn warmed_with(warm_s: f64, artefacts: bool) -> Simulation {
+    let mut cfg = SimConfig::default();
+    if artefacts {
+        cfg.artefacts.model = qftr_sim::ArtefactModel::Physical;
+    }
     let mut sim = Simulation::new(&cfg, SEED).expect("paper-hall is valid");
     while sim.time() < warm_s {
         if sim.next_frame().is_none() {
@@ -31,14 +40,18 @@ fn warmed(warm_s: f64) -> Simulation {
 fn one_simulated_second(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim");
     g.sample_size(20);
-    for (phase, at) in [("still", 10.0), ("moving", 50.0)] {
+    for (phase, at, art) in [
+        ("still", 10.0, false),
+        ("moving", 50.0, false),
+        ("moving-artefacts", 50.0, true),
+    ] {
         let id = BenchmarkId::new(
             "paper-hall-1s",
             format!("phase={phase}-people=10-lasers=2x10Hz"),
         );
         g.bench_function(id, |b| {
             b.iter_batched(
-                || warmed(at),
+                || warmed_with(at, art),
                 |mut sim| {
                     let end = sim.time() + 1.0;
                     let mut frames = 0;

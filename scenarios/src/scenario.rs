@@ -70,13 +70,17 @@ impl Default for DatasetConfig {
 pub const PAPER_HALL_SAMPLE_EVERY: usize = 5;
 
 /// The names of the built-in scenarios.
-pub const BUILTIN_NAMES: [&str; 5] = [
+pub const BUILTIN_NAMES: [&str; 6] = [
     "paper-hall",
     "empty-hall",
     "corridor",
     "dense-crowd",
     "quick",
+    "wheelchair",
 ];
+
+/// The built-in `wheelchair` (the shared recording's robot, calibrated with `qftr realism`).
+const WHEELCHAIR_TOML: &str = include_str!("builtin/wheelchair.toml");
 
 fn phase(duration_s: f64, robot_speed_mps: f64) -> PhaseConfig {
     PhaseConfig {
@@ -142,6 +146,7 @@ pub fn builtin(name: &str) -> Option<Scenario> {
             dataset: DatasetConfig { sample_every: 2, ..DatasetConfig::default() },
             ..paper
         },
+        "wheelchair" => return from_toml_str(WHEELCHAIR_TOML, "builtin wheelchair").ok(),
         _ => return None,
     };
     Some(s)

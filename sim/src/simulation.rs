@@ -552,4 +552,6 @@ impl Simulation {
 }
 
 #[cfg(test)]
+mod artefact_tests;
+#[cfg(test)]
 mod tests;
