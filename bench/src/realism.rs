@@ -101,7 +101,7 @@ fn points(scan: &LaserScan, laser_pose: Pose2) -> Points {
         if let Reading::Hit(r) = classify_range(r, scan.range_min, scan.range_max) {
             let r = f64::from(r);
             if r < NEAR_M {
-                let a = f64::from(scan.angle_min) + i as f64 * f64::from(scan.angle_increment);
+                let a = scan.angle_min + i as f64 * scan.angle_increment;
                 let l = [r * a.cos(), r * a.sin()];
                 local.push((i, l));
                 world.push(laser_pose.transform_point(l));

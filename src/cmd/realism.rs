@@ -94,7 +94,7 @@ pub fn run(args: Args) -> CmdResult {
     laser.x_m = mount.x;
     laser.y_m = mount.y;
     laser.yaw_deg = mount.yaw.to_degrees();
-    let inc = f64::from(sc.angle_increment).to_degrees();
+    let inc = sc.angle_increment.to_degrees();
     laser.resolution_deg = Some(inc);
     laser.fov_deg = inc * (sc.ranges.len().max(1) - 1) as f64;
     laser.max_range_m = Some(f64::from(sc.range_max));

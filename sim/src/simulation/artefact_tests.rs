@@ -6,19 +6,21 @@ use crate::artefacts::ArtefactModel;
 use crate::config::{PhaseConfig, RobotMotion};
 
 fn cfg(model: ArtefactModel) -> SimConfig {
-    let mut cfg = SimConfig::default();
-    cfg.phase = vec![
-        PhaseConfig {
-            duration_s: 1.0,
-            robot_speed_mps: 0.0,
-            motion: RobotMotion::Straight,
-        },
-        PhaseConfig {
-            duration_s: 2.0,
-            robot_speed_mps: 0.5,
-            motion: RobotMotion::Straight,
-        },
-    ];
+    let mut cfg = SimConfig {
+        phase: vec![
+            PhaseConfig {
+                duration_s: 1.0,
+                robot_speed_mps: 0.0,
+                motion: RobotMotion::Straight,
+            },
+            PhaseConfig {
+                duration_s: 2.0,
+                robot_speed_mps: 0.5,
+                motion: RobotMotion::Straight,
+            },
+        ],
+        ..SimConfig::default()
+    };
     cfg.artefacts.model = model;
     cfg.artefacts.unsynchronised = false;
     cfg
