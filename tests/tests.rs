@@ -4,6 +4,7 @@ mod util;
 
 mod learning;
 mod real_data;
+mod realism;
 mod render;
 mod scenarios;
 mod sweep;

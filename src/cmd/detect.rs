@@ -29,6 +29,10 @@ pub struct Args {
     /// Print one JSON object per laser message instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Ego-motion from the log's odometry or by scan matching (default: the log's, scan
+    /// matching when the log has none).
+    #[arg(long, value_enum)]
+    pub odometry: Option<super::odometry::OdometryMode>,
 }
 
 /// One detected moving object.
@@ -203,8 +207,9 @@ fn text_line(m: &ScanOut) -> String {
 /// Runs `qftr detect`.
 pub fn run(args: Args) -> CmdResult {
     let kb = read_kb(&args.kb)?;
-    let params = super::eval::perception_for(&kb, args.scenario.as_deref())?;
+    let mut params = super::eval::perception_for(&kb, args.scenario.as_deref())?;
     let log = read_log(&args.log)?;
+    super::odometry::apply(args.odometry, &log, &args.log, &mut params);
     let run = detect_log(&kb, &log, &args.log, params)?;
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());

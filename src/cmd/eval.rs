@@ -47,6 +47,10 @@ pub struct Args {
     /// Bearing window scored with `--log`, degrees (default: the benchmark's -80,12).
     #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', allow_hyphen_values = true, default_values_t = [-80.0, 12.0])]
     pub window_deg: Vec<f64>,
+    /// With `--log`: ego-motion from the log's odometry or by scan matching (default: the
+    /// log's, scan matching when the log has none).
+    #[arg(long, value_enum, requires = "log")]
+    pub odometry: Option<super::odometry::OdometryMode>,
     /// Print report.json on stdout instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -330,8 +334,9 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
             .into());
         }
     };
-    let params = perception_for(kb, args.perception.as_deref())?;
+    let mut params = perception_for(kb, args.perception.as_deref())?;
     let log = super::detect::read_log(log_path)?;
+    super::odometry::apply(args.odometry, &log, log_path, &mut params);
     // Annotations of scans the log does not have cannot be scored: say so rather than drop
     // them silently (a truth file of another log, or a log cut short).
     let past: usize = truth.range(log.lasers.len()..).map(|(_, p)| p.len()).sum();

@@ -4,6 +4,7 @@ pub mod detect;
 pub mod eval;
 pub mod gate;
 pub mod merge;
+pub mod odometry;
 pub mod paper;
 pub mod realism;
 pub mod render;

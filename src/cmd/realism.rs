@@ -31,6 +31,10 @@ pub struct Args {
     /// Print `{"summary": D, "stats": [...]}` instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// The recording's ego-motion from its odometry or by scan matching (default: the log's,
+    /// scan matching when the log has none).
+    #[arg(long, value_enum)]
+    pub odometry: Option<super::odometry::OdometryMode>,
 }
 
 /// The log's rig (laser poses relative to the robot's, from each laser's first message) and
@@ -68,8 +72,21 @@ pub fn log_recording(log: &CarmenLog) -> Recording {
 pub fn run(args: Args) -> CmdResult {
     let t0 = Instant::now();
     let log = read_log(&args.log)?;
-    let real = log_recording(&log);
+    let mut real = log_recording(&log);
     let mut s = qftr_scenarios::resolve(&args.scenario).map_err(scenario_error)?;
+    let mut matching = s.perception.clone();
+    matching.scan_matching = false;
+    super::odometry::apply(args.odometry, &log, &args.log, &mut matching);
+    if matching.scan_matching {
+        // The recording's poses as scan matching corrects them.
+        if let Ok(mut p) = qftr_core::perception::Perception::new(matching, &real.rig) {
+            for (scans, odom) in &mut real.instants {
+                if p.update(scans, *odom).is_ok() {
+                    *odom = p.pose();
+                }
+            }
+        }
+    }
     let seed = args.seed.unwrap_or(s.seed);
     // The log's laser 0 replaces the scenario's first laser (the others are dropped).
     let first = log

@@ -1,0 +1,144 @@
+//! `qftr realism` on the real recording, and logs without odometry (issue 10).
+
+use crate::util::{qftr_in, shared_dir};
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[derive(serde::Deserialize)]
+struct Row {
+    name: String,
+    real: f64,
+    sim: f64,
+    distance: f64,
+}
+
+#[derive(serde::Deserialize)]
+struct Report {
+    summary: f64,
+    stats: Vec<Row>,
+}
+
+/// The recording's raw-scan statistics against the built-in `wheelchair`: the contract's
+/// JSON, the files, and real values that are the recording's (measured: no-returns 0.460,
+/// invalid readings 0.047, the first 36 beams blocked by the wheelchair).
+#[test]
+fn realism_compares_the_recording_with_the_wheelchair_scenario() {
+    let log = shared_dir().join("data/real/leigh-moving-1/scans.clf");
+    let tmp = tempfile::tempdir().expect("tmp");
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "realism",
+            "--log",
+            log.to_str().expect("utf-8 path"),
+            "--scenario",
+            "wheelchair",
+            "--out",
+            "r",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "realism: {}", stderr(&o));
+    let r: Report = serde_json::from_slice(&o.stdout).expect("--json");
+    assert!(tmp.path().join("r/realism.json").is_file());
+    assert!(tmp.path().join("r/realism.png").is_file());
+    assert_eq!(r.stats.len(), 13);
+    let get = |n: &str| r.stats.iter().find(|s| s.name == n).expect(n);
+    let nr = get("no_return");
+    assert!((nr.real - 0.460).abs() < 0.005, "{}", nr.real);
+    let inv = get("invalid");
+    assert!((inv.real - 0.047).abs() < 0.002, "{}", inv.real);
+    // The scenario blocks the same sector: the simulated share is within a point.
+    assert!(
+        (inv.sim - inv.real).abs() < 0.01,
+        "{} vs {}",
+        inv.sim,
+        inv.real
+    );
+    assert!(r.stats.iter().all(|s| (0.0..=1.0).contains(&s.distance)));
+    // Calibrated: measured 0.222 (today's clean-laser wheelchair.toml measured 0.406).
+    assert!(r.summary < 0.3, "summary distance {}", r.summary);
+}
+
+/// A log whose poses are all the same (no odometry) is read with scan matching, which says
+/// so, and a moving robot's walls then look new less often than with the fixed pose.
+#[test]
+fn a_log_without_odometry_is_read_with_scan_matching() {
+    let real = shared_dir().join("data/real/leigh-moving-1/scans.clf");
+    let text = std::fs::read_to_string(real).expect("scans.clf");
+    let mut lasers = 0;
+    let mut out = String::new();
+    for line in text.lines() {
+        if line.starts_with("ODOM ") {
+            continue;
+        }
+        if line.starts_with("ROBOTLASER1 ") {
+            lasers += 1;
+            if lasers > 400 {
+                break;
+            }
+            let mut f: Vec<String> = line.split_whitespace().map(str::to_owned).collect();
+            let n: usize = f[8].parse().expect("count");
+            let rem: usize = f[9 + n].parse().expect("remissions");
+            let j = 10 + n + rem;
+            let v: Vec<f64> = f[j..j + 6]
+                .iter()
+                .map(|s| s.parse().expect("pose"))
+                .collect();
+            // The laser's pose relative to the robot's, the robot at the origin.
+            let (s, c) = v[5].sin_cos();
+            let (dx, dy) = (v[0] - v[3], v[1] - v[4]);
+            let rel = [c * dx + s * dy, -s * dx + c * dy, v[2] - v[5]];
+            for (k, x) in rel.iter().chain([0.0, 0.0, 0.0].iter()).enumerate() {
+                f[j + k] = format!("{x}");
+            }
+            out.push_str(&f.join(" "));
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    let tmp = tempfile::tempdir().expect("tmp");
+    std::fs::write(tmp.path().join("fixed.clf"), out).expect("write");
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "train",
+            "--scenario",
+            "wheelchair",
+            "--seed",
+            "1",
+            "--out",
+            "kb.json",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "train: {}", stderr(&o));
+    let count = |extra: &[&str]| {
+        let mut args = vec!["detect", "--kb", "kb.json", "--log", "fixed.clf", "--json"];
+        args.extend_from_slice(extra);
+        let o = qftr_in(tmp.path(), &args);
+        assert!(o.status.success(), "detect: {}", stderr(&o));
+        let n: usize = String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .map(|l| {
+                let v: serde_json::Value = serde_json::from_str(l).expect("json line");
+                v["detections"].as_array().map_or(0, Vec::len)
+            })
+            .sum();
+        (n, stderr(&o))
+    };
+    let (matched, err) = count(&[]);
+    assert!(
+        err.contains("the log has no odometry (the pose is fixed): estimating ego-motion by scan matching alone"),
+        "{err}"
+    );
+    let (fixed, err) = count(&["--odometry", "log"]);
+    assert!(!err.contains("scan matching"), "{err}");
+    assert!(
+        matched < fixed,
+        "scan matching {matched} detections, fixed pose {fixed}"
+    );
+}
