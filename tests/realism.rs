@@ -58,7 +58,7 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
         inv.real
     );
     assert!(r.stats.iter().all(|s| (0.0..=1.0).contains(&s.distance)));
-    // Calibrated: measured 0.222 (today's clean-laser wheelchair.toml measured 0.406).
+    // Calibrated: measured 0.207 (the clean-laser wheelchair.toml of before measured 0.406).
     assert!(r.summary < 0.3, "summary distance {}", r.summary);
 }
 
