@@ -6,6 +6,7 @@ mod exports;
 mod learning;
 mod motion;
 mod real_data;
+mod realism;
 mod render;
 mod scenarios;
 mod sweep;

@@ -71,13 +71,17 @@ impl Default for DatasetConfig {
 pub const PAPER_HALL_SAMPLE_EVERY: usize = 6;
 
 /// The names of the built-in scenarios.
-pub const BUILTIN_NAMES: [&str; 5] = [
+pub const BUILTIN_NAMES: [&str; 6] = [
     "paper-hall",
     "empty-hall",
     "corridor",
     "dense-crowd",
     "quick",
+    "wheelchair",
 ];
+
+/// The built-in `wheelchair` (the shared recording's robot, calibrated with `qftr realism`).
+const WHEELCHAIR_TOML: &str = include_str!("builtin/wheelchair.toml");
 
 fn phase(duration_s: f64, robot_speed_mps: f64) -> PhaseConfig {
     PhaseConfig {
@@ -143,6 +147,7 @@ pub fn builtin(name: &str) -> Option<Scenario> {
             dataset: DatasetConfig { sample_every: 2, ..DatasetConfig::default() },
             ..paper
         },
+        "wheelchair" => return from_toml_str(WHEELCHAIR_TOML, "builtin wheelchair").ok(),
         _ => return None,
     };
     Some(s)
@@ -360,7 +365,8 @@ fn type_name(v: &toml::Value) -> &'static str {
 }
 
 /// The sections of a scenario file: tables, and lists of tables.
-const TABLES: [&str; 7] = [
+const TABLES: [&str; 8] = [
+    "artefacts",
     "hall",
     "crowd",
     "laser",
