@@ -7,6 +7,7 @@
 //! - [`fuzzy`], [`qftp`], [`rule`], [`chromosome`]: the QFTR model (Sec. III, Fig. 4, 6).
 //! - [`grid`], [`pnew`], [`segment`], [`icp`], [`perception`]: the front end (Sec. II).
 //! - [`learner`], [`metrics`]: the evolutionary algorithm (Sec. IV) and Table I.
+//! - [`track`]: people tracking over time (beyond the paper: issue 13).
 #![warn(missing_docs)]
 
 pub mod chromosome;
@@ -23,3 +24,4 @@ pub mod qftp;
 pub mod rule;
 pub mod scan;
 pub mod segment;
+pub mod track;
