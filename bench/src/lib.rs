@@ -8,9 +8,11 @@
 //! - [`report`]: `report.json` (the contract's schema) and its parts; [`markdown`] writes
 //!   `report.md`, [`table`] prints Table I beside the paper's row.
 //! - [`person`]: person-level scoring on real logs (DROW convention).
+//! - [`clear_mot`]: CLEAR-MOT tracking figures with the Leigh et al. benchmark's protocol.
 //! - [`plots`]: PNG figures with a shipped font; [`atomic`]: files written by temp + rename.
 //! - [`progress`]: stderr progress bars, hidden when stderr is not a terminal.
 //! - [`sweep`]: density and group-size sweeps (`qftr sweep`, `qftr merge`).
+//! - [`tracking`]: the tracker in simulation, scored with CLEAR-MOT on true identities.
 //!
 //! ```
 //! use qftr_bench::cv::cross_validate;
@@ -32,6 +34,7 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
+pub mod clear_mot;
 pub mod cv;
 pub mod folds;
 pub mod markdown;
@@ -41,3 +44,4 @@ pub mod progress;
 pub mod report;
 pub mod sweep;
 pub mod table;
+pub mod tracking;

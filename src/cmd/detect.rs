@@ -98,6 +98,19 @@ pub fn detect_log(
     path: &std::path::Path,
     params: PerceptionParams,
 ) -> anyhow::Result<DetectRun> {
+    detect_log_with(kb, log, path, params, |_, _, _| {})
+}
+
+/// [`detect_log`], calling `after(perception, messages, ok)` once per instant with the
+/// instant's messages and their detections (`ok` false when perception refused it), before
+/// they are stored (`qftr track` runs its tracker there).
+pub fn detect_log_with(
+    kb: &KnowledgeBase,
+    log: &CarmenLog,
+    path: &std::path::Path,
+    params: PerceptionParams,
+    mut after: impl FnMut(&Perception, &[ScanOut], bool),
+) -> anyhow::Result<DetectRun> {
     // The rig from the first message of each laser: its pose relative to the robot's.
     let n_lasers = log.lasers.iter().map(|m| m.laser).max().unwrap_or(0) + 1;
     if n_lasers > MAX_LASERS {
@@ -140,7 +153,9 @@ pub fn detect_log(
                 detections: Vec::new(),
             })
             .collect();
-        match perception.update(&inst.scans, inst.odom) {
+        let ok = perception.update(&inst.scans, inst.odom);
+        let failed = ok.is_err();
+        match ok {
             Ok(()) => {
                 for p in perception.patterns() {
                     let (dof, rule) = kb.best(&p);
@@ -168,6 +183,7 @@ pub fn detect_log(
                 }
             }
         }
+        after(&perception, &per_msg, !failed);
         run.scans.extend(per_msg);
     }
     Ok(run)

@@ -47,6 +47,13 @@ pub struct Args {
     /// Bearing window scored with `--log`, degrees (default: the benchmark's -80,12).
     #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', allow_hyphen_values = true, default_values_t = [-80.0, 12.0])]
     pub window_deg: Vec<f64>,
+    /// Track people and score the tracks with CLEAR-MOT (Leigh et al.'s benchmark protocol
+    /// with `--log --truth`; the true identities with `--scenario`).
+    #[arg(long, conflicts_with = "data")]
+    pub track: bool,
+    /// With `--track`: tracker settings (JSON, `TrackerParams` fields).
+    #[arg(long, value_name = "TRACKER.json", requires = "track")]
+    pub tracker: Option<PathBuf>,
     /// Print report.json on stdout instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -396,6 +403,9 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
 pub fn run(args: Args) -> CmdResult {
     let started = Instant::now();
     let kb = read_kb(&args.kb)?;
+    if args.track {
+        return super::track::eval_track(&args, &kb);
+    }
     if let (Some(log), Some(truth)) = (&args.log, &args.truth) {
         return eval_log(&args, &kb, log, truth);
     }

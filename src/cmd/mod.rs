@@ -9,6 +9,7 @@ pub mod render;
 pub mod scenarios;
 pub mod simulate;
 pub mod sweep;
+pub mod track;
 pub mod train;
 
 use std::process::ExitCode;

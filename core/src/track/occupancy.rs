@@ -29,3 +29,20 @@ pub fn occupied_long(grid: &OccupancyGrid, p: [f64; 2], p_min: f32, scans: usize
     }
     false
 }
+
+/// Leg detections at `points` (odometry frame), each marked with the cue of `params`
+/// (`occupied_p`, `occupied_scans`) on `grid` (no grid: no cue).
+pub fn leg_detections(
+    grid: Option<&OccupancyGrid>,
+    points: &[[f64; 2]],
+    params: &super::TrackerParams,
+) -> Vec<super::LegDetection> {
+    points
+        .iter()
+        .map(|&p| super::LegDetection {
+            odom_xy: p,
+            static_cell: grid
+                .is_some_and(|g| occupied_long(g, p, params.occupied_p, params.occupied_scans)),
+        })
+        .collect()
+}

@@ -1,0 +1,113 @@
+//! The tracker in simulation, scored with CLEAR-MOT against the simulator's true identities
+//! (`qftr eval --scenario S --track`).
+//!
+//! Every frame goes through perception, the knowledge base and the tracker. From the first
+//! frame with `T_BEFORE` frames of history on, the confirmed tracks are scored
+//! ([`crate::clear_mot`]) against the walking people inside the hall within the lasers'
+//! range (the people [`crate::sweep::person_level`] counts, occluded ones included: a tracker
+//! is expected to carry them), both in the robot's frame, with no bearing window.
+
+use crate::clear_mot::{ClearMot, ClearMotScorer, Labelled};
+use crate::sweep::PersonLevelError;
+use qftr_core::perception::Perception;
+use qftr_core::rule::KnowledgeBase;
+use qftr_core::track::occupancy::leg_detections;
+use qftr_core::track::{TrackParamsError, Tracker, TrackerParams};
+use qftr_scenarios::dataset::person_moves;
+use qftr_scenarios::{Scenario, ScenarioError};
+use qftr_sim::Simulation;
+use serde::{Deserialize, Serialize};
+
+/// CLEAR-MOT of the tracker on one simulated run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimTracking {
+    /// The figures.
+    pub clear_mot: ClearMot,
+    /// Share of the people present matched to a track: `1 - misses / objects`.
+    pub track_recall: f64,
+    /// Frames simulated.
+    pub frames: usize,
+}
+
+impl From<TrackParamsError> for PersonLevelError {
+    fn from(e: TrackParamsError) -> Self {
+        PersonLevelError::Perception(e.to_string())
+    }
+}
+
+/// Tracks people on a simulation of `s` with `seed`, with `kb` (its perception settings
+/// when it has them, else the scenario's) and the tracker settings `tp`.
+pub fn track_simulation(
+    s: &Scenario,
+    seed: u64,
+    kb: &KnowledgeBase,
+    tp: &TrackerParams,
+) -> Result<SimTracking, PersonLevelError> {
+    let mut sim = Simulation::new(&s.sim, seed)
+        .map_err(|e| PersonLevelError::Scenario(ScenarioError::from(e)))?;
+    let params = kb
+        .perception
+        .clone()
+        .unwrap_or_else(|| s.perception.clone());
+    let warmup = params.t_before;
+    let mut perception = Perception::new(params, &sim.rig())
+        .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+    let mut tracker = Tracker::new(tp.clone())?;
+    let range = sim.lasers().iter().map(|l| l.max_range).fold(0.0, f64::max);
+    let (length, width) = (s.sim.hall.length_m, s.sim.hall.width_m);
+    let mut scorer = ClearMotScorer::new();
+    let mut frames = 0;
+    while let Some(f) = sim.next_frame() {
+        frames += 1;
+        perception
+            .update(&f.scans, f.odom)
+            .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+        let points: Vec<[f64; 2]> = perception
+            .patterns()
+            .iter()
+            .filter(|p| kb.is_moving(p))
+            .map(|p| p.odom_xy)
+            .collect();
+        let legs = leg_detections(perception.grid(), &points, tp);
+        tracker.update(f.time, &legs);
+        if f.index < warmup {
+            continue;
+        }
+        let from_odom = perception.pose().inverse();
+        let tracks: Vec<Labelled> = tracker
+            .reported()
+            .iter()
+            .map(|t| Labelled {
+                id: t.id,
+                xy: from_odom.transform_point(t.odom_xy),
+            })
+            .collect();
+        let from_world = f.true_pose.inverse();
+        let people: Vec<Labelled> = f
+            .people
+            .iter()
+            .filter(|p| person_moves(p, s.dataset.moving_speed_mps))
+            .filter(|p| {
+                let [x, y] = p.position;
+                (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
+            })
+            .map(|p| Labelled {
+                id: u64::from(p.id),
+                xy: from_world.transform_point(p.position),
+            })
+            .filter(|q| q.xy[0].hypot(q.xy[1]) <= range)
+            .collect();
+        scorer.scan(&tracks, &people, None);
+    }
+    let clear_mot = scorer.figures();
+    let track_recall = if clear_mot.objects > 0 {
+        1.0 - clear_mot.misses as f64 / clear_mot.objects as f64
+    } else {
+        f64::NAN
+    };
+    Ok(SimTracking {
+        clear_mot,
+        track_recall,
+        frames,
+    })
+}

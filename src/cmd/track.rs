@@ -1,0 +1,397 @@
+//! `qftr track`: the detector and the people tracker over a CARMEN log in time order: per
+//! laser message the confirmed tracks (identity, position in the laser and odometry frames,
+//! velocity, confidence, age), as JSON Lines (`--json`) or a summary per track. Also
+//! `qftr eval --track`: CLEAR-MOT of the tracks on a real log (`--log --truth`, the Leigh et
+//! al. benchmark's protocol) or on a simulated scenario with the true identities.
+
+use super::detect::{ScanOut, detect_log_with, read_log};
+use super::eval::{perception_for, read_kb, resolve_scenario, warn_if_other_perception};
+use super::{CmdResult, InputError, Outcome};
+use qftr_bench::clear_mot::{ClearMot, ClearMotScorer, Labelled, parse_truth_ids};
+use qftr_bench::person::Window;
+use qftr_core::perception::PerceptionParams;
+use qftr_core::rule::KnowledgeBase;
+use qftr_core::track::occupancy::leg_detections;
+use qftr_core::track::{Tracker, TrackerParams};
+use qftr_scenarios::carmen::CarmenLog;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `qftr track`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The knowledge base.
+    #[arg(long, value_name = "KB.json")]
+    pub kb: PathBuf,
+    /// A CARMEN log (`ROBOTLASERk` lines give the scans and poses).
+    #[arg(long, value_name = "FILE.clf")]
+    pub log: PathBuf,
+    /// Take the perception settings from this scenario instead of the knowledge base's (as
+    /// in `qftr detect`). Also spelled `--perception`.
+    #[arg(long, value_name = "S", visible_alias = "perception")]
+    pub scenario: Option<String>,
+    /// Tracker settings (a JSON object of `TrackerParams` fields; missing ones keep their
+    /// defaults).
+    #[arg(long, value_name = "TRACKER.json")]
+    pub tracker: Option<PathBuf>,
+    /// Print one JSON object per laser message instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One confirmed track at a laser message.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrackItem {
+    /// Identity (from 1, never reused).
+    pub id: u64,
+    /// Position in the laser's frame (x forward, y left), metres.
+    pub laser_xy: [f64; 2],
+    /// Position in the odometry frame, metres.
+    pub odom_xy: [f64; 2],
+    /// Velocity in the odometry frame, m/s.
+    pub velocity_xy: [f64; 2],
+    /// Share of the last `confirm_window` scans with a detection.
+    pub confidence: f64,
+    /// Scans since the track started.
+    pub age_scans: usize,
+}
+
+/// The output line of one laser message.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrackScanOut {
+    /// Laser messages counted from 0, in log order.
+    pub scan: usize,
+    /// The laser's index in the rig.
+    pub laser: usize,
+    /// The message's timestamp.
+    pub timestamp: f64,
+    /// Confirmed tracks.
+    pub tracks: Vec<TrackItem>,
+}
+
+fn r3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}
+
+/// Reads tracker settings (defaults without a file); errors name the file.
+pub fn read_tracker(path: Option<&Path>) -> anyhow::Result<TrackerParams> {
+    let Some(path) = path else {
+        return Ok(TrackerParams::default());
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
+    let p: TrackerParams = serde_json::from_str(&text)
+        .map_err(|e| InputError(format!("{}: not tracker settings: {e}", path.display())))?;
+    p.check()
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    Ok(p)
+}
+
+/// The tracks of a whole log.
+pub struct TrackRun {
+    /// One entry per laser message, in log order.
+    pub scans: Vec<TrackScanOut>,
+    /// Instants perception refused (the tracker saw them as scans without detections).
+    pub failed: usize,
+    /// The first refusal, with the file and line.
+    pub first_failure: Option<String>,
+}
+
+/// Runs perception, `kb` and the tracker over every instant of `log` in time order.
+pub fn track_log(
+    kb: &KnowledgeBase,
+    log: &CarmenLog,
+    path: &Path,
+    params: PerceptionParams,
+    tp: &TrackerParams,
+) -> anyhow::Result<TrackRun> {
+    let mut tracker = Tracker::new(tp.clone()).map_err(|e| InputError(e.to_string()))?;
+    let mut scans = Vec::with_capacity(log.lasers.len());
+    let run = detect_log_with(
+        kb,
+        log,
+        path,
+        params,
+        |perception, msgs: &[ScanOut], _ok| {
+            let points: Vec<[f64; 2]> = msgs
+                .iter()
+                .flat_map(|m| m.detections.iter().map(|d| d.odom_xy))
+                .collect();
+            let legs = leg_detections(perception.grid(), &points, tp);
+            let time = msgs.iter().map(|m| m.timestamp).fold(f64::NAN, f64::max);
+            tracker.update(if time.is_finite() { time } else { 0.0 }, &legs);
+            let reported = tracker.reported();
+            for m in msgs {
+                let mount = perception.rig().get(m.laser).copied().unwrap_or_default();
+                let laser = perception.pose().compose(&mount.pose());
+                scans.push(TrackScanOut {
+                    scan: m.scan,
+                    laser: m.laser,
+                    timestamp: m.timestamp,
+                    tracks: reported
+                        .iter()
+                        .map(|t| TrackItem {
+                            id: t.id,
+                            laser_xy: laser.inverse_transform_point(t.odom_xy).map(r3),
+                            odom_xy: t.odom_xy.map(r3),
+                            velocity_xy: t.velocity_xy.map(r3),
+                            confidence: r3(t.confidence),
+                            age_scans: t.age_scans,
+                        })
+                        .collect(),
+                });
+            }
+        },
+    )?;
+    Ok(TrackRun {
+        scans,
+        failed: run.failed,
+        first_failure: run.first_failure,
+    })
+}
+
+/// Per track id: first and last scan, scans reported, distance walked (odometry frame).
+fn summary_table(run: &TrackRun) -> String {
+    struct Row {
+        first: usize,
+        last: usize,
+        scans: usize,
+        path_m: f64,
+        at: [f64; 2],
+        speed_sum: f64,
+    }
+    let mut rows: BTreeMap<u64, Row> = BTreeMap::new();
+    for s in &run.scans {
+        for t in &s.tracks {
+            let speed = t.velocity_xy[0].hypot(t.velocity_xy[1]);
+            let r = rows.entry(t.id).or_insert(Row {
+                first: s.scan,
+                last: s.scan,
+                scans: 0,
+                path_m: 0.0,
+                at: t.odom_xy,
+                speed_sum: 0.0,
+            });
+            r.path_m += (t.odom_xy[0] - r.at[0]).hypot(t.odom_xy[1] - r.at[1]);
+            r.at = t.odom_xy;
+            r.last = s.scan;
+            r.scans += 1;
+            r.speed_sum += speed;
+        }
+    }
+    let mut out = String::from("track  first scan  last scan  scans  path m  mean speed m/s\n");
+    for (id, r) in &rows {
+        out.push_str(&format!(
+            "{id:>5}  {:>10}  {:>9}  {:>5}  {:>6.2}  {:>14.2}\n",
+            r.first,
+            r.last,
+            r.scans,
+            r.path_m,
+            r.speed_sum / r.scans as f64
+        ));
+    }
+    let per_scan = run.scans.iter().map(|s| s.tracks.len()).sum::<usize>() as f64
+        / run.scans.len().max(1) as f64;
+    out.push_str(&format!(
+        "{} laser messages, {} tracks, {per_scan:.2} confirmed tracks per message",
+        run.scans.len(),
+        rows.len()
+    ));
+    out
+}
+
+/// Runs `qftr track`.
+pub fn run(args: Args) -> CmdResult {
+    let kb = read_kb(&args.kb)?;
+    let params = perception_for(&kb, args.scenario.as_deref())?;
+    let tp = read_tracker(args.tracker.as_deref())?;
+    let log = read_log(&args.log)?;
+    let run = track_log(&kb, &log, &args.log, params, &tp)?;
+    if args.json {
+        let stdout = std::io::stdout();
+        let mut out = std::io::BufWriter::new(stdout.lock());
+        for m in &run.scans {
+            if let Err(e) = writeln!(out, "{}", serde_json::to_string(m)?) {
+                if e.kind() == std::io::ErrorKind::BrokenPipe {
+                    return Ok(Outcome::Ok);
+                }
+                return Err(e.into());
+            }
+        }
+        if let Err(e) = out.flush()
+            && e.kind() != std::io::ErrorKind::BrokenPipe
+        {
+            return Err(e.into());
+        }
+    } else {
+        println!("{}", summary_table(&run));
+    }
+    if let Some(skipped) = log.skipped_summary() {
+        eprintln!("{}: {skipped}", args.log.display());
+    }
+    if let Some(f) = &run.first_failure {
+        eprintln!(
+            "warning: {} instant(s) could not be processed; first: {f}",
+            run.failed
+        );
+    }
+    Ok(Outcome::Ok)
+}
+
+/// `qftr eval --track --json`.
+#[derive(Serialize)]
+struct TrackReport<'a> {
+    kb: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    log: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    truth: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    scenario: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    seed: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    window_deg: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    track_recall: Option<f64>,
+    tracker: &'a TrackerParams,
+    clear_mot: &'a ClearMot,
+}
+
+fn print_clear_mot(what: &str, c: &ClearMot) {
+    println!("{what}");
+    println!(
+        "CLEAR-MOT: MOTA {:.1} %  MOTP {:.3} m  correct {}  ID switches {}  misses {}  false positives {}  objects {}",
+        100.0 * c.mota,
+        c.motp_m,
+        c.correct,
+        c.id_switches,
+        c.misses,
+        c.fp,
+        c.objects
+    );
+    println!(
+        "published (Leigh et al. 2015, moving robot, parts 1 and 2, 645 objects): leg_tracker MOTA 10.2 % (163 correct, 2 ID switches, 480 misses, 97 fp); ROS leg_detector MOTA -22.5 % (149, 15, 481, 294)"
+    );
+}
+
+/// `qftr eval --track`: CLEAR-MOT on `--log --truth` or on `--scenario`.
+pub fn eval_track(args: &super::eval::Args, kb: &KnowledgeBase) -> CmdResult {
+    let tp = read_tracker(args.tracker.as_deref())?;
+    if let (Some(log_path), Some(truth_path)) = (&args.log, &args.truth) {
+        let text = std::fs::read_to_string(truth_path)
+            .map_err(|e| InputError(format!("cannot read {}: {e}", truth_path.display())))?;
+        let truth = parse_truth_ids(&text, &truth_path.display().to_string())
+            .map_err(|e| InputError(e.to_string()))?;
+        let (lo, hi) = match args.window_deg[..] {
+            [lo, hi] if lo.is_finite() && hi.is_finite() && lo < hi => (lo, hi),
+            _ => {
+                return Err(InputError(format!(
+                    "--window-deg needs MIN,MAX with MIN < MAX, got {:?}",
+                    args.window_deg
+                ))
+                .into());
+            }
+        };
+        let window = Window {
+            min: lo.to_radians(),
+            max: hi.to_radians(),
+        };
+        let params = perception_for(kb, args.perception.as_deref())?;
+        let log = read_log(log_path)?;
+        let past: usize = truth.range(log.lasers.len()..).map(|(_, p)| p.len()).sum();
+        if past > 0 {
+            eprintln!(
+                "warning: {past} annotation(s) of {} name scans past the end of {}; they are not scored",
+                truth_path.display(),
+                log_path.display()
+            );
+        }
+        let run = track_log(kb, &log, log_path, params, &tp)?;
+        let mut scorer = ClearMotScorer::new();
+        for s in &run.scans {
+            let tracks: Vec<Labelled> = s
+                .tracks
+                .iter()
+                .map(|t| Labelled {
+                    id: t.id,
+                    xy: t.laser_xy,
+                })
+                .collect();
+            let people = truth.get(&s.scan).map_or(&[][..], Vec::as_slice);
+            scorer.scan(&tracks, people, Some(window));
+        }
+        let c = scorer.figures();
+        if args.json {
+            let r = TrackReport {
+                kb: args.kb.display().to_string(),
+                log: Some(log_path.display().to_string()),
+                truth: Some(truth_path.display().to_string()),
+                scenario: None,
+                seed: None,
+                window_deg: Some([lo, hi]),
+                track_recall: None,
+                tracker: &tp,
+                clear_mot: &c,
+            };
+            println!("{}", serde_json::to_string_pretty(&r)?);
+        } else {
+            print_clear_mot(
+                &format!(
+                    "{} on {} ({} laser messages, bearings {lo}..{hi} degrees), tracked:",
+                    args.kb.display(),
+                    log_path.display(),
+                    run.scans.len()
+                ),
+                &c,
+            );
+        }
+        return Ok(Outcome::Ok);
+    }
+    let Some(name) = args.scenario.as_deref() else {
+        return Err(InputError("--track needs --log and --truth, or --scenario".into()).into());
+    };
+    let scen = resolve_scenario(name)?;
+    let seed = args.seed.unwrap_or(scen.seed);
+    warn_if_other_perception(kb, &scen.perception, &format!("`{}`", scen.name));
+    let t = qftr_bench::tracking::track_simulation(&scen, seed, kb, &tp).map_err(|e| match e {
+        qftr_bench::sweep::PersonLevelError::Scenario(e) => super::eval::scenario_error(e),
+        qftr_bench::sweep::PersonLevelError::Perception(r) => anyhow::anyhow!(r),
+    })?;
+    if args.json {
+        let r = TrackReport {
+            kb: args.kb.display().to_string(),
+            log: None,
+            truth: None,
+            scenario: Some(scen.name.clone()),
+            seed: Some(seed),
+            window_deg: None,
+            track_recall: Some(t.track_recall),
+            tracker: &tp,
+            clear_mot: &t.clear_mot,
+        };
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        println!(
+            "{} on `{}` (seed {seed}, {} frames), tracked against the true identities: track recall {:.3}",
+            args.kb.display(),
+            scen.name,
+            t.frames,
+            t.track_recall
+        );
+        let c = &t.clear_mot;
+        println!(
+            "CLEAR-MOT: MOTA {:.1} %  MOTP {:.3} m  correct {}  ID switches {}  misses {}  false positives {}  objects {}",
+            100.0 * c.mota,
+            c.motp_m,
+            c.correct,
+            c.id_switches,
+            c.misses,
+            c.fp,
+            c.objects
+        );
+    }
+    Ok(Outcome::Ok)
+}
