@@ -7,3 +7,4 @@ mod real_data;
 mod render;
 mod scenarios;
 mod sweep;
+mod tracking;

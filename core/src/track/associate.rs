@@ -9,7 +9,9 @@
 //! a column of its own, "no detection", of weight 0, and gated-out pairs get
 //! [`INFEASIBLE`], so a pair is taken only when its cost is under the gate and the
 //! assignment minimises `sum(matched costs) + gate * unmatched tracks` exactly (up to the
-//! rounding).
+//! rounding). The problem is split into the connected components of its feasible pairs first
+//! and each is solved alone (the same optimum; in a crowd, 30 tracks become a few small
+//! problems instead of one `30 x 70` one).
 
 use pathfinding::kuhn_munkres::{Weights, kuhn_munkres, kuhn_munkres_min};
 use pathfinding::matrix::Matrix;
@@ -64,27 +66,73 @@ pub fn assign_gated(
     gate: f64,
     mut cost: impl FnMut(usize, usize) -> Option<f64>,
 ) -> Vec<Option<usize>> {
+    let mut out = vec![None; rows];
     if rows == 0 || cols == 0 {
-        return vec![None; rows];
+        return out;
     }
-    let mut w = Vec::with_capacity(rows * cols);
+    // Weights of the feasible pairs, and the components of the graph they make: the optimum
+    // of the whole problem is the union of the optima of its components (no pair joins two
+    // of them), and most components are one track and one detection.
+    let mut w = vec![INFEASIBLE; rows * cols];
+    let mut parent: Vec<usize> = (0..rows + cols).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
     for r in 0..rows {
         for c in 0..cols {
-            w.push(match cost(r, c) {
-                Some(v) if v.is_finite() && v <= gate => {
-                    ((gate - v.max(0.0)) * COST_SCALE).round() as i64
+            if let Some(v) = cost(r, c).filter(|v| v.is_finite() && *v <= gate) {
+                w[r * cols + c] = ((gate - v.max(0.0)) * COST_SCALE).round() as i64;
+                let (a, b) = (find(&mut parent, r), find(&mut parent, rows + c));
+                if a != b {
+                    parent[a.max(b)] = a.min(b);
                 }
-                _ => INFEASIBLE,
-            });
+            }
         }
     }
-    let g = Gated { rows, cols, w };
-    let (_, cols_of) = kuhn_munkres(&g);
-    cols_of
-        .into_iter()
-        .enumerate()
-        .map(|(r, c)| (c < cols && g.at(r, c) != INFEASIBLE).then_some(c))
-        .collect()
+    // Components in order of their smallest member (a row when it has one).
+    let mut members: Vec<(usize, Vec<usize>, Vec<usize>)> = Vec::new();
+    let mut slot = vec![usize::MAX; rows + cols];
+    for i in 0..rows + cols {
+        let root = find(&mut parent, i);
+        if slot[root] == usize::MAX {
+            slot[root] = members.len();
+            members.push((root, Vec::new(), Vec::new()));
+        }
+        let m = &mut members[slot[root]];
+        if i < rows {
+            m.1.push(i);
+        } else {
+            m.2.push(i - rows);
+        }
+    }
+    for (_, rs, cs) in members {
+        match (rs.len(), cs.len()) {
+            (0, _) | (_, 0) => {}
+            (1, 1) => out[rs[0]] = Some(cs[0]),
+            _ => {
+                let sub = Gated {
+                    rows: rs.len(),
+                    cols: cs.len(),
+                    w: rs
+                        .iter()
+                        .flat_map(|&r| cs.iter().map(move |&c| (r, c)))
+                        .map(|(r, c)| w[r * cols + c])
+                        .collect(),
+                };
+                let (_, cols_of) = kuhn_munkres(&sub);
+                for (k, c) in cols_of.into_iter().enumerate() {
+                    if c < sub.cols && sub.at(k, c) != INFEASIBLE {
+                        out[rs[k]] = Some(cs[c]);
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The one-to-one pairing of `rows` with `cols` (as many pairs as the smaller side) of least

@@ -3,7 +3,12 @@
 //! Defaults follow Leigh et al.'s leg_tracker (ICRA 2015) where it has an equivalent (legs
 //! within 0.5 m pair into a person, a constant-velocity model with white-noise acceleration, a
 //! Mahalanobis gate, confirmation and deletion by counts, no track started on long-occupied
-//! cells); the counts and noise levels were chosen in simulation (see the README).
+//! cells). The counts and noise levels were chosen in simulation only, never on a real
+//! recording's annotations: a KB trained on `scenarios/files/wheelchair.toml` (seed 1),
+//! CLEAR-MOT summed over seeds 2-7, confirmation 2-of-3 ... 5-of-7, coasting 1-12 scans, the
+//! occupancy cue on and off, then the noise levels; the rule was the strictest confirmation
+//! within half a MOTA point of the best (real detectors make more false positives than the
+//! simulated one), then the best noise levels for it.
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -11,8 +16,11 @@ use thiserror::Error;
 /// A setting of [`TrackerParams`] out of its domain.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum TrackParamsError {
-    /// A length, noise level or time must be finite and positive.
-    #[error("tracker setting `{name}` must be finite and > 0, got {value}")]
+    /// A length, noise level or time must be finite and positive (`confirm_travel_m`: not
+    /// negative).
+    #[error(
+        "tracker setting `{name}` must be finite and > 0 (>= 0 for confirm_travel_m), got {value}"
+    )]
     NotPositive {
         /// The setting.
         name: &'static str,
@@ -68,6 +76,10 @@ pub struct TrackerParams {
     /// The N of "M of N": scans over which hits are counted; a track not confirmed after
     /// this many scans is deleted.
     pub confirm_window: usize,
+    /// A track is confirmed only once its position has moved this far (metres) from where
+    /// it started (leg_tracker's cue: legs become a person after travelling 0.5 m together;
+    /// people walk, clutter does not). 0 switches the cue off.
+    pub confirm_travel_m: f64,
     /// A confirmed track is deleted after this many scans in a row without a detection
     /// (it coasts on its prediction until then: short occlusions).
     pub max_misses: usize,
@@ -89,15 +101,16 @@ impl Default for TrackerParams {
     fn default() -> Self {
         Self {
             pair_m: 0.5,
-            accel_sd: 1.5,
-            measurement_sd_m: 0.12,
+            accel_sd: 0.8,
+            measurement_sd_m: 0.2,
             initial_velocity_sd: 0.8,
             gate_mahalanobis2: 9.21,
             gate_m: 1.0,
-            confirm_hits: 4,
-            confirm_window: 6,
+            confirm_hits: 3,
+            confirm_window: 4,
+            confirm_travel_m: 0.0,
             max_misses: 6,
-            report_misses: 3,
+            report_misses: 6,
             max_speed: 2.5,
             occupied_p: 0.7,
             occupied_scans: 8,
@@ -132,6 +145,12 @@ impl TrackerParams {
             if value == 0 {
                 return Err(TrackParamsError::ZeroCount { name, value });
             }
+        }
+        if !(self.confirm_travel_m.is_finite() && self.confirm_travel_m >= 0.0) {
+            return Err(TrackParamsError::NotPositive {
+                name: "confirm_travel_m",
+                value: self.confirm_travel_m,
+            });
         }
         if self.confirm_hits > self.confirm_window || self.confirm_window > 64 {
             return Err(TrackParamsError::Window {

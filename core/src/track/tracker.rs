@@ -93,8 +93,18 @@ pub struct Track {
     pub age: usize,
     /// Scans in a row without a detection.
     pub misses: usize,
-    /// Whether it reached `confirm_hits` of `confirm_window`.
+    /// Whether it reached `confirm_hits` of `confirm_window` (and `confirm_travel_m`).
     pub confirmed: bool,
+    /// Where it started (odometry frame).
+    pub start: [f64; 2],
+}
+
+impl Track {
+    /// Distance from where it started to where it is, metres.
+    pub fn displacement(&self) -> f64 {
+        let p = self.kf.position();
+        (p[0] - self.start[0]).hypot(p[1] - self.start[1])
+    }
 }
 
 /// A reported (confirmed) track.
@@ -204,7 +214,11 @@ impl Tracker {
                 }
                 None => t.misses += 1,
             }
-            if !t.confirmed && (t.hit_mask & wmask).count_ones() as usize >= p.confirm_hits {
+            let window_hits = (t.hit_mask & wmask).count_ones() as usize;
+            if !t.confirmed
+                && window_hits >= p.confirm_hits
+                && t.displacement() >= p.confirm_travel_m
+            {
                 t.confirmed = true;
             }
         }
@@ -212,10 +226,13 @@ impl Tracker {
         self.tracks.retain(|t| {
             if t.confirmed {
                 t.misses <= max_misses
-            } else {
-                // A tentative track lives while it can still reach M hits in its first N scans.
+            } else if t.age < n {
+                // Young: it lives while it can still reach M hits in its first N scans.
                 let hits = t.hit_mask.count_ones() as usize;
-                t.age < n && hits + (n - t.age) >= m
+                hits + (n - t.age) >= m
+            } else {
+                // Waiting to travel: it lives while it keeps M hits in its last N scans.
+                (t.hit_mask & wmask).count_ones() as usize >= m
             }
         });
         for (d, used) in people.iter().zip(used) {
@@ -228,7 +245,8 @@ impl Tracker {
                 hit_mask: 1,
                 age: 1,
                 misses: 0,
-                confirmed: m <= 1,
+                confirmed: m <= 1 && p.confirm_travel_m == 0.0,
+                start: d.odom_xy,
             };
             t.kf.clip_speed(p.max_speed);
             self.next_id += 1;
@@ -318,7 +336,7 @@ mod tests {
         step(&mut tr, &[]);
         let r = tr.reported();
         assert_eq!((r.len(), r[0].misses), (1, 1));
-        assert!(r[0].velocity_xy[0] > 0.3, "{:?}", r[0].velocity_xy);
+        assert!(r[0].velocity_xy[0] > 0.2, "{:?}", r[0].velocity_xy);
         step(&mut tr, &[leg(1.4, 0.0), leg(1.6, 0.1)]);
         assert_eq!(tr.reported()[0].misses, 0);
         assert_eq!(tr.reported()[0].id, 1);
@@ -329,6 +347,31 @@ mod tests {
         // A new person gets a new id.
         step(&mut tr, &[leg(0.0, 0.0)]);
         assert_eq!(tr.tracks()[0].id, 3);
+    }
+
+    /// With `confirm_travel_m`, a detection that stays put is never confirmed (it stays
+    /// tentative while detected), a walker is, once 0.5 m from where it started.
+    #[test]
+    fn confirmation_waits_for_travel() {
+        let p = TrackerParams {
+            confirm_travel_m: 0.5,
+            ..params()
+        };
+        let mut tr = Tracker::new(p).unwrap();
+        for k in 0..12 {
+            let x = 1.0 + 0.1 * k as f64;
+            tr.update(k as f64 * 0.1, &[leg(x, 0.0), leg(5.0, 5.0)]);
+            let r = tr.reported();
+            let moved = tr.tracks()[0].displacement();
+            assert_eq!(
+                r.iter().any(|t| t.id == 1),
+                moved >= 0.5,
+                "scan {k}: {moved}"
+            );
+            assert!(r.iter().all(|t| t.id != 2));
+        }
+        assert_eq!(tr.reported().len(), 1);
+        assert_eq!(tr.tracks().len(), 2);
     }
 
     #[test]

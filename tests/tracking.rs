@@ -1,0 +1,196 @@
+//! End-to-end tests of the tracker (issue 13): `qftr track` and `qftr eval --track` on the
+//! real recording leigh-moving-1 (CLEAR-MOT with the Leigh et al. benchmark's protocol) and
+//! on a simulated scenario with the true identities. The knowledge base is trained in
+//! simulation on `scenarios/files/wheelchair.toml` (seed 1), as in `real_data`; the tracker's
+//! settings are its defaults, chosen in simulation (seeds 2-7), never on `truth.csv`.
+
+use crate::util::{qftr_in, shared_dir, text};
+use std::path::Path;
+
+#[derive(serde::Deserialize)]
+struct ClearMot {
+    mota: f64,
+    motp_m: f64,
+    id_switches: usize,
+    fp: usize,
+    misses: usize,
+    objects: usize,
+    correct: usize,
+}
+
+#[derive(serde::Deserialize)]
+struct TrackReport {
+    clear_mot: ClearMot,
+    track_recall: Option<f64>,
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Measured once (kb of wheelchair.toml seed 1, default tracker): MOTA -16.5 %, MOTP
+/// 0.164 m, 53 correct, 0 ID switches, 80 misses, 75 false positives, 133 objects (part 1
+/// only; leg_tracker's published MOTA over parts 1 and 2 is 10.2 %, ROS leg_detector's
+/// -22.5 %). The thresholds sit slightly below. In simulation (wheelchair.toml seed 2, a seed
+/// the defaults were chosen on): MOTA 0.429, track recall 0.444; the gate below is 0.3.
+#[test]
+fn tracks_people_in_the_real_log_and_in_simulation() {
+    let real = shared_dir().join("data/real/leigh-moving-1");
+    let (log, truth) = (real.join("scans.clf"), real.join("truth.csv"));
+    assert!(
+        log.is_file() && truth.is_file(),
+        "missing {}",
+        real.display()
+    );
+    let (log, truth) = (
+        log.to_str().expect("utf-8 path"),
+        truth.to_str().expect("utf-8 path"),
+    );
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/files/wheelchair.toml");
+    let scenario = scenario.to_str().expect("utf-8 path");
+    let tmp = tempfile::tempdir().expect("tmp");
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "train",
+            "--scenario",
+            scenario,
+            "--seed",
+            "1",
+            "--out",
+            "kb.json",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "train: {}", stderr(&o));
+
+    // qftr track --json: one line per laser message, the contract's fields.
+    let o = qftr_in(
+        tmp.path(),
+        &["track", "--kb", "kb.json", "--log", log, "--json"],
+    );
+    assert!(o.status.success(), "track: {}", stderr(&o));
+    let lines: Vec<serde_json::Value> = text(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    assert_eq!(lines.len(), 873);
+    let mut ids = std::collections::BTreeSet::new();
+    for (k, l) in lines.iter().enumerate() {
+        assert_eq!(l["scan"], k);
+        assert_eq!(l["laser"], 0);
+        assert!(l["timestamp"].as_f64().is_some());
+        for t in l["tracks"].as_array().expect("tracks") {
+            for key in ["laser_xy", "odom_xy", "velocity_xy"] {
+                assert_eq!(t[key].as_array().map(Vec::len), Some(2), "{t}");
+            }
+            let c = t["confidence"].as_f64().expect("confidence");
+            assert!((0.0..=1.0).contains(&c), "{t}");
+            assert!(t["age_scans"].as_u64().expect("age") >= 3, "{t}");
+            ids.insert(t["id"].as_u64().expect("id"));
+        }
+    }
+    assert!(ids.len() >= 10, "{} tracks", ids.len());
+    // The terminal summary: one row per track.
+    let o = qftr_in(tmp.path(), &["track", "--kb", "kb.json", "--log", log]);
+    assert!(o.status.success(), "track: {}", stderr(&o));
+    assert!(
+        text(&o).contains(&format!("{} tracks", ids.len())),
+        "{}",
+        text(&o)
+    );
+
+    // eval --track on the real log.
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "eval", "--kb", "kb.json", "--log", log, "--truth", truth, "--track", "--json",
+        ],
+    );
+    assert!(o.status.success(), "eval --track: {}", stderr(&o));
+    let r: TrackReport = serde_json::from_slice(&o.stdout).expect("eval --track --json");
+    let c = &r.clear_mot;
+    let msg = format!(
+        "MOTA {:.3} MOTP {:.3} correct {} idsw {} misses {} fp {} objects {}",
+        c.mota, c.motp_m, c.correct, c.id_switches, c.misses, c.fp, c.objects
+    );
+    assert_eq!(c.objects, 133, "{msg}");
+    assert_eq!(c.correct + c.id_switches + c.misses, c.objects, "{msg}");
+    assert!(
+        c.mota >= -0.20,
+        "MOTA fell below -20 % (measured -16.5 %): {msg}"
+    );
+    assert!(
+        c.correct >= 48,
+        "fewer than 48 correct (measured 53): {msg}"
+    );
+    assert!(
+        c.fp <= 85,
+        "more than 85 false positives (measured 75): {msg}"
+    );
+    assert!(c.id_switches <= 3, "{msg}");
+    assert!(c.motp_m < 0.25, "{msg}");
+
+    // eval --scenario --track: the true identities.
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "eval",
+            "--kb",
+            "kb.json",
+            "--scenario",
+            scenario,
+            "--seed",
+            "2",
+            "--track",
+            "--json",
+            "--quiet",
+        ],
+    );
+    assert!(
+        o.status.success(),
+        "eval --scenario --track: {}",
+        stderr(&o)
+    );
+    let r: TrackReport = serde_json::from_slice(&o.stdout).expect("eval --track --json");
+    let c = &r.clear_mot;
+    assert!(c.objects > 1000, "{}", c.objects);
+    assert!(c.mota >= 0.3, "simulated MOTA {:.3} below 0.3", c.mota);
+    let recall = r.track_recall.expect("track_recall");
+    assert!((recall - (1.0 - c.misses as f64 / c.objects as f64)).abs() < 1e-9);
+
+    // Bad input: a truth file with a broken id names file, line and field (exit 2).
+    std::fs::write(
+        tmp.path().join("bad.csv"),
+        "scan_index,timestamp,person_id,x,y\n1,0.0,one,1.0,1.0\n",
+    )
+    .expect("write");
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "eval", "--kb", "kb.json", "--log", log, "--truth", "bad.csv", "--track",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("bad.csv:2") && stderr(&o).contains("person_id"),
+        "{}",
+        stderr(&o)
+    );
+    // Bad tracker settings: the setting is named (exit 2).
+    std::fs::write(tmp.path().join("tp.json"), r#"{"confirm_hits": 9}"#).expect("write");
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "track",
+            "--kb",
+            "kb.json",
+            "--log",
+            log,
+            "--tracker",
+            "tp.json",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("confirm_hits"), "{}", stderr(&o));
+}
