@@ -47,6 +47,11 @@ fn a_sweep_writes_its_table_and_figure_and_merges_its_shards_into_the_whole() {
     assert_eq!(v["rows"].as_array().unwrap().len(), 8);
     assert_eq!(v["summary"].as_array().unwrap().len(), 4);
     assert_eq!(v["breaking_points"].as_array().unwrap().len(), 2);
+    // The tracker's CLEAR-MOT per job, and a breaking point on it per series (issue 13).
+    assert_eq!(v["mota_breaking_points"].as_array().unwrap().len(), 2);
+    for r in v["rows"].as_array().unwrap() {
+        assert!(r["tracking"]["objects"].as_u64().is_some(), "{r}");
+    }
     for r in v["rows"].as_array().unwrap() {
         let f1 = r["test"]["f1"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&f1), "{r}");

@@ -70,7 +70,7 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
         &["track", "--kb", "kb.json", "--log", log, "--json"],
     );
     assert!(o.status.success(), "track: {}", stderr(&o));
-    let lines: Vec<serde_json::Value> = text(&o)
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
         .lines()
         .map(|l| serde_json::from_str(l).expect("a JSON line"))
         .collect();

@@ -279,6 +279,10 @@ pub struct Row {
     /// Person-level detection metrics on the test simulation (`tn` is 0: there are no
     /// negatives at person level).
     pub person: DetectionFigures,
+    /// The tracker (default settings) on the test simulation, CLEAR-MOT against the true
+    /// identities ([`crate::tracking`]); absent in sweeps written before it.
+    #[serde(default)]
+    pub tracking: Option<crate::tracking::TrackingFigures>,
 }
 
 impl Row {
@@ -332,7 +336,23 @@ pub fn run_job(
             reason,
         },
     })?;
+    let tracking = crate::tracking::track_simulation(
+        &s,
+        fresh_seed(seed),
+        &kb,
+        &qftr_core::track::TrackerParams::default(),
+    )
+    .map(|t| crate::tracking::TrackingFigures::from(&t))
+    .map_err(|e| match e {
+        PersonLevelError::Scenario(source) => sim_err(source),
+        PersonLevelError::Perception(reason) => SweepError::Learn {
+            cell: cell.to_string(),
+            seed,
+            reason,
+        },
+    })?;
     Ok(Row {
+        tracking: Some(tracking),
         people: cell.people,
         group_size: cell.group_size,
         robot_speed_mps: cell.robot_speed_mps,
@@ -447,6 +467,12 @@ pub struct Summary {
     pub person_recall: Stat,
     /// Person-level precision over seeds.
     pub person_precision: Stat,
+    /// Tracker MOTA over the seeds that have it (none: absent).
+    #[serde(default)]
+    pub mota: Option<Stat>,
+    /// Tracker recall (people matched to a track) over the seeds that have it.
+    #[serde(default)]
+    pub track_recall: Option<Stat>,
 }
 
 /// Where a series (one group size and speed, people growing) breaks.
@@ -481,6 +507,47 @@ pub struct SweepReport {
     pub summary: Vec<Summary>,
     /// Every series' breaking point.
     pub breaking_points: Vec<BreakingPoint>,
+    /// Every series' breaking point on the tracker's mean MOTA (bar [`MIN_MOTA`]).
+    #[serde(default)]
+    pub mota_breaking_points: Vec<BreakingPoint>,
+}
+
+/// The bar of the tracking breaking point: mean MOTA below it breaks (issue 13's target on
+/// the real benchmark).
+pub const MIN_MOTA: f64 = 0.3;
+
+/// The breaking point of every series on the tracker's mean MOTA: the fewest people whose
+/// mean MOTA is below `min_mota` (a cell without tracking figures breaks nothing).
+pub fn mota_breaking_points(summary: &[Summary], min_mota: f64) -> Vec<BreakingPoint> {
+    let mut series: Vec<(u32, u64)> = summary
+        .iter()
+        .map(|s| (s.group_size, s.robot_speed_mps.to_bits()))
+        .collect();
+    series.sort_unstable();
+    series.dedup();
+    series
+        .into_iter()
+        .map(|(g, v)| {
+            let mut cells: Vec<&Summary> = summary
+                .iter()
+                .filter(|s| s.group_size == g && s.robot_speed_mps.to_bits() == v)
+                .collect();
+            cells.sort_by_key(|s| s.people);
+            let broken = cells
+                .iter()
+                .position(|s| s.mota.is_some_and(|m| m.mean < min_mota));
+            BreakingPoint {
+                group_size: g,
+                robot_speed_mps: f64::from_bits(v),
+                people: broken.map(|k| cells[k].people),
+                last_ok: match broken {
+                    Some(0) => None,
+                    Some(k) => Some(cells[k - 1].people),
+                    None => cells.last().map(|s| s.people),
+                },
+            }
+        })
+        .collect()
 }
 
 impl SweepReport {
@@ -495,7 +562,9 @@ impl SweepReport {
         rows.sort_by_key(Row::key);
         let summary = summarise(&rows);
         let breaking_points = breaking_points(&summary, min_f1);
+        let mota_breaking_points = mota_breaking_points(&summary, MIN_MOTA);
         Self {
+            mota_breaking_points,
             version: env!("CARGO_PKG_VERSION").to_owned(),
             scenario: scenario.to_owned(),
             ga,
@@ -517,11 +586,11 @@ impl SweepReport {
         let mut s = String::from(
             "people,group_size,robot_speed_mps,seed,train_moving,train_static,rules,test_moving,\
              test_static,test_percent_correct,tp,fp,fn,tn,precision,recall,f1,person_tp,\
-             person_fp,person_fn,person_precision,person_recall,person_f1\n",
+             person_fp,person_fn,person_precision,person_recall,person_f1,mota,track_recall\n",
         );
         for r in &self.rows {
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{:.4},{:.4},{:.4}\n",
+                "{},{},{},{},{},{},{},{},{},{:.4},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{:.4},{:.4},{:.4},{},{}\n",
                 r.people,
                 r.group_size,
                 r.robot_speed_mps,
@@ -544,7 +613,9 @@ impl SweepReport {
                 r.person.fn_,
                 r.person.precision,
                 r.person.recall,
-                r.person.f1
+                r.person.f1,
+                opt4(r.tracking.as_ref().and_then(|t| t.mota)),
+                opt4(r.tracking.as_ref().and_then(|t| t.track_recall))
             ));
         }
         s
@@ -583,6 +654,17 @@ impl SweepReport {
     }
 }
 
+/// A figure with 4 decimals, or an empty CSV field.
+fn opt4(v: Option<f64>) -> String {
+    v.map_or(String::new(), |v| format!("{v:.4}"))
+}
+
+/// Mean and sd of the values some rows have (None when no row has one).
+fn stat_of_some(values: impl Iterator<Item = Option<f64>>) -> Option<Stat> {
+    let v: Vec<f64> = values.flatten().collect();
+    (!v.is_empty()).then(|| Stat::of(&v))
+}
+
 /// Each cell over its seeds, in grid order (`rows` sorted).
 pub fn summarise(rows: &[Row]) -> Vec<Summary> {
     let mut out: Vec<Summary> = Vec::new();
@@ -604,6 +686,16 @@ pub fn summarise(rows: &[Row]) -> Vec<Summary> {
             person_f1: of(|r| r.person.f1),
             person_recall: of(|r| r.person.recall),
             person_precision: of(|r| r.person.precision),
+            mota: stat_of_some(
+                rows[i..j]
+                    .iter()
+                    .map(|r| r.tracking.as_ref().and_then(|t| t.mota)),
+            ),
+            track_recall: stat_of_some(
+                rows[i..j]
+                    .iter()
+                    .map(|r| r.tracking.as_ref().and_then(|t| t.track_recall)),
+            ),
         });
         i = j;
     }
@@ -667,7 +759,38 @@ mod tests {
                 f1,
                 ..Default::default()
             },
+            tracking: None,
         }
+    }
+
+    /// MOTA 0.5, 0.35 and 0.2 at 2, 4 and 8 people: the tracking series breaks at 8 (bar
+    /// 0.3), 4 held; rows without tracking figures leave the summary's MOTA absent.
+    #[test]
+    fn tracking_breaking_point_on_mean_mota() {
+        let with = |people, mota: f64| {
+            let mut r = row(people, 1, 1, 0.9);
+            r.tracking = Some(crate::tracking::TrackingFigures {
+                mota: Some(mota),
+                motp_m: Some(0.1),
+                track_recall: Some(0.5),
+                id_switches: 0,
+                fp: 0,
+                misses: 1,
+                objects: 2,
+            });
+            r
+        };
+        let rows = vec![
+            with(2, 0.5),
+            with(4, 0.35),
+            with(8, 0.2),
+            row(16, 1, 1, 0.9),
+        ];
+        let summary = summarise(&rows);
+        assert_eq!(summary[0].mota.map(|m| m.mean), Some(0.5));
+        assert_eq!(summary[3].mota, None);
+        let b = mota_breaking_points(&summary, MIN_MOTA);
+        assert_eq!((b[0].people, b[0].last_ok), (Some(8), Some(4)));
     }
 
     #[test]

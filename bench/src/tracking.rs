@@ -111,3 +111,38 @@ pub fn track_simulation(
         frames,
     })
 }
+
+/// The tracking figures of one sweep job (`sweep.json` rows): undefined figures (no person
+/// present, no match) are absent rather than NaN, so rows compare and read back exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrackingFigures {
+    /// CLEAR-MOT accuracy.
+    pub mota: Option<f64>,
+    /// CLEAR-MOT precision, metres.
+    pub motp_m: Option<f64>,
+    /// Share of the people present matched to a track.
+    pub track_recall: Option<f64>,
+    /// ID switches.
+    pub id_switches: usize,
+    /// False positives.
+    pub fp: usize,
+    /// Misses.
+    pub misses: usize,
+    /// People present over the frames scored.
+    pub objects: usize,
+}
+
+impl From<&SimTracking> for TrackingFigures {
+    fn from(t: &SimTracking) -> Self {
+        let def = |v: f64| v.is_finite().then_some(v);
+        Self {
+            mota: def(t.clear_mot.mota),
+            motp_m: def(t.clear_mot.motp_m),
+            track_recall: def(t.track_recall),
+            id_switches: t.clear_mot.id_switches,
+            fp: t.clear_mot.fp,
+            misses: t.clear_mot.misses,
+            objects: t.clear_mot.objects,
+        }
+    }
+}

@@ -110,6 +110,34 @@ pub fn print_summary(report: &SweepReport) {
             s.rules.mean
         );
     }
+    for s in &report.summary {
+        if let (Some(m), Some(r)) = (s.mota, s.track_recall) {
+            println!(
+                "tracker, {} people, groups up to {}, robot {} m/s: MOTA {} track recall {}",
+                s.people,
+                s.group_size,
+                s.robot_speed_mps,
+                pm(&m, 3),
+                pm(&r, 3)
+            );
+        }
+    }
+    for b in &report.mota_breaking_points {
+        match b.people {
+            Some(p) => println!(
+                "tracking breaking point (groups up to {}, robot {} m/s): {p} people (mean MOTA below {})",
+                b.group_size,
+                b.robot_speed_mps,
+                qftr_bench::sweep::MIN_MOTA
+            ),
+            None => println!(
+                "tracking breaking point (groups up to {}, robot {} m/s): none up to the most people swept (mean MOTA >= {})",
+                b.group_size,
+                b.robot_speed_mps,
+                qftr_bench::sweep::MIN_MOTA
+            ),
+        }
+    }
     for b in &report.breaking_points {
         let series = format!(
             "groups up to {}, robot {} m/s",
