@@ -8,7 +8,8 @@
 //! CLEAR-MOT summed over seeds 2-7, confirmation 2-of-3 ... 5-of-7, coasting 1-12 scans, the
 //! occupancy cue on and off, then the noise levels; the rule was the strictest confirmation
 //! within half a MOTA point of the best (real detectors make more false positives than the
-//! simulated one), then the best noise levels for it.
+//! simulated one), then the best noise levels for it. leg_tracker's travel cue
+//! (`confirm_travel_m` 0.25 or 0.5 m) cost 0.5-1.8 MOTA points there, so it is off.
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
