@@ -10,3 +10,4 @@ mod realism;
 mod render;
 mod scenarios;
 mod sweep;
+mod tracking;

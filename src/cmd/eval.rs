@@ -51,6 +51,13 @@ pub struct Args {
     /// log's, scan matching when the log has none).
     #[arg(long, value_enum, requires = "log")]
     pub odometry: Option<super::odometry::OdometryMode>,
+    /// Track people and score the tracks with CLEAR-MOT (Leigh et al.'s benchmark protocol
+    /// with `--log --truth`; the true identities with `--scenario`).
+    #[arg(long, conflicts_with = "data")]
+    pub track: bool,
+    /// With `--track`: tracker settings (JSON, `TrackerParams` fields).
+    #[arg(long, value_name = "TRACKER.json", requires = "track")]
+    pub tracker: Option<PathBuf>,
     /// Print report.json on stdout instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -401,6 +408,9 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
 pub fn run(args: Args) -> CmdResult {
     let started = Instant::now();
     let kb = read_kb(&args.kb)?;
+    if args.track {
+        return super::track::eval_track(&args, &kb);
+    }
     if let (Some(log), Some(truth)) = (&args.log, &args.truth) {
         return eval_log(&args, &kb, log, truth);
     }
