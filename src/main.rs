@@ -26,6 +26,8 @@ enum Command {
     Eval(cmd::eval::Args),
     /// Run the detector over a CARMEN log and print detections per scan.
     Detect(cmd::detect::Args),
+    /// A ROS 1 bag or an MCAP file to a CARMEN log (and its annotations to truth.csv).
+    Convert(cmd::convert::Args),
     /// Density and group-size stress test.
     Sweep(cmd::sweep::Args),
     /// Merge sharded sweep results.
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Some(Command::Train(a)) => cmd::train::run(a),
         Some(Command::Eval(a)) => cmd::eval::run(a),
         Some(Command::Detect(a)) => cmd::detect::run(a),
+        Some(Command::Convert(a)) => cmd::convert::run(a),
         Some(Command::Sweep(a)) => cmd::sweep::run(a),
         Some(Command::Merge(a)) => cmd::merge::run(a),
         Some(Command::Gate(a)) => cmd::gate::run(a),

@@ -12,6 +12,8 @@
 //!   `manifest.json`, and `drow/` or `dataset.mcap` on request), written atomically.
 //! - Formats: [`carmen`] (CARMEN logs, read and written), [`truth`] (`truth.jsonl`), [`drow`]
 //!   (DROW-style CSV), [`foxglove`] (MCAP with Foxglove JSON schemas).
+//! - Recordings as inputs: [`log_input::read_any`] reads a CARMEN log, a ROS 1 bag ([`bag`]) or
+//!   an MCAP file ([`mcap_in`]: ROS 2 CDR, our Foxglove export) into the same [`carmen::CarmenLog`].
 //!
 //! ```no_run
 //! let s = qftr_scenarios::resolve("quick").unwrap();
@@ -20,12 +22,15 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod bag;
 pub mod carmen;
 pub mod dataset;
 pub mod drow;
 mod error;
 pub mod foxglove;
 pub mod keys;
+pub mod log_input;
+pub mod mcap_in;
 pub mod output;
 mod scenario;
 pub mod truth;

@@ -18,9 +18,11 @@ pub struct Args {
     /// The knowledge base.
     #[arg(long, value_name = "KB.json")]
     pub kb: PathBuf,
-    /// A CARMEN log (`ROBOTLASERk` lines give the scans and poses).
-    #[arg(long, value_name = "FILE.clf")]
+    /// A CARMEN log (`ROBOTLASERk` lines give the scans and poses), a ROS 1 bag or an MCAP file.
+    #[arg(long, value_name = "FILE.clf|.bag|.mcap")]
     pub log: PathBuf,
+    #[command(flatten)]
+    pub input: super::recording::LogArgs,
     /// Take the perception settings (grid, `P_new`, segmentation) from this scenario instead
     /// of the ones the knowledge base records (`qftr train` and `qftr paper` record them;
     /// without them, the built-in defaults). Also spelled `--perception`, as in `qftr eval`.
@@ -78,17 +80,12 @@ pub struct DetectRun {
     pub first_failure: Option<String>,
 }
 
-/// Reads a CARMEN log; failures are input errors naming the file (and line).
+/// Reads a CARMEN log, a ROS 1 bag or an MCAP file with the default topics; failures are
+/// input errors naming the file (and line or record). Kept for the commands that take no
+/// `--scan-topic` of their own.
+#[allow(dead_code)]
 pub fn read_log(path: &std::path::Path) -> anyhow::Result<qftr_scenarios::carmen::CarmenLog> {
-    let log = qftr_scenarios::carmen::read_log(path).map_err(|e| InputError(e.to_string()))?;
-    if log.lasers.is_empty() {
-        return Err(InputError(format!(
-            "{}: no laser message (ROBOTLASERk lines)",
-            path.display()
-        ))
-        .into());
-    }
-    Ok(log)
+    super::recording::read_log(path, &Default::default())
 }
 
 /// Runs perception and `kb` over every instant of `log` in time order.
@@ -204,7 +201,7 @@ fn text_line(m: &ScanOut) -> String {
 pub fn run(args: Args) -> CmdResult {
     let kb = read_kb(&args.kb)?;
     let params = super::eval::perception_for(&kb, args.scenario.as_deref())?;
-    let log = read_log(&args.log)?;
+    let log = super::recording::read_log(&args.log, &args.input)?;
     let run = detect_log(&kb, &log, &args.log, params)?;
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());

@@ -32,10 +32,12 @@ pub struct Args {
     /// Seed of the simulation (default: the scenario's).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
-    /// A real CARMEN log to score at person level against `--truth` (DROW convention, see
-    /// the data set's README).
-    #[arg(long, value_name = "FILE.clf", requires = "truth")]
+    /// A real CARMEN log (or ROS 1 bag, or MCAP file) to score at person level against
+    /// `--truth` (DROW convention, see the data set's README).
+    #[arg(long, value_name = "FILE.clf|.bag|.mcap", requires = "truth")]
     pub log: Option<PathBuf>,
+    #[command(flatten)]
+    pub input: super::recording::LogArgs,
     /// Annotated people of `--log` (`scan_index,timestamp,person_id,x,y`, laser frame).
     #[arg(long, value_name = "truth.csv", requires = "log")]
     pub truth: Option<PathBuf>,
@@ -331,7 +333,7 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
         }
     };
     let params = perception_for(kb, args.perception.as_deref())?;
-    let log = super::detect::read_log(log_path)?;
+    let log = super::recording::read_log(log_path, &args.input)?;
     // Annotations of scans the log does not have cannot be scored: say so rather than drop
     // them silently (a truth file of another log, or a log cut short).
     let past: usize = truth.range(log.lasers.len()..).map(|(_, p)| p.len()).sum();

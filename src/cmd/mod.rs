@@ -1,10 +1,12 @@
 //! One module per subcommand; each owns its `Args` and its `run`.
 
+pub mod convert;
 pub mod detect;
 pub mod eval;
 pub mod gate;
 pub mod merge;
 pub mod paper;
+pub mod recording;
 pub mod render;
 pub mod scenarios;
 pub mod simulate;

@@ -1,0 +1,349 @@
+//! ROS 1 bags (format 2.0) as inputs: the `rosbag` crate walks the records, this module
+//! decodes the ROS 1 serialisation of the messages the detector uses, into a
+//! [`Recording`](crate::log_input::Recording):
+//!
+//! - `sensor_msgs/LaserScan`: the scans;
+//! - `nav_msgs/Odometry`: odometry (pose and twist);
+//! - `tf2_msgs/TFMessage` (and the older `tf/tfMessage`) on `/tf` and `/tf_static`: the
+//!   frame tree (the laser's mounting, `odom -> base` odometry);
+//! - `leg_tracker/Person` (Leigh et al.'s annotation type: a pose and an id): annotated people
+//!   (`qftr convert --truth-topic`).
+//!
+//! ROS 1 serialisation is little-endian, packed, with `uint32`-prefixed strings and arrays and
+//! `time` as two `uint32` (seconds, nanoseconds). Every read is bounds-checked: a truncated or
+//! corrupted bag is an error naming the file and the record (chunk, message, topic), never a
+//! panic. The bag must be indexed (closed by its recorder): a bag cut short loses its index, and
+//! the error says so.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use qftr_core::scan::Pose2;
+use rosbag::{ChunkRecord, IndexRecord, MessageRecord, RosBag};
+
+use crate::log_input::{
+    BAG_MAGIC, LogError, RecordedPerson, RecordedPose, RecordedScan, RecordedTransform, Recording,
+    yaw_of,
+};
+
+/// A little-endian reader over one message's bytes.
+pub(crate) struct Ros1<'a> {
+    buf: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Ros1<'a> {
+    pub(crate) fn new(buf: &'a [u8]) -> Self {
+        Self { buf, pos: 0 }
+    }
+
+    fn take(&mut self, n: usize, field: &str) -> Result<&'a [u8], String> {
+        if self.buf.len() - self.pos < n {
+            return Err(format!(
+                "field `{field}`: needs {n} bytes, the message has {} left of {} (truncated?)",
+                self.buf.len() - self.pos,
+                self.buf.len()
+            ));
+        }
+        let s = &self.buf[self.pos..self.pos + n];
+        self.pos += n;
+        Ok(s)
+    }
+
+    fn u32(&mut self, field: &str) -> Result<u32, String> {
+        let b = self.take(4, field)?;
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+
+    fn f32(&mut self, field: &str) -> Result<f32, String> {
+        Ok(f32::from_bits(self.u32(field)?))
+    }
+
+    fn f64(&mut self, field: &str) -> Result<f64, String> {
+        let b = self.take(8, field)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(b);
+        Ok(f64::from_le_bytes(a))
+    }
+
+    fn time(&mut self, field: &str) -> Result<f64, String> {
+        let s = self.u32(field)?;
+        let ns = self.u32(field)?;
+        Ok(f64::from(s) + f64::from(ns) * 1e-9)
+    }
+
+    fn string(&mut self, field: &str) -> Result<String, String> {
+        let n = self.u32(field)? as usize;
+        let b = self.take(n, field)?;
+        Ok(String::from_utf8_lossy(b).into_owned())
+    }
+
+    fn f32s(&mut self, field: &str) -> Result<Vec<f32>, String> {
+        let n = self.u32(field)? as usize;
+        let b = self.take(n.saturating_mul(4), field)?;
+        Ok(b.chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect())
+    }
+
+    fn skip(&mut self, n: usize, field: &str) -> Result<(), String> {
+        self.take(n, field).map(|_| ())
+    }
+
+    /// `std_msgs/Header`: `(stamp, frame_id)`.
+    fn header(&mut self) -> Result<(f64, String), String> {
+        self.u32("header.seq")?;
+        let stamp = self.time("header.stamp")?;
+        let frame = self.string("header.frame_id")?;
+        Ok((stamp, frame))
+    }
+
+    /// `geometry_msgs/Pose` (or a Transform: Vector3 + Quaternion) on the ground plane.
+    fn pose(&mut self, prefix: &str) -> Result<Pose2, String> {
+        let x = self.f64(&format!("{prefix}.x"))?;
+        let y = self.f64(&format!("{prefix}.y"))?;
+        self.f64(&format!("{prefix}.z"))?;
+        let q: Vec<f64> = ["x", "y", "z", "w"]
+            .iter()
+            .map(|c| self.f64(&format!("{prefix}.orientation.{c}")))
+            .collect::<Result<_, _>>()?;
+        Ok(Pose2::new(x, y, yaw_of(q[0], q[1], q[2], q[3])))
+    }
+}
+
+/// Decodes a ROS 1 `sensor_msgs/LaserScan`.
+pub(crate) fn laser_scan(
+    data: &[u8],
+    log_time: f64,
+    record: usize,
+) -> Result<RecordedScan, String> {
+    let mut r = Ros1::new(data);
+    let (stamp, frame_id) = r.header()?;
+    let angle_min = r.f32("angle_min")?;
+    let _angle_max = r.f32("angle_max")?;
+    let angle_increment = r.f32("angle_increment")?;
+    r.f32("time_increment")?;
+    r.f32("scan_time")?;
+    let range_min = r.f32("range_min")?;
+    let range_max = r.f32("range_max")?;
+    let ranges = r.f32s("ranges")?;
+    Ok(RecordedScan {
+        stamp,
+        frame_id,
+        angle_min: f64::from(angle_min),
+        angle_increment: f64::from(angle_increment),
+        range_min,
+        range_max,
+        ranges,
+        log_time,
+        record,
+    })
+}
+
+/// Decodes a ROS 1 `nav_msgs/Odometry`.
+pub(crate) fn odometry(data: &[u8], record: usize) -> Result<RecordedPose, String> {
+    let mut r = Ros1::new(data);
+    let (stamp, _frame) = r.header()?;
+    let child = r.string("child_frame_id")?;
+    let pose = r.pose("pose.pose.position")?;
+    r.skip(36 * 8, "pose.covariance")?;
+    let tv = r.f64("twist.twist.linear.x")?;
+    r.skip(4 * 8, "twist.twist")?;
+    let rv = r.f64("twist.twist.angular.z")?;
+    Ok(RecordedPose {
+        stamp,
+        pose,
+        tv,
+        rv,
+        child_frame: Some(child),
+        record,
+    })
+}
+
+/// Decodes a ROS 1 `tf2_msgs/TFMessage`.
+pub(crate) fn tf_message(data: &[u8], is_static: bool) -> Result<Vec<RecordedTransform>, String> {
+    let mut r = Ros1::new(data);
+    let n = r.u32("transforms")? as usize;
+    // Each transform takes at least 80 bytes: a count beyond that is corruption.
+    if n > data.len() / 80 {
+        return Err(format!(
+            "field `transforms`: {n} transforms in a {}-byte message",
+            data.len()
+        ));
+    }
+    (0..n)
+        .map(|_| {
+            let (stamp, parent) = r.header()?;
+            let child = r.string("child_frame_id")?;
+            let pose = r.pose("transform.translation")?;
+            Ok(RecordedTransform {
+                stamp,
+                parent,
+                child,
+                pose,
+                is_static,
+            })
+        })
+        .collect()
+}
+
+/// Decodes a `leg_tracker/Person` (`geometry_msgs/Pose pose`, `uint32 id`).
+pub(crate) fn person(data: &[u8], time: f64) -> Result<RecordedPerson, String> {
+    let mut r = Ros1::new(data);
+    let p = r.pose("pose.position")?;
+    let id = r.u32("id")?;
+    Ok(RecordedPerson {
+        time,
+        id,
+        x: p.x,
+        y: p.y,
+    })
+}
+
+/// The byte offsets the bag header gives: `(start of the chunk section, index_pos)`.
+fn header_offsets(data: &[u8]) -> Option<(usize, usize)> {
+    let mut r = Ros1::new(data);
+    r.skip(BAG_MAGIC.len(), "").ok()?;
+    let hlen = r.u32("").ok()? as usize;
+    let header = r.take(hlen, "").ok()?;
+    let dlen = r.u32("").ok()? as usize;
+    r.skip(dlen, "").ok()?;
+    let start = r.pos;
+    let mut h = Ros1::new(header);
+    while h.pos < header.len() {
+        let n = h.u32("").ok()? as usize;
+        let field = h.take(n, "").ok()?;
+        if let Some(v) = field.strip_prefix(b"index_pos=")
+            && v.len() == 8
+        {
+            let mut a = [0u8; 8];
+            a.copy_from_slice(v);
+            return Some((start, usize::try_from(u64::from_le_bytes(a)).ok()?));
+        }
+    }
+    None
+}
+
+/// Reads a ROS 1 bag (see the module's opening comment).
+pub fn read_bag(path: &Path) -> Result<Recording, LogError> {
+    let file = path.display().to_string();
+    // The header record is padded to 4 KiB; its first 64 KiB and the file's length say
+    // whether the bag is whole. The rest is memory-mapped by the rosbag crate.
+    let (data, len) = {
+        use std::io::Read;
+        let io = |source| LogError::Io {
+            file: file.clone(),
+            source,
+        };
+        let f = std::fs::File::open(path).map_err(io)?;
+        let len = f.metadata().map_err(io)?.len();
+        let mut head = Vec::new();
+        f.take(1 << 16).read_to_end(&mut head).map_err(io)?;
+        (head, usize::try_from(len).unwrap_or(usize::MAX))
+    };
+    let rec_err = |record: String, reason: String| LogError::Record {
+        file: file.clone(),
+        record,
+        reason,
+    };
+    if !data.starts_with(BAG_MAGIC) {
+        return Err(rec_err(
+            "file header".into(),
+            "not a ROS 1 bag (it does not start with `#ROSBAG V2.0`)".into(),
+        ));
+    }
+    // The rosbag crate slices the chunk section by the header's `index_pos`: check it first,
+    // so that a bag cut short is an error, not a panic.
+    let (start, index_pos) = header_offsets(&data).ok_or_else(|| {
+        rec_err(
+            "bag header record".into(),
+            "malformed or truncated (no valid `index_pos`)".into(),
+        )
+    })?;
+    if index_pos == 0 || index_pos < start || index_pos > len {
+        return Err(rec_err(
+            "bag header record".into(),
+            format!(
+                "the index should start at byte {index_pos} but the file has {} bytes and its \
+                 chunks start at byte {start}: the bag is truncated or was not closed \
+                 (`rosbag reindex` repairs an unindexed bag)",
+                len
+            ),
+        ));
+    }
+    drop(data);
+    let bag = RosBag::new(path).map_err(|e| rec_err("bag header record".into(), e.to_string()))?;
+
+    // Connections: from the index section (every connection of the bag), then the chunks.
+    let mut conns: BTreeMap<u32, (String, String)> = BTreeMap::new();
+    for (i, r) in bag.index_records().enumerate() {
+        let r = r.map_err(|e| rec_err(format!("index record {}", i + 1), e.to_string()))?;
+        if let IndexRecord::Connection(c) = r {
+            conns.insert(c.id, (c.topic.to_string(), c.tp.to_string()));
+        }
+    }
+    let mut out = Recording {
+        file: file.clone(),
+        ..Recording::default()
+    };
+    let mut number = 0usize;
+    for (ci, chunk) in bag.chunk_records().enumerate() {
+        let chunk =
+            chunk.map_err(|e| rec_err(format!("chunk record {}", ci + 1), e.to_string()))?;
+        let ChunkRecord::Chunk(chunk) = chunk else {
+            continue;
+        };
+        for (mi, m) in chunk.messages().enumerate() {
+            let m = m.map_err(|e| {
+                rec_err(
+                    format!("record {} of chunk record {}", mi + 1, ci + 1),
+                    e.to_string(),
+                )
+            })?;
+            let msg = match m {
+                MessageRecord::Connection(c) => {
+                    conns
+                        .entry(c.id)
+                        .or_insert_with(|| (c.topic.to_string(), c.tp.to_string()));
+                    continue;
+                }
+                MessageRecord::MessageData(d) => d,
+            };
+            number += 1;
+            let Some((topic, tp)) = conns.get(&msg.conn_id) else {
+                return Err(rec_err(
+                    format!("message {number} (chunk record {})", ci + 1),
+                    format!(
+                        "names connection {} that the bag never defines",
+                        msg.conn_id
+                    ),
+                ));
+            };
+            let entry = out
+                .topics
+                .entry(topic.clone())
+                .or_insert_with(|| (tp.clone(), 0));
+            entry.1 += 1;
+            let time = msg.time as f64 * 1e-9;
+            let here = || format!("message {number} on {topic} ({tp})");
+            let decoded = match tp.as_str() {
+                "sensor_msgs/LaserScan" => laser_scan(msg.data, time, number).map(|s| {
+                    out.scans.entry(topic.clone()).or_default().push(s);
+                }),
+                "nav_msgs/Odometry" => odometry(msg.data, number).map(|o| {
+                    out.odom_types.insert(topic.clone(), tp.clone());
+                    out.odometry.entry(topic.clone()).or_default().push(o);
+                }),
+                "tf2_msgs/TFMessage" | "tf/tfMessage" => {
+                    tf_message(msg.data, topic == "/tf_static").map(|t| out.transforms.extend(t))
+                }
+                "leg_tracker/Person" => person(msg.data, time).map(|p| {
+                    out.people.entry(topic.clone()).or_default().push(p);
+                }),
+                _ => Ok(()),
+            };
+            decoded.map_err(|reason| rec_err(here(), reason))?;
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,556 @@
+//! MCAP files as inputs (ROS 2 recordings and Foxglove files), into a
+//! [`Recording`](crate::log_input::Recording). Channels are recognised by their schema name and
+//! message encoding:
+//!
+//! | schema | encoding | gives |
+//! | --- | --- | --- |
+//! | `sensor_msgs/msg/LaserScan` | `cdr` (ROS 2) | scans |
+//! | `nav_msgs/msg/Odometry` | `cdr` | odometry |
+//! | `tf2_msgs/msg/TFMessage` | `cdr` | the frame tree (`/tf`, `/tf_static`) |
+//! | `sensor_msgs/LaserScan`, `nav_msgs/Odometry`, `tf2_msgs/TFMessage` | `ros1` | the same, ROS 1 serialised |
+//! | `foxglove.LaserScan` | `json` | scans (our own export, `qftr simulate --format mcap`) |
+//! | `foxglove.FrameTransforms`, `foxglove.FrameTransform` | `json` | the frame tree |
+//! | `foxglove.PoseInFrame` on a topic whose name says `odom` | `json` | odometry |
+//!
+//! ROS 2 messages are CDR (OMG XCDR1, as ROS 2's rmw layers write it): a 4-byte encapsulation
+//! header says the byte order, then every primitive is aligned to its size from the end of the
+//! header, strings and sequences are `uint32`-prefixed (strings count their closing NUL). The
+//! decoder here is bounds-checked field by field, so that a corrupted length is an error naming
+//! the field, not an allocation of gigabytes.
+//!
+//! A `foxglove.LaserScan` has no `range_min` / `range_max`: a JSON `null` range (how JSON writes
+//! NaN and infinities) is no return, `range_max` is the topic's largest finite range (our
+//! simulator writes no return as exactly its maximum range) and `range_min` the CARMEN reader's
+//! default. Its `pose` (the scan's origin in `frame_id`) joins the frame tree.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use qftr_core::scan::Pose2;
+use serde::Deserialize;
+
+use crate::carmen::DEFAULT_RANGE_MIN;
+use crate::log_input::{
+    LogError, RecordedPose, RecordedScan, RecordedTransform, Recording, frame_name, yaw_of,
+};
+
+/// A CDR (XCDR1) reader over one message.
+pub(crate) struct Cdr<'a> {
+    buf: &'a [u8],
+    pos: usize,
+    little: bool,
+}
+
+impl<'a> Cdr<'a> {
+    /// Reads the encapsulation header.
+    pub(crate) fn new(data: &'a [u8]) -> Result<Self, String> {
+        if data.len() < 4 {
+            return Err(format!(
+                "{} bytes: too short for a CDR encapsulation header",
+                data.len()
+            ));
+        }
+        let little = match data[1] {
+            0 | 2 => false,
+            1 | 3 => true,
+            k => return Err(format!("unknown CDR encapsulation kind {k}")),
+        };
+        Ok(Self {
+            buf: &data[4..],
+            pos: 0,
+            little,
+        })
+    }
+
+    fn take(&mut self, n: usize, align: usize, field: &str) -> Result<&'a [u8], String> {
+        let start = self.pos.next_multiple_of(align);
+        let left = self.buf.len().saturating_sub(start);
+        if left < n {
+            return Err(format!(
+                "field `{field}`: needs {n} bytes, the message has {left} left (truncated?)"
+            ));
+        }
+        self.pos = start + n;
+        Ok(&self.buf[start..start + n])
+    }
+
+    fn u32(&mut self, field: &str) -> Result<u32, String> {
+        let b: [u8; 4] = self.take(4, 4, field)?.try_into().unwrap_or([0; 4]);
+        Ok(if self.little {
+            u32::from_le_bytes(b)
+        } else {
+            u32::from_be_bytes(b)
+        })
+    }
+
+    fn f32(&mut self, field: &str) -> Result<f32, String> {
+        Ok(f32::from_bits(self.u32(field)?))
+    }
+
+    fn f64(&mut self, field: &str) -> Result<f64, String> {
+        let b: [u8; 8] = self.take(8, 8, field)?.try_into().unwrap_or([0; 8]);
+        Ok(f64::from_bits(if self.little {
+            u64::from_le_bytes(b)
+        } else {
+            u64::from_be_bytes(b)
+        }))
+    }
+
+    fn string(&mut self, field: &str) -> Result<String, String> {
+        let n = self.u32(field)? as usize;
+        let b = self.take(n, 1, field)?;
+        let b = b.strip_suffix(&[0]).unwrap_or(b);
+        Ok(String::from_utf8_lossy(b).into_owned())
+    }
+
+    fn f32s(&mut self, field: &str) -> Result<Vec<f32>, String> {
+        let n = self.u32(field)? as usize;
+        let little = self.little;
+        let b = self.take(n.saturating_mul(4), 4, field)?;
+        Ok(b.chunks_exact(4)
+            .map(|c| {
+                let a = [c[0], c[1], c[2], c[3]];
+                f32::from_bits(if little {
+                    u32::from_le_bytes(a)
+                } else {
+                    u32::from_be_bytes(a)
+                })
+            })
+            .collect())
+    }
+
+    /// `std_msgs/msg/Header`: `(stamp, frame_id)` (`builtin_interfaces/Time`: int32 sec,
+    /// uint32 nanosec).
+    fn header(&mut self) -> Result<(f64, String), String> {
+        let sec = self.u32("header.stamp.sec")? as i32;
+        let ns = self.u32("header.stamp.nanosec")?;
+        let frame = self.string("header.frame_id")?;
+        Ok((f64::from(sec) + f64::from(ns) * 1e-9, frame))
+    }
+
+    /// A Point / Vector3 then a Quaternion, on the ground plane.
+    fn pose(&mut self, prefix: &str) -> Result<Pose2, String> {
+        let mut v = [0.0; 7];
+        for (i, c) in ["x", "y", "z", "qx", "qy", "qz", "qw"].iter().enumerate() {
+            v[i] = self.f64(&format!("{prefix}.{c}"))?;
+        }
+        Ok(Pose2::new(v[0], v[1], yaw_of(v[3], v[4], v[5], v[6])))
+    }
+}
+
+/// Decodes a ROS 2 `sensor_msgs/msg/LaserScan` (CDR).
+pub(crate) fn laser_scan_cdr(
+    data: &[u8],
+    log_time: f64,
+    record: usize,
+) -> Result<RecordedScan, String> {
+    let mut r = Cdr::new(data)?;
+    let (stamp, frame_id) = r.header()?;
+    let angle_min = r.f32("angle_min")?;
+    let _angle_max = r.f32("angle_max")?;
+    let angle_increment = r.f32("angle_increment")?;
+    r.f32("time_increment")?;
+    r.f32("scan_time")?;
+    let range_min = r.f32("range_min")?;
+    let range_max = r.f32("range_max")?;
+    let ranges = r.f32s("ranges")?;
+    Ok(RecordedScan {
+        stamp,
+        frame_id,
+        angle_min: f64::from(angle_min),
+        angle_increment: f64::from(angle_increment),
+        range_min,
+        range_max,
+        ranges,
+        log_time,
+        record,
+    })
+}
+
+/// Decodes a ROS 2 `nav_msgs/msg/Odometry` (CDR).
+pub(crate) fn odometry_cdr(data: &[u8], record: usize) -> Result<RecordedPose, String> {
+    let mut r = Cdr::new(data)?;
+    let (stamp, _) = r.header()?;
+    let child = r.string("child_frame_id")?;
+    let pose = r.pose("pose.pose")?;
+    for _ in 0..36 {
+        r.f64("pose.covariance")?;
+    }
+    let tv = r.f64("twist.twist.linear.x")?;
+    for _ in 0..4 {
+        r.f64("twist.twist")?;
+    }
+    let rv = r.f64("twist.twist.angular.z")?;
+    Ok(RecordedPose {
+        stamp,
+        pose,
+        tv,
+        rv,
+        child_frame: Some(child),
+        record,
+    })
+}
+
+/// Decodes a ROS 2 `tf2_msgs/msg/TFMessage` (CDR).
+pub(crate) fn tf_cdr(data: &[u8], is_static: bool) -> Result<Vec<RecordedTransform>, String> {
+    let mut r = Cdr::new(data)?;
+    let n = r.u32("transforms")? as usize;
+    if n > data.len() / 64 {
+        return Err(format!(
+            "field `transforms`: {n} transforms in a {}-byte message",
+            data.len()
+        ));
+    }
+    (0..n)
+        .map(|_| {
+            let (stamp, parent) = r.header()?;
+            let child = r.string("child_frame_id")?;
+            let pose = r.pose("transform")?;
+            Ok(RecordedTransform {
+                stamp,
+                parent,
+                child,
+                pose,
+                is_static,
+            })
+        })
+        .collect()
+}
+
+#[derive(Deserialize, Default)]
+struct FoxTime {
+    #[serde(default)]
+    sec: u64,
+    #[serde(default)]
+    nsec: u64,
+}
+
+impl FoxTime {
+    fn seconds(&self) -> f64 {
+        self.sec as f64 + self.nsec as f64 * 1e-9
+    }
+}
+
+#[derive(Deserialize, Default)]
+struct FoxVec {
+    #[serde(default)]
+    x: f64,
+    #[serde(default)]
+    y: f64,
+}
+
+#[derive(Deserialize)]
+struct FoxQuat {
+    #[serde(default)]
+    x: f64,
+    #[serde(default)]
+    y: f64,
+    #[serde(default)]
+    z: f64,
+    #[serde(default = "one")]
+    w: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for FoxQuat {
+    fn default() -> Self {
+        Self {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
+    }
+}
+
+#[derive(Deserialize, Default)]
+struct FoxPose {
+    #[serde(default)]
+    position: FoxVec,
+    #[serde(default)]
+    orientation: FoxQuat,
+}
+
+impl FoxPose {
+    fn pose2(&self) -> Pose2 {
+        let q = &self.orientation;
+        Pose2::new(self.position.x, self.position.y, yaw_of(q.x, q.y, q.z, q.w))
+    }
+}
+
+#[derive(Deserialize)]
+struct FoxLaserScan {
+    #[serde(default)]
+    timestamp: FoxTime,
+    #[serde(default)]
+    frame_id: String,
+    #[serde(default)]
+    pose: FoxPose,
+    start_angle: f64,
+    end_angle: f64,
+    ranges: Vec<Option<f32>>,
+}
+
+#[derive(Deserialize)]
+struct FoxTransform {
+    #[serde(default)]
+    timestamp: FoxTime,
+    parent_frame_id: String,
+    child_frame_id: String,
+    #[serde(default)]
+    translation: FoxVec,
+    #[serde(default)]
+    rotation: FoxQuat,
+}
+
+impl FoxTransform {
+    fn recorded(&self, is_static: bool) -> RecordedTransform {
+        let q = &self.rotation;
+        RecordedTransform {
+            stamp: self.timestamp.seconds(),
+            parent: self.parent_frame_id.clone(),
+            child: self.child_frame_id.clone(),
+            pose: Pose2::new(
+                self.translation.x,
+                self.translation.y,
+                yaw_of(q.x, q.y, q.z, q.w),
+            ),
+            is_static,
+        }
+    }
+}
+
+#[derive(Deserialize)]
+struct FoxTransforms {
+    #[serde(default)]
+    transforms: Vec<FoxTransform>,
+}
+
+#[derive(Deserialize)]
+struct FoxPoseInFrame {
+    #[serde(default)]
+    timestamp: FoxTime,
+    #[serde(default)]
+    pose: FoxPose,
+}
+
+/// What a channel carries, by schema name and encoding.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    Scan,
+    Odometry,
+    Tf,
+    Other,
+}
+
+fn kind_of(schema: &str, topic: &str) -> Kind {
+    match schema {
+        "sensor_msgs/msg/LaserScan" | "sensor_msgs/LaserScan" | "foxglove.LaserScan" => Kind::Scan,
+        "nav_msgs/msg/Odometry" | "nav_msgs/Odometry" => Kind::Odometry,
+        "foxglove.PoseInFrame" if topic.to_ascii_lowercase().contains("odom") => Kind::Odometry,
+        "tf2_msgs/msg/TFMessage"
+        | "tf2_msgs/TFMessage"
+        | "foxglove.FrameTransforms"
+        | "foxglove.FrameTransform" => Kind::Tf,
+        _ => Kind::Other,
+    }
+}
+
+fn json<'a, T: Deserialize<'a>>(data: &'a [u8]) -> Result<T, String> {
+    serde_json::from_slice(data).map_err(|e| format!("JSON: {e}"))
+}
+
+/// Decodes one message of a recognised channel into `out`.
+fn decode(
+    out: &mut Recording,
+    kind: Kind,
+    schema: &str,
+    encoding: &str,
+    topic: &str,
+    data: &[u8],
+    log_time: f64,
+    number: usize,
+) -> Result<(), String> {
+    let is_static = topic == "/tf_static";
+    match (kind, encoding) {
+        (Kind::Scan, "cdr") => {
+            let s = laser_scan_cdr(data, log_time, number)?;
+            out.scans.entry(topic.into()).or_default().push(s);
+        }
+        (Kind::Scan, "ros1") => {
+            let s = crate::bag::laser_scan(data, log_time, number)?;
+            out.scans.entry(topic.into()).or_default().push(s);
+        }
+        (Kind::Scan, "json") => {
+            let m: FoxLaserScan = json(data)?;
+            let n = m.ranges.len();
+            if n < 2 {
+                return Err(format!("field `ranges`: {n} ranges, at least 2 needed"));
+            }
+            let mut frame_id = m.frame_id.clone();
+            let origin = m.pose.pose2();
+            if origin != Pose2::default() {
+                // The scan's origin in `frame_id`: a frame of its own under it.
+                let own = format!("{}#scan", frame_name(&m.frame_id));
+                out.transforms.push(RecordedTransform {
+                    stamp: m.timestamp.seconds(),
+                    parent: m.frame_id.clone(),
+                    child: own.clone(),
+                    pose: origin,
+                    is_static: false,
+                });
+                frame_id = own;
+            }
+            out.scans
+                .entry(topic.into())
+                .or_default()
+                .push(RecordedScan {
+                    stamp: m.timestamp.seconds(),
+                    frame_id,
+                    angle_min: m.start_angle,
+                    angle_increment: (m.end_angle - m.start_angle) / (n - 1) as f64,
+                    range_min: DEFAULT_RANGE_MIN,
+                    // Set once the topic is read (its largest finite range).
+                    range_max: f32::NAN,
+                    ranges: m
+                        .ranges
+                        .iter()
+                        .map(|r| r.unwrap_or(f32::INFINITY))
+                        .collect(),
+                    log_time,
+                    record: number,
+                });
+        }
+        (Kind::Odometry, "cdr") => {
+            let o = odometry_cdr(data, number)?;
+            out.odometry.entry(topic.into()).or_default().push(o);
+        }
+        (Kind::Odometry, "ros1") => {
+            let o = crate::bag::odometry(data, number)?;
+            out.odometry.entry(topic.into()).or_default().push(o);
+        }
+        (Kind::Odometry, "json") => {
+            let m: FoxPoseInFrame = json(data)?;
+            out.odometry
+                .entry(topic.into())
+                .or_default()
+                .push(RecordedPose {
+                    stamp: m.timestamp.seconds(),
+                    pose: m.pose.pose2(),
+                    tv: 0.0,
+                    rv: 0.0,
+                    child_frame: None,
+                    record: number,
+                });
+        }
+        (Kind::Tf, "cdr") => out.transforms.extend(tf_cdr(data, is_static)?),
+        (Kind::Tf, "ros1") => out
+            .transforms
+            .extend(crate::bag::tf_message(data, is_static)?),
+        (Kind::Tf, "json") => {
+            if schema == "foxglove.FrameTransform" {
+                let t: FoxTransform = json(data)?;
+                out.transforms.push(t.recorded(is_static));
+            } else {
+                let m: FoxTransforms = json(data)?;
+                out.transforms
+                    .extend(m.transforms.iter().map(|t| t.recorded(is_static)));
+            }
+        }
+        (Kind::Other, _) => {}
+        (_, enc) => {
+            return Err(format!(
+                "{schema} in message encoding `{enc}` is not supported (cdr, ros1, json are)"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Reads an MCAP file (see the module's opening comment).
+pub fn read_mcap(path: &Path) -> Result<Recording, LogError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| LogError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    read_mcap_bytes(&bytes, &file)
+}
+
+/// Reads MCAP bytes (`file` names them in errors).
+pub fn read_mcap_bytes(bytes: &[u8], file: &str) -> Result<Recording, LogError> {
+    let rec_err = |record: String, reason: String| LogError::Record {
+        file: file.into(),
+        record,
+        reason,
+    };
+    let mut out = Recording {
+        file: file.into(),
+        ..Recording::default()
+    };
+    let stream = mcap::MessageStream::new(bytes).map_err(|e| {
+        rec_err(
+            "file header".into(),
+            format!("not a readable MCAP file: {e}"),
+        )
+    })?;
+    let mut number = 0usize;
+    let mut kinds: BTreeMap<u16, Kind> = BTreeMap::new();
+    for m in stream {
+        let m = m.map_err(|e| {
+            rec_err(
+                format!("the record after message {number}"),
+                format!("{e} (truncated or corrupted?)"),
+            )
+        })?;
+        number += 1;
+        let ch = &m.channel;
+        let schema = ch.schema.as_ref().map_or("", |s| s.name.as_str());
+        let kind = *kinds
+            .entry(ch.id)
+            .or_insert_with(|| kind_of(schema, &ch.topic));
+        let entry = out
+            .topics
+            .entry(ch.topic.clone())
+            .or_insert_with(|| (schema.to_string(), 0));
+        entry.1 += 1;
+        decode(
+            &mut out,
+            kind,
+            schema,
+            &ch.message_encoding,
+            &ch.topic,
+            &m.data,
+            m.log_time as f64 * 1e-9,
+            number,
+        )
+        .map_err(|reason| {
+            rec_err(
+                format!("message {number} on {} ({schema})", ch.topic),
+                reason,
+            )
+        })?;
+    }
+    // foxglove.LaserScan carries no maximum range: the topic's largest finite range.
+    for scans in out.scans.values_mut() {
+        if scans.iter().any(|s| s.range_max.is_nan()) {
+            let max = scans
+                .iter()
+                .flat_map(|s| s.ranges.iter())
+                .filter(|r| r.is_finite())
+                .fold(0.0f32, |a, &r| a.max(r));
+            let max = if max > DEFAULT_RANGE_MIN {
+                max
+            } else {
+                f32::MAX
+            };
+            for s in scans.iter_mut().filter(|s| s.range_max.is_nan()) {
+                s.range_max = max;
+            }
+        }
+    }
+    Ok(out)
+}
