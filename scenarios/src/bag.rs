@@ -347,3 +347,136 @@ pub fn read_bag(path: &Path) -> Result<Recording, LogError> {
     }
     Ok(out)
 }
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::log_input::{LogOptions, assemble};
+    use qftr_core::scan::Reading;
+    use std::path::PathBuf;
+    use std::sync::OnceLock;
+
+    /// The shared bag, unzipped once per test run (with the zip crate) into a temporary folder.
+    pub(crate) fn shared_bag() -> &'static Path {
+        static BAG: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+        let (_, p) = BAG.get_or_init(|| {
+            let zip = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../shared/data/real/leigh-moving-1/general_tracking_moving_1.bag.zip");
+            let dir = tempfile::tempdir().expect("tmp");
+            let f = std::fs::File::open(&zip).expect("the shared bag's zip");
+            let mut a = zip::ZipArchive::new(f).expect("a zip archive");
+            a.extract(dir.path()).expect("unzip");
+            let p = dir.path().join("general_tracking_moving_1.bag");
+            (dir, p)
+        });
+        p
+    }
+
+    /// The bag read as a log matches the shared CARMEN conversion scan by scan: times, the
+    /// laser's and the robot's poses (the conversion rounded them to 0.1 mm and 1e-6 rad), and
+    /// every reading's REP 117 meaning and value, but for the bag's NaN readings, which the
+    /// conversion wrote as no return and REP 117 reads as invalid.
+    #[test]
+    fn the_shared_bag_matches_its_carmen_conversion() {
+        let rec = read_bag(shared_bag()).unwrap();
+        assert_eq!(rec.topics["/scan"], ("sensor_msgs/LaserScan".into(), 873));
+        let log = assemble(&rec, &LogOptions::default()).unwrap();
+        let clf = crate::carmen::read_log(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../shared/data/real/leigh-moving-1/scans.clf"),
+        )
+        .unwrap();
+        assert_eq!(log.lasers.len(), clf.lasers.len());
+        let (mut nan, mut other) = (0, 0);
+        for (a, b) in log.lasers.iter().zip(&clf.lasers) {
+            assert!((a.scan.timestamp - b.scan.timestamp).abs() < 1e-6);
+            for (p, q) in [(a.laser_pose, b.laser_pose), (a.robot_pose, b.robot_pose)] {
+                assert!(
+                    (p.x - q.x).abs() < 2e-4 && (p.y - q.y).abs() < 2e-4,
+                    "{p:?} {q:?}"
+                );
+                assert!((p.theta - q.theta).abs() < 2e-5, "{p:?} {q:?}");
+            }
+            assert_eq!(a.scan.ranges.len(), b.scan.ranges.len());
+            assert!((a.scan.angle_min - b.scan.angle_min).abs() < 1e-6);
+            assert!((a.scan.angle_increment - b.scan.angle_increment).abs() < 1e-9);
+            for i in 0..a.scan.ranges.len() {
+                match (a.scan.reading(i), b.scan.reading(i)) {
+                    (Reading::Hit(x), Reading::Hit(y)) => assert!((x - y).abs() < 5e-4),
+                    (Reading::Invalid, Reading::NoReturn) if a.scan.ranges[i].is_nan() => nan += 1,
+                    (x, y) if x == y => {}
+                    _ => other += 1,
+                }
+            }
+        }
+        assert_eq!(other, 0);
+        assert_eq!(nan, 40048);
+        // Read as the conversion did, no reading differs.
+        let opts = LogOptions {
+            nan_is_no_return: true,
+            ..LogOptions::default()
+        };
+        let log = assemble(&rec, &opts).unwrap();
+        assert!(log.lasers.iter().zip(&clf.lasers).all(|(a, b)| {
+            (0..a.scan.ranges.len()).all(|i| match (a.scan.reading(i), b.scan.reading(i)) {
+                (Reading::Hit(x), Reading::Hit(y)) => (x - y).abs() < 5e-4,
+                (x, y) => x == y,
+            })
+        }));
+        // The mounting from /tf: 0.85 m ahead, 0.24 m left, turned 42.1 degrees.
+        let m = &log.lasers[0];
+        let mount = m.robot_pose.inverse().compose(&m.laser_pose);
+        assert!((mount.x - 0.8503).abs() < 1e-3 && (mount.y - 0.2352).abs() < 1e-3);
+        assert!((mount.theta.to_degrees() - 42.1).abs() < 0.01);
+        assert_eq!(log.odom.len(), 11561);
+        assert_eq!(rec.people["/ground_truth_people_tracks"].len(), 153);
+    }
+
+    /// Truncated and corrupted copies of a bag: errors naming the file and the record, never a
+    /// panic.
+    #[test]
+    fn truncated_and_corrupted_bags_are_errors_naming_the_record() {
+        let bytes = std::fs::read(shared_bag()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bad.bag");
+        for cut in [0, 5, 13, 100, 4200, bytes.len() / 2, bytes.len() - 10] {
+            std::fs::write(&p, &bytes[..cut]).unwrap();
+            let e = read_bag(&p).unwrap_err().to_string();
+            assert!(e.starts_with(&p.display().to_string()), "{cut}: {e}");
+            assert!(e.contains("record") || e.contains("header"), "{cut}: {e}");
+        }
+        // Flipped bytes in the chunk section: an error or a reading, never a panic.
+        let mut errors = 0;
+        for (k, at) in [5_000usize, 70_000, 1_000_000, 9_000_000, 20_000_000]
+            .iter()
+            .enumerate()
+        {
+            let mut b = bytes.clone();
+            for j in 0..8 {
+                b[at + j] ^= 0xA5 ^ (k as u8);
+            }
+            std::fs::write(&p, &b).unwrap();
+            if let Err(e) = read_bag(&p) {
+                errors += 1;
+                assert!(e.to_string().contains("bad.bag: "), "{e}");
+            }
+        }
+        assert!(errors > 0);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Any bytes decode to a message or to an error naming a field.
+        #[test]
+        fn ros1_decoders_never_panic(data in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..200)) {
+            for r in [
+                laser_scan(&data, 0.0, 1).err(),
+                odometry(&data, 1).err(),
+                tf_message(&data, false).err(),
+                person(&data, 0.0).err(),
+            ].into_iter().flatten() {
+                proptest::prop_assert!(r.starts_with("field `"), "{}", r);
+            }
+        }
+    }
+}

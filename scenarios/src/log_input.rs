@@ -19,7 +19,8 @@
 //!   origin.
 //! - **Readings** keep their recorded values; REP 117 gives their meaning with the message's own
 //!   `range_min` / `range_max` (NaN: error, `-inf` or below `range_min`: invalid, `+inf` or at or
-//!   beyond `range_max`: no return), as [`qftr_core::scan::classify_range`] does for CARMEN.
+//!   beyond `range_max`: no return), as [`qftr_core::scan::classify_range`] does for CARMEN;
+//!   [`LogOptions::nan_is_no_return`] reads NaN as no return, for drivers older than REP 117.
 //!
 //! `LaserMessage::line` of a bag or an MCAP scan is the 1-based number of its message in the
 //! file (the record errors name).
@@ -73,6 +74,10 @@ pub struct LogOptions {
     pub scan_topic: Option<String>,
     /// The odometry topic (default: the only one, else `/tf`).
     pub odom_topic: Option<String>,
+    /// Read NaN ranges as no return instead of REP 117's invalid reading (drivers written
+    /// before REP 117 used NaN for "nothing in range"; the shared recording's CARMEN conversion
+    /// read them so).
+    pub nan_is_no_return: bool,
     /// Settings of the CARMEN reader (minimum ranges CARMEN logs do not record).
     pub carmen: ReadOptions,
 }
@@ -453,7 +458,14 @@ pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<CarmenLog, LogErro
             angle_increment: s.angle_increment,
             range_min: s.range_min,
             range_max: s.range_max,
-            ranges: s.ranges.clone(),
+            ranges: if opts.nan_is_no_return {
+                s.ranges
+                    .iter()
+                    .map(|&r| if r.is_nan() { f32::INFINITY } else { r })
+                    .collect()
+            } else {
+                s.ranges.clone()
+            },
         };
         scan.validate().map_err(|e| LogError::Record {
             file: file.into(),

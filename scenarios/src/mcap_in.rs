@@ -554,3 +554,306 @@ pub fn read_mcap_bytes(bytes: &[u8], file: &str) -> Result<Recording, LogError> 
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::log_input::{LogOptions, assemble};
+    use qftr_core::scan::Reading;
+    use serde::Serialize;
+
+    // ROS 2 messages as serde types, written by the `cdr` crate (an encoder independent of
+    // the decoder above).
+    #[derive(Serialize)]
+    struct Time {
+        sec: i32,
+        nanosec: u32,
+    }
+    #[derive(Serialize)]
+    struct Header {
+        stamp: Time,
+        frame_id: String,
+    }
+    #[derive(Serialize)]
+    struct LaserScan2 {
+        header: Header,
+        angle_min: f32,
+        angle_max: f32,
+        angle_increment: f32,
+        time_increment: f32,
+        scan_time: f32,
+        range_min: f32,
+        range_max: f32,
+        ranges: Vec<f32>,
+        intensities: Vec<f32>,
+    }
+    #[derive(Serialize)]
+    struct V3 {
+        x: f64,
+        y: f64,
+        z: f64,
+    }
+    #[derive(Serialize)]
+    struct Q {
+        x: f64,
+        y: f64,
+        z: f64,
+        w: f64,
+    }
+    #[derive(Serialize)]
+    struct PoseCov {
+        position: V3,
+        orientation: Q,
+        // 36 doubles: serde arrays stop at 32, CDR lays a tuple out the same way.
+        covariance: ([f64; 18], [f64; 18]),
+    }
+    #[derive(Serialize)]
+    struct TwistCov {
+        linear: V3,
+        angular: V3,
+        covariance: ([f64; 18], [f64; 18]),
+    }
+    #[derive(Serialize)]
+    struct Odometry2 {
+        header: Header,
+        child_frame_id: String,
+        pose: PoseCov,
+        twist: TwistCov,
+    }
+    #[derive(Serialize)]
+    struct Transform2 {
+        header: Header,
+        child_frame_id: String,
+        translation: V3,
+        rotation: Q,
+    }
+    #[derive(Serialize)]
+    struct Tf2 {
+        transforms: Vec<Transform2>,
+    }
+
+    fn header(t: f64, frame: &str) -> Header {
+        Header {
+            stamp: Time {
+                sec: t.floor() as i32,
+                nanosec: ((t - t.floor()) * 1e9).round() as u32,
+            },
+            frame_id: frame.into(),
+        }
+    }
+
+    fn quat(yaw: f64) -> Q {
+        let (s, c) = (yaw / 2.0).sin_cos();
+        Q {
+            x: 0.0,
+            y: 0.0,
+            z: s,
+            w: c,
+        }
+    }
+
+    /// A ROS 2 MCAP: scans, odometry and a static mount, in CDR.
+    fn ros2_mcap(scans: usize) -> Vec<u8> {
+        let mut w = mcap::Writer::new(std::io::Cursor::new(Vec::new())).unwrap();
+        let ids: Vec<u16> = [
+            ("/scan", "sensor_msgs/msg/LaserScan"),
+            ("/odom", "nav_msgs/msg/Odometry"),
+            ("/tf_static", "tf2_msgs/msg/TFMessage"),
+        ]
+        .iter()
+        .map(|(topic, schema)| {
+            let s = w.add_schema(schema, "ros2msg", b"").unwrap();
+            w.add_channel(s, topic, "cdr", &BTreeMap::new()).unwrap()
+        })
+        .collect();
+        let mut seq = 0;
+        let mut put = |w: &mut mcap::Writer<_>, ch: u16, t: f64, data: Vec<u8>| {
+            seq += 1;
+            let h = mcap::records::MessageHeader {
+                channel_id: ch,
+                sequence: seq,
+                log_time: (t * 1e9) as u64,
+                publish_time: (t * 1e9) as u64,
+            };
+            w.write_to_known_channel(&h, &data).unwrap();
+        };
+        let cdr = |v: &dyn erased::Ser| v.bytes();
+        let tf = Tf2 {
+            transforms: vec![Transform2 {
+                header: header(0.0, "base_link"),
+                child_frame_id: "laser".into(),
+                translation: V3 {
+                    x: 0.3,
+                    y: -0.1,
+                    z: 0.4,
+                },
+                rotation: quat(0.5),
+            }],
+        };
+        put(&mut w, ids[2], 0.0, cdr(&tf));
+        for k in 0..=scans {
+            let t = 10.0 + k as f64 * 0.1;
+            let o = Odometry2 {
+                header: header(t, "odom"),
+                child_frame_id: "base_link".into(),
+                pose: PoseCov {
+                    position: V3 {
+                        x: k as f64,
+                        y: 0.0,
+                        z: 0.0,
+                    },
+                    orientation: quat(0.0),
+                    covariance: ([0.0; 18], [0.0; 18]),
+                },
+                twist: TwistCov {
+                    linear: V3 {
+                        x: 10.0,
+                        y: 0.0,
+                        z: 0.0,
+                    },
+                    angular: V3 {
+                        x: 0.0,
+                        y: 0.0,
+                        z: 0.25,
+                    },
+                    covariance: ([0.0; 18], [0.0; 18]),
+                },
+            };
+            put(&mut w, ids[1], t, cdr(&o));
+            if k < scans {
+                let s = LaserScan2 {
+                    header: header(t + 0.05, "laser"),
+                    angle_min: -1.0,
+                    angle_max: 1.0,
+                    angle_increment: 0.5,
+                    time_increment: 0.0,
+                    scan_time: 0.1,
+                    range_min: 0.1,
+                    range_max: 20.0,
+                    ranges: vec![1.5, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 25.0],
+                    intensities: vec![],
+                };
+                put(&mut w, ids[0], t + 0.06, cdr(&s));
+            }
+        }
+        w.finish().unwrap();
+        w.into_inner().into_inner()
+    }
+
+    mod erased {
+        pub trait Ser {
+            fn bytes(&self) -> Vec<u8>;
+        }
+        impl<T: serde::Serialize> Ser for T {
+            fn bytes(&self) -> Vec<u8> {
+                cdr::serialize::<_, _, cdr::CdrLe>(self, cdr::Infinite).unwrap()
+            }
+        }
+    }
+
+    #[test]
+    fn a_ros2_mcap_reads_back() {
+        let bytes = ros2_mcap(5);
+        let rec = read_mcap_bytes(&bytes, "r2.mcap").unwrap();
+        assert_eq!(rec.topics["/scan"], ("sensor_msgs/msg/LaserScan".into(), 5));
+        let log = assemble(&rec, &LogOptions::default()).unwrap();
+        assert_eq!(log.lasers.len(), 5);
+        assert_eq!(log.odom.len(), 6);
+        let m = &log.lasers[2];
+        assert!((m.scan.timestamp - 10.25).abs() < 1e-6);
+        // Odometry at 10.25 s: half-way between x = 2 and x = 3.
+        assert!((m.robot_pose.x - 2.5).abs() < 1e-6, "{:?}", m.robot_pose);
+        let want = m.robot_pose.compose(&Pose2::new(0.3, -0.1, 0.5));
+        assert!((m.laser_pose.x - want.x).abs() < 1e-9 && (m.laser_pose.y - want.y).abs() < 1e-9);
+        assert!((m.laser_pose.theta - 0.5).abs() < 1e-9);
+        assert_eq!((m.tv, m.rv), (10.0, 0.25));
+        let s = &m.scan;
+        assert_eq!((s.ranges.len(), s.range_min, s.range_max), (5, 0.1, 20.0));
+        assert!((s.angle_min + 1.0).abs() < 1e-7 && (s.angle_increment - 0.5).abs() < 1e-7);
+        assert_eq!(s.reading(0), Reading::Hit(1.5));
+        assert_eq!(s.reading(1), Reading::Invalid);
+        assert_eq!(s.reading(2), Reading::NoReturn);
+        assert_eq!(s.reading(3), Reading::Invalid);
+        assert_eq!(s.reading(4), Reading::NoReturn);
+    }
+
+    #[test]
+    fn our_own_mcap_export_reads_back_as_its_carmen_log() {
+        let s = crate::resolve("quick").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("d");
+        let fmts = [crate::Format::Carmen, crate::Format::Mcap];
+        write_dataset_dir_quick(&s, &out, &fmts);
+        let clf = crate::carmen::read_log(&out.join("scans.clf")).unwrap();
+        let rec = read_mcap(&out.join("dataset.mcap")).unwrap();
+        let opts = LogOptions {
+            scan_topic: rec.scans.keys().next().cloned(),
+            ..LogOptions::default()
+        };
+        let log = assemble(&rec, &opts).unwrap();
+        let front: Vec<_> = clf.lasers.iter().filter(|m| m.laser == 0).collect();
+        assert_eq!(log.lasers.len(), front.len());
+        for (a, b) in log.lasers.iter().zip(front) {
+            assert!((a.scan.timestamp - b.scan.timestamp).abs() < 1e-6);
+            assert!((a.robot_pose.x - b.robot_pose.x).abs() < 1e-6);
+            assert!((a.laser_pose.y - b.laser_pose.y).abs() < 1e-6);
+            assert!((a.laser_pose.theta - b.laser_pose.theta).abs() < 1e-6);
+            assert_eq!(a.scan.range_max, b.scan.range_max);
+            assert!((a.scan.angle_increment - b.scan.angle_increment).abs() < 1e-9);
+            for i in 0..a.scan.ranges.len() {
+                assert_eq!(a.scan.reading(i), b.scan.reading(i), "beam {i}");
+            }
+        }
+    }
+
+    fn write_dataset_dir_quick(s: &crate::Scenario, out: &Path, fmts: &[crate::Format]) {
+        crate::write_dataset_dir(s, s.seed, out, fmts, &mut |_, _| {}).unwrap();
+    }
+
+    #[test]
+    fn truncated_and_corrupted_mcap_files_are_errors_naming_the_record() {
+        let bytes = ros2_mcap(20);
+        for cut in [
+            0,
+            4,
+            8,
+            30,
+            bytes.len() / 3,
+            bytes.len() / 2,
+            bytes.len() - 3,
+        ] {
+            let e = read_mcap_bytes(&bytes[..cut], "cut.mcap")
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("cut.mcap: "), "{cut}: {e}");
+            assert!(
+                e.contains("record") || e.contains("header") || e.contains("message"),
+                "{e}"
+            );
+        }
+        let mut errors = 0;
+        for at in (40..bytes.len() - 40).step_by(97) {
+            let mut b = bytes.clone();
+            for j in 0..4 {
+                b[at + j] ^= 0x5A;
+            }
+            if let Err(e) = read_mcap_bytes(&b, "bad.mcap") {
+                errors += 1;
+                assert!(e.to_string().starts_with("bad.mcap: "), "{e}");
+            }
+        }
+        assert!(errors > 0);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Any bytes decode to a message or to an error, never a panic.
+        #[test]
+        fn cdr_decoders_never_panic(data in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..300)) {
+            let _ = laser_scan_cdr(&data, 0.0, 1);
+            let _ = odometry_cdr(&data, 1);
+            let _ = tf_cdr(&data, false);
+            let _ = read_mcap_bytes(&data, "x.mcap");
+        }
+    }
+}

@@ -16,6 +16,10 @@ pub struct LogArgs {
     /// The odometry topic (`nav_msgs/Odometry`; default: the only one, else `/tf` odom -> base).
     #[arg(long, value_name = "TOPIC")]
     pub odom_topic: Option<String>,
+    /// Read NaN ranges as no return, not as REP 117's invalid readings (drivers older than
+    /// REP 117; the shared recording's scans.clf was converted so).
+    #[arg(long)]
+    pub nan_is_no_return: bool,
 }
 
 impl LogArgs {
@@ -24,6 +28,7 @@ impl LogArgs {
         LogOptions {
             scan_topic: self.scan_topic.clone(),
             odom_topic: self.odom_topic.clone(),
+            nan_is_no_return: self.nan_is_no_return,
             ..LogOptions::default()
         }
     }
