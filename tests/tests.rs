@@ -4,6 +4,7 @@ mod util;
 
 mod learning;
 mod real_data;
+mod recordings;
 mod render;
 mod scenarios;
 mod sweep;

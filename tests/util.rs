@@ -35,3 +35,21 @@ pub fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     )
 }
+
+/// The shared ROS bag (`leigh-moving-1`), unzipped once per test run with the zip crate into a
+/// temporary folder that lives as long as the test binary.
+pub fn shared_bag() -> &'static Path {
+    static BAG: std::sync::OnceLock<(tempfile::TempDir, std::path::PathBuf)> =
+        std::sync::OnceLock::new();
+    let (_, p) = BAG.get_or_init(|| {
+        let zip = shared_dir().join("data/real/leigh-moving-1/general_tracking_moving_1.bag.zip");
+        let dir = tempfile::tempdir().expect("tmp");
+        let f = std::fs::File::open(&zip).expect("the shared bag's zip");
+        zip::ZipArchive::new(f)
+            .and_then(|mut a| a.extract(dir.path()))
+            .expect("unzip the shared bag");
+        let p = dir.path().join("general_tracking_moving_1.bag");
+        (dir, p)
+    });
+    p
+}

@@ -11,7 +11,7 @@
 //! frame, as ROS' `tf` looks it up).
 //!
 //! - **Scan topic**: [`LogOptions::scan_topic`], or the only `LaserScan` topic (an error lists
-//!   them when there are several).
+//!   them when there are several); a comma-separated list reads a rig (laser 0, 1, ...).
 //! - **Odometry**: [`LogOptions::odom_topic`], or the only `nav_msgs/Odometry` topic (a
 //!   `foxglove.PoseInFrame` topic whose name says `odom` counts too: our own MCAP export's
 //!   `/robot/odom_pose`), or else the `odom -> base` transforms of `/tf` (ROS REP 105 frames).
@@ -70,7 +70,8 @@ pub enum LogError {
 /// What [`read_any`] may be asked.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LogOptions {
-    /// The `LaserScan` topic to read (default: the only one).
+    /// The `LaserScan` topic to read (default: the only one); comma-separated topics are the
+    /// lasers 0, 1, ... of a rig.
     pub scan_topic: Option<String>,
     /// The odometry topic (default: the only one, else `/tf`).
     pub odom_topic: Option<String>,
@@ -235,7 +236,7 @@ pub fn yaw_of(x: f64, y: f64, z: f64, w: f64) -> f64 {
 /// and last sample; `series` is sorted by time.
 pub fn interpolate(series: &[(f64, Pose2)], t: f64) -> Option<Pose2> {
     let (first, last) = (series.first()?, series.last()?);
-    if t <= first.0 {
+    if t <= first.0 || t.is_nan() {
         return Some(first.1);
     }
     if t >= last.0 {
@@ -349,44 +350,59 @@ fn pick<'a>(
     }
 }
 
-/// The scans [`assemble`] reads (of the topic [`LogOptions::scan_topic`] or the only one), in
-/// its order (by header stamp).
+/// The scans [`assemble`] reads, as `(laser index, scan)` in its order (by header stamp, then
+/// laser): of the topics [`LogOptions::scan_topic`] names (comma-separated: laser 0, 1, ... of
+/// the rig, in that order), or of the only `LaserScan` topic.
 pub fn chosen_scans<'a>(
     rec: &'a Recording,
     opts: &LogOptions,
-) -> Result<(String, Vec<&'a RecordedScan>), LogError> {
+) -> Result<(Vec<String>, Vec<(usize, &'a RecordedScan)>), LogError> {
     let file = rec.file.as_str();
-    let scan_topic = pick(
-        file,
-        "LaserScan",
-        "--scan-topic",
-        opts.scan_topic.as_deref(),
-        rec.scans.keys(),
-    )?
-    .ok_or_else(|| LogError::Content {
-        file: file.into(),
-        reason: format!(
-            "no LaserScan topic (topics: {})",
-            if rec.topics.is_empty() {
-                "none".to_string()
-            } else {
-                rec.topics
-                    .iter()
-                    .map(|(t, (ty, _))| format!("{t} ({ty})"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+    let asked: Vec<Option<&str>> = match opts.scan_topic.as_deref() {
+        Some(list) => list
+            .split(',')
+            .map(str::trim)
+            .filter(|t| !t.is_empty())
+            .map(Some)
+            .collect(),
+        None => vec![None],
+    };
+    let mut topics = Vec::new();
+    for a in asked {
+        let t = pick(file, "LaserScan", "--scan-topic", a, rec.scans.keys())?.ok_or_else(|| {
+            LogError::Content {
+                file: file.into(),
+                reason: format!(
+                    "no LaserScan topic (topics: {})",
+                    if rec.topics.is_empty() {
+                        "none".to_string()
+                    } else {
+                        rec.topics
+                            .iter()
+                            .map(|(t, (ty, _))| format!("{t} ({ty})"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    }
+                ),
             }
-        ),
-    })?;
-    let mut scans: Vec<&RecordedScan> = rec.scans[&scan_topic].iter().collect();
-    scans.sort_by(|a, b| a.stamp.total_cmp(&b.stamp));
-    Ok((scan_topic, scans))
+        })?;
+        if !topics.contains(&t) {
+            topics.push(t);
+        }
+    }
+    let mut scans: Vec<(usize, &RecordedScan)> = topics
+        .iter()
+        .enumerate()
+        .flat_map(|(k, t)| rec.scans[t].iter().map(move |s| (k, s)))
+        .collect();
+    scans.sort_by(|a, b| a.1.stamp.total_cmp(&b.1.stamp).then(a.0.cmp(&b.0)));
+    Ok((topics, scans))
 }
 
 /// Turns a recording into the log every command reads (see the module's opening comment).
 pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<CarmenLog, LogError> {
     let file = rec.file.as_str();
-    let (scan_topic, scans) = chosen_scans(rec, opts)?;
+    let (topics, scans) = chosen_scans(rec, opts)?;
     let odom_topic = pick(
         file,
         "odometry",
@@ -394,6 +410,28 @@ pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<CarmenLog, LogErro
         opts.odom_topic.as_deref(),
         rec.odometry.keys(),
     )?;
+    // Poses must be finite, as CARMEN's are (a corrupted message must not steer the grid).
+    let finite = |p: &Pose2| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite();
+    if let Some(t) = &odom_topic
+        && let Some(o) = rec.odometry[t]
+            .iter()
+            .find(|o| !finite(&o.pose) || !o.stamp.is_finite())
+    {
+        return Err(LogError::Record {
+            file: file.into(),
+            record: format!("message {} on {t}", o.record),
+            reason: format!("the pose is not finite: {:?} at {}", o.pose, o.stamp),
+        });
+    }
+    if let Some(t) = rec.transforms.iter().find(|t| !finite(&t.pose)) {
+        return Err(LogError::Content {
+            file: file.into(),
+            reason: format!(
+                "the transform {} -> {} at {} is not finite: {:?}",
+                t.parent, t.child, t.stamp, t.pose
+            ),
+        });
+    }
     let tree = TfTree::new(&rec.transforms);
 
     let mut log = CarmenLog::default();
@@ -418,7 +456,7 @@ pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<CarmenLog, LogErro
         .iter()
         .find_map(|o| o.child_frame.as_deref().map(frame_name));
 
-    for s in scans {
+    for (laser, s) in scans {
         let laser_frame = frame_name(&s.frame_id);
         let chain = tree.ancestors(&laser_frame);
         // The base frame: the odometry's child frame, else the child of `odom` on the chain,
@@ -452,7 +490,7 @@ pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<CarmenLog, LogErro
             (Pose2::default(), 0.0, 0.0)
         };
         let scan = LaserScan {
-            laser: 0,
+            laser,
             timestamp: s.stamp,
             angle_min: s.angle_min,
             angle_increment: s.angle_increment,
@@ -469,11 +507,11 @@ pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<CarmenLog, LogErro
         };
         scan.validate().map_err(|e| LogError::Record {
             file: file.into(),
-            record: format!("message {} on {scan_topic}", s.record),
+            record: format!("message {} on {}", s.record, topics[laser]),
             reason: e.to_string(),
         })?;
         log.lasers.push(LaserMessage {
-            laser: 0,
+            laser,
             scan,
             laser_pose: robot.compose(&mount),
             robot_pose: robot,

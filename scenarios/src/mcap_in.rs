@@ -786,14 +786,17 @@ mod tests {
         write_dataset_dir_quick(&s, &out, &fmts);
         let clf = crate::carmen::read_log(&out.join("scans.clf")).unwrap();
         let rec = read_mcap(&out.join("dataset.mcap")).unwrap();
+        let topics: Vec<String> = rec.scans.keys().cloned().collect();
+        assert_eq!(topics, ["/laser/front", "/laser/rear"]);
         let opts = LogOptions {
-            scan_topic: rec.scans.keys().next().cloned(),
+            scan_topic: Some(topics.join(",")),
             ..LogOptions::default()
         };
         let log = assemble(&rec, &opts).unwrap();
-        let front: Vec<_> = clf.lasers.iter().filter(|m| m.laser == 0).collect();
-        assert_eq!(log.lasers.len(), front.len());
-        for (a, b) in log.lasers.iter().zip(front) {
+        assert_eq!(log.lasers.len(), clf.lasers.len());
+        assert_eq!(log.instants().len(), clf.instants().len());
+        for (a, b) in log.lasers.iter().zip(&clf.lasers) {
+            assert_eq!(a.laser, b.laser);
             assert!((a.scan.timestamp - b.scan.timestamp).abs() < 1e-6);
             assert!((a.robot_pose.x - b.robot_pose.x).abs() < 1e-6);
             assert!((a.laser_pose.y - b.laser_pose.y).abs() < 1e-6);

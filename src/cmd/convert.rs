@@ -163,7 +163,7 @@ pub fn run(args: Args) -> CmdResult {
         };
         let (_, scans) = qftr_scenarios::log_input::chosen_scans(&rec, &args.log.options())
             .map_err(|e| InputError(e.to_string()))?;
-        let received: Vec<f64> = scans.iter().map(|s| s.log_time).collect();
+        let received: Vec<f64> = scans.iter().map(|s| s.1.log_time).collect();
         let (csv, dropped) = truth_csv(&log, &received, people);
         let out = args
             .truth_out

@@ -10,7 +10,8 @@ use std::path::Path;
 /// How to read a ROS bag or an MCAP file (ignored for CARMEN logs).
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct LogArgs {
-    /// The `LaserScan` topic of a bag or an MCAP file (default: the only one).
+    /// The `LaserScan` topic of a bag or an MCAP file (default: the only one); several,
+    /// comma-separated, are the lasers 0, 1, ... of a rig.
     #[arg(long, value_name = "TOPIC")]
     pub scan_topic: Option<String>,
     /// The odometry topic (`nav_msgs/Odometry`; default: the only one, else `/tf` odom -> base).
