@@ -350,13 +350,16 @@ fn pick<'a>(
     }
 }
 
+/// The scan topics chosen (laser 0, 1, ...) and their scans as `(laser, scan)`.
+pub type ChosenScans<'a> = (Vec<String>, Vec<(usize, &'a RecordedScan)>);
+
 /// The scans [`assemble`] reads, as `(laser index, scan)` in its order (by header stamp, then
 /// laser): of the topics [`LogOptions::scan_topic`] names (comma-separated: laser 0, 1, ... of
 /// the rig, in that order), or of the only `LaserScan` topic.
 pub fn chosen_scans<'a>(
     rec: &'a Recording,
     opts: &LogOptions,
-) -> Result<(Vec<String>, Vec<(usize, &'a RecordedScan)>), LogError> {
+) -> Result<ChosenScans<'a>, LogError> {
     let file = rec.file.as_str();
     let asked: Vec<Option<&str>> = match opts.scan_topic.as_deref() {
         Some(list) => list

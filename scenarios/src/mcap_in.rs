@@ -364,16 +364,14 @@ fn json<'a, T: Deserialize<'a>>(data: &'a [u8]) -> Result<T, String> {
 }
 
 /// Decodes one message of a recognised channel into `out`.
-fn decode(
-    out: &mut Recording,
-    kind: Kind,
-    schema: &str,
-    encoding: &str,
-    topic: &str,
-    data: &[u8],
-    log_time: f64,
-    number: usize,
-) -> Result<(), String> {
+fn decode(out: &mut Recording, kind: Kind, m: &mcap::Message, number: usize) -> Result<(), String> {
+    let (topic, encoding, data) = (
+        &m.channel.topic,
+        &m.channel.message_encoding[..],
+        &m.data[..],
+    );
+    let schema = m.channel.schema.as_ref().map_or("", |s| s.name.as_str());
+    let log_time = m.log_time as f64 * 1e-9;
     let is_static = topic == "/tf_static";
     match (kind, encoding) {
         (Kind::Scan, "cdr") => {
@@ -517,17 +515,7 @@ pub fn read_mcap_bytes(bytes: &[u8], file: &str) -> Result<Recording, LogError> 
             .entry(ch.topic.clone())
             .or_insert_with(|| (schema.to_string(), 0));
         entry.1 += 1;
-        decode(
-            &mut out,
-            kind,
-            schema,
-            &ch.message_encoding,
-            &ch.topic,
-            &m.data,
-            m.log_time as f64 * 1e-9,
-            number,
-        )
-        .map_err(|reason| {
+        decode(&mut out, kind, &m, number).map_err(|reason| {
             rec_err(
                 format!("message {number} on {} ({schema})", ch.topic),
                 reason,
