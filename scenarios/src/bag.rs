@@ -100,14 +100,12 @@ impl<'a> Ros1<'a> {
 
     /// `geometry_msgs/Pose` (or a Transform: Vector3 + Quaternion) on the ground plane.
     fn pose(&mut self, prefix: &str) -> Result<Pose2, String> {
-        let x = self.f64(&format!("{prefix}.x"))?;
-        let y = self.f64(&format!("{prefix}.y"))?;
-        self.f64(&format!("{prefix}.z"))?;
-        let q: Vec<f64> = ["x", "y", "z", "w"]
-            .iter()
-            .map(|c| self.f64(&format!("{prefix}.orientation.{c}")))
-            .collect::<Result<_, _>>()?;
-        Ok(Pose2::new(x, y, yaw_of(q[0], q[1], q[2], q[3])))
+        // Errors name the group (`pose.pose.position`): no string is built per field read.
+        let mut v = [0.0; 7];
+        for x in &mut v {
+            *x = self.f64(prefix)?;
+        }
+        Ok(Pose2::new(v[0], v[1], yaw_of(v[3], v[4], v[5], v[6])))
     }
 }
 

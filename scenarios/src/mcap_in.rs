@@ -131,8 +131,9 @@ impl<'a> Cdr<'a> {
     /// A Point / Vector3 then a Quaternion, on the ground plane.
     fn pose(&mut self, prefix: &str) -> Result<Pose2, String> {
         let mut v = [0.0; 7];
-        for (i, c) in ["x", "y", "z", "qx", "qy", "qz", "qw"].iter().enumerate() {
-            v[i] = self.f64(&format!("{prefix}.{c}"))?;
+        // Errors name the group: no string is built per field read.
+        for x in &mut v {
+            *x = self.f64(prefix)?;
         }
         Ok(Pose2::new(v[0], v[1], yaw_of(v[3], v[4], v[5], v[6])))
     }
