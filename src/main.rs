@@ -24,7 +24,7 @@ enum Command {
     Train(cmd::train::Args),
     /// Evaluate a knowledge base: Table-I figures and detection metrics.
     Eval(cmd::eval::Args),
-    /// Run the detector over a CARMEN log and print detections per scan.
+    /// Run the detector over a log (CARMEN, ROS 1 bag, MCAP) and print detections per scan.
     Detect(cmd::detect::Args),
     /// A ROS 1 bag or an MCAP file to a CARMEN log (and its annotations to truth.csv).
     Convert(cmd::convert::Args),
