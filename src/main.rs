@@ -24,10 +24,12 @@ enum Command {
     Train(cmd::train::Args),
     /// Evaluate a knowledge base: Table-I figures and detection metrics.
     Eval(cmd::eval::Args),
-    /// Run the detector over a CARMEN log and print detections per scan.
+    /// Run the detector over a log (CARMEN, ROS 1 bag, MCAP) and print detections per scan.
     Detect(cmd::detect::Args),
     /// Track people over a CARMEN log and print the confirmed tracks per scan.
     Track(cmd::track::Args),
+    /// A ROS 1 bag or an MCAP file to a CARMEN log (and its annotations to truth.csv).
+    Convert(cmd::convert::Args),
     /// Density and group-size stress test.
     Sweep(cmd::sweep::Args),
     /// Merge sharded sweep results.
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
         Some(Command::Eval(a)) => cmd::eval::run(a),
         Some(Command::Detect(a)) => cmd::detect::run(a),
         Some(Command::Track(a)) => cmd::track::run(a),
+        Some(Command::Convert(a)) => cmd::convert::run(a),
         Some(Command::Sweep(a)) => cmd::sweep::run(a),
         Some(Command::Merge(a)) => cmd::merge::run(a),
         Some(Command::Gate(a)) => cmd::gate::run(a),

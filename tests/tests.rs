@@ -7,6 +7,7 @@ mod learning;
 mod motion;
 mod real_data;
 mod realism;
+mod recordings;
 mod render;
 mod scenarios;
 mod sweep;

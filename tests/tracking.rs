@@ -116,17 +116,14 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
     );
     assert_eq!(c.objects, 133, "{msg}");
     assert_eq!(c.correct + c.id_switches + c.misses, c.objects, "{msg}");
+    assert!(c.mota >= 0.0, "MOTA fell below 0 % (measured 6.0 %): {msg}");
     assert!(
-        c.mota >= -0.20,
-        "MOTA fell below -20 % (measured -16.5 %): {msg}"
+        c.correct >= 36,
+        "fewer than 36 correct (measured 41): {msg}"
     );
     assert!(
-        c.correct >= 48,
-        "fewer than 48 correct (measured 53): {msg}"
-    );
-    assert!(
-        c.fp <= 85,
-        "more than 85 false positives (measured 75): {msg}"
+        c.fp <= 40,
+        "more than 40 false positives (measured 33): {msg}"
     );
     assert!(c.id_switches <= 3, "{msg}");
     assert!(c.motp_m < 0.25, "{msg}");

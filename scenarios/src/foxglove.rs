@@ -8,7 +8,7 @@
 //! - `/laser/<name>` (`foxglove.LaserScan`): each laser's scans, in frame `laser_<name>`. A
 //!   beam with no return (the scan's maximum range) is written as NaN: `foxglove.LaserScan` has
 //!   no range limits, so Foxglove draws every finite range (and +inf) as a point and skips only
-//!   NaN ([`NO_RETURN`]);
+//!   NaN ([`NO_RETURN`]); the channel's metadata holds the laser's `range_max`;
 //! - `/tf` (`foxglove.FrameTransforms`): `world -> base_link` (true pose) and
 //!   `base_link -> laser_<name>` (mountings), every frame, so scans show in the world;
 //! - `/robot/true_pose`, `/robot/odom_pose` (`foxglove.PoseInFrame`, frame `world`: odometry
@@ -190,8 +190,14 @@ impl McapExporter {
                     id
                 }
             };
+            // A laser's channel records its maximum range, which `foxglove.LaserScan` lacks.
+            let metadata: BTreeMap<String, String> = rig
+                .iter()
+                .filter(|r| topic == format!("/laser/{}", r.name))
+                .map(|r| ("range_max".to_string(), r.range_max.to_string()))
+                .collect();
             let id = writer
-                .add_channel(sid, &topic, "protobuf", &BTreeMap::new())
+                .add_channel(sid, &topic, "protobuf", &metadata)
                 .map_err(&e)?;
             ids.insert(topic, id);
         }

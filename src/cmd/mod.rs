@@ -1,5 +1,6 @@
 //! One module per subcommand; each owns its `Args` and its `run`.
 
+pub mod convert;
 pub mod detect;
 pub mod eval;
 pub mod gate;
@@ -7,6 +8,7 @@ pub mod merge;
 pub mod odometry;
 pub mod paper;
 pub mod realism;
+pub mod recording;
 pub mod render;
 pub mod scenarios;
 pub mod simulate;
