@@ -28,11 +28,12 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Measured once (kb of wheelchair.toml seed 1, default tracker): MOTA -16.5 %, MOTP
-/// 0.164 m, 53 correct, 0 ID switches, 80 misses, 75 false positives, 133 objects (part 1
-/// only; leg_tracker's published MOTA over parts 1 and 2 is 10.2 %, ROS leg_detector's
-/// -22.5 %). The thresholds sit slightly below. In simulation (wheelchair.toml seed 2, a seed
-/// the defaults were chosen on): MOTA 0.429, track recall 0.444; the gate below is 0.3.
+/// Measured once (kb of wheelchair.toml seed 1, now the calibrated built-in `wheelchair` with
+/// its laser artefacts, default tracker): MOTA 6.0 %, MOTP 0.190 m, 41 correct, 0 ID switches,
+/// 92 misses, 33 false positives, 133 objects (part 1 only; leg_tracker's published MOTA over
+/// parts 1 and 2 is 10.2 %, ROS leg_detector's -22.5 %). The thresholds sit slightly below. In
+/// simulation (wheelchair.toml seed 2, a seed the tracker's defaults were chosen on with the
+/// clean laser): MOTA 0.229 with the artefacts; the gate below is 0.18.
 #[test]
 fn tracks_people_in_the_real_log_and_in_simulation() {
     let real = shared_dir().join("data/real/leigh-moving-1");
@@ -152,7 +153,7 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
     let r: TrackReport = serde_json::from_slice(&o.stdout).expect("eval --track --json");
     let c = &r.clear_mot;
     assert!(c.objects > 1000, "{}", c.objects);
-    assert!(c.mota >= 0.3, "simulated MOTA {:.3} below 0.3", c.mota);
+    assert!(c.mota >= 0.18, "simulated MOTA {:.3} below 0.18", c.mota);
     let recall = r.track_recall.expect("track_recall");
     assert!((recall - (1.0 - c.misses as f64 / c.objects as f64)).abs() < 1e-9);
 

@@ -5,7 +5,6 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use super::detect::read_log;
 use super::scenarios::scenario_error;
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::realism::{self, Recording};
@@ -16,9 +15,12 @@ use qftr_sim::Simulation;
 /// Arguments of `qftr realism`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The real recording (CARMEN log).
-    #[arg(long, value_name = "REAL.clf")]
+    /// The real recording: a CARMEN log, a ROS 1 bag or an MCAP file.
+    #[arg(long, value_name = "REAL")]
     pub log: PathBuf,
+    /// How to read a bag or an MCAP file.
+    #[command(flatten)]
+    pub input: super::recording::LogArgs,
     /// The scenario to compare: a built-in name or a TOML file.
     #[arg(long, value_name = "S")]
     pub scenario: String,
@@ -71,7 +73,7 @@ pub fn log_recording(log: &CarmenLog) -> Recording {
 /// Runs `qftr realism`.
 pub fn run(args: Args) -> CmdResult {
     let t0 = Instant::now();
-    let log = read_log(&args.log)?;
+    let log = super::recording::read_log(&args.log, &args.input)?;
     let mut real = log_recording(&log);
     let mut s = qftr_scenarios::resolve(&args.scenario).map_err(scenario_error)?;
     let mut matching = s.perception.clone();

@@ -4,7 +4,7 @@
 //! `qftr eval --track`: CLEAR-MOT of the tracks on a real log (`--log --truth`, the Leigh et
 //! al. benchmark's protocol) or on a simulated scenario with the true identities.
 
-use super::detect::{ScanOut, detect_log_with, read_log};
+use super::detect::{ScanOut, detect_log_with};
 use super::eval::{perception_for, read_kb, resolve_scenario, warn_if_other_perception};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::clear_mot::{ClearMot, ClearMotScorer, Labelled, parse_truth_ids};
@@ -25,9 +25,16 @@ pub struct Args {
     /// The knowledge base.
     #[arg(long, value_name = "KB.json")]
     pub kb: PathBuf,
-    /// A CARMEN log (`ROBOTLASERk` lines give the scans and poses).
-    #[arg(long, value_name = "FILE.clf")]
+    /// The recording: a CARMEN log, a ROS 1 bag or an MCAP file (by content, else extension).
+    #[arg(long, value_name = "FILE")]
     pub log: PathBuf,
+    /// How to read a bag or an MCAP file.
+    #[command(flatten)]
+    pub input: super::recording::LogArgs,
+    /// Ego-motion from the log's odometry or by scan matching (default: the log's, scan
+    /// matching when the log has none).
+    #[arg(long, value_enum)]
+    pub odometry: Option<super::odometry::OdometryMode>,
     /// Take the perception settings from this scenario instead of the knowledge base's (as
     /// in `qftr detect`). Also spelled `--perception`.
     #[arg(long, value_name = "S", visible_alias = "perception")]
@@ -205,9 +212,10 @@ fn summary_table(run: &TrackRun) -> String {
 /// Runs `qftr track`.
 pub fn run(args: Args) -> CmdResult {
     let kb = read_kb(&args.kb)?;
-    let params = perception_for(&kb, args.scenario.as_deref())?;
+    let mut params = perception_for(&kb, args.scenario.as_deref())?;
     let tp = read_tracker(args.tracker.as_deref())?;
-    let log = read_log(&args.log)?;
+    let log = super::recording::read_log(&args.log, &args.input)?;
+    super::odometry::apply(args.odometry, &log, &args.log, &mut params);
     let run = track_log(&kb, &log, &args.log, params, &tp)?;
     if args.json {
         let stdout = std::io::stdout();
@@ -299,8 +307,9 @@ pub fn eval_track(args: &super::eval::Args, kb: &KnowledgeBase) -> CmdResult {
             min: lo.to_radians(),
             max: hi.to_radians(),
         };
-        let params = perception_for(kb, args.perception.as_deref())?;
-        let log = read_log(log_path)?;
+        let mut params = perception_for(kb, args.perception.as_deref())?;
+        let log = super::recording::read_log(log_path, &args.input)?;
+        super::odometry::apply(args.odometry, &log, log_path, &mut params);
         let past: usize = truth.range(log.lasers.len()..).map(|(_, p)| p.len()).sum();
         if past > 0 {
             eprintln!(
