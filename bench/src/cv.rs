@@ -2,12 +2,14 @@
 //! one GA run per fold on the other folds, Table I figures on training and test, detection
 //! metrics with true negatives on the test fold, and the test DOFs for precision-recall.
 
-use crate::folds::{FoldError, assign_folds};
+use crate::folds::FoldError;
 use crate::plots::{Domains, RuleLabels};
+use crate::protocol::{Split, shuffled_splits};
 use crate::report::{DetectionFigures, Examples, Figures, FoldReport, PrPoint};
 use qftr_core::dataset::{Dataset, LabeledPattern};
 use qftr_core::fuzzy::Trapezoid;
-use qftr_core::learner::{IterStats, LearnerError, ValidGaParams, learn};
+use qftr_core::learner::{IterStats, LearnerError, ValidGaParams};
+use qftr_core::method::MethodName;
 use qftr_core::metrics::{Detection, TableFigures, detection, table_figures};
 use qftr_core::rule::{KnowledgeBase, Rule};
 use rayon::prelude::*;
@@ -145,19 +147,29 @@ pub fn cross_validate(
     seed: u64,
     observer: &mut dyn FnMut(usize, &IterStats),
 ) -> Result<CvResult, CvError> {
-    let fold_of = assign_folds(data, folds, seed)?;
-    let mut out = Vec::with_capacity(folds);
-    for k in 0..folds {
-        let (mut train, mut test) = (Vec::new(), Vec::new());
-        for (p, &f) in data.patterns.iter().zip(&fold_of) {
-            if f == k {
-                test.push(p);
-            } else {
-                train.push(p);
-            }
-        }
+    let splits = shuffled_splits(data, folds, seed)?;
+    cross_validate_splits(data, &splits, MethodName::Qftr, params, seed, observer)
+}
+
+/// Learns `method` on the training part of each split and tests it on the test part (fold
+/// `k`'s learner seeded with [`fold_seed`]`(seed, k)`). `observer(fold, stats)` is called after
+/// every GA iteration.
+pub fn cross_validate_splits(
+    data: &Dataset,
+    splits: &[Split],
+    method: MethodName,
+    params: &ValidGaParams,
+    seed: u64,
+    observer: &mut dyn FnMut(usize, &IterStats),
+) -> Result<CvResult, CvError> {
+    let mut out = Vec::with_capacity(splits.len());
+    for (k, split) in splits.iter().enumerate() {
+        let train = Split::pick(data, &split.train);
+        let test = Split::pick(data, &split.test);
         let t0 = Instant::now();
-        let kb = learn(&train, params, fold_seed(seed, k), &mut |s| observer(k, s))
+        let kb = method
+            .method()
+            .fit(&train, params, fold_seed(seed, k), &mut |s| observer(k, s))
             .map_err(|source| CvError::Learner { fold: k, source })?;
         let learn_s = t0.elapsed().as_secs_f64();
         out.push(FoldResult {

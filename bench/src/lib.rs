@@ -5,6 +5,7 @@
 //!   figures per fold.
 //! - [`folds`]: k folds over scans, balanced by moving examples (static patterns follow their
 //!   scan).
+//! - [`protocol`]: the evaluation protocols (`shuffled`, `blocked`, `fresh_scenes`).
 //! - [`report`]: `report.json` (the contract's schema) and its parts; [`markdown`] writes
 //!   `report.md`, [`table`] prints Table I beside the paper's row.
 //! - [`person`]: person-level scoring on real logs (DROW convention).
@@ -38,6 +39,7 @@ pub mod markdown;
 pub mod person;
 pub mod plots;
 pub mod progress;
+pub mod protocol;
 pub mod report;
 pub mod sweep;
 pub mod table;

@@ -55,6 +55,25 @@ pub fn report_md(r: &Report, figures: &[&str]) -> String {
             c(test.percent_correct)
         );
     }
+    let rows = crate::table::protocol_rows(r);
+    if !rows.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n## Protocols\n\nMethod `{}`, candidates `{}`. Test % correct and pattern F1, mean ± \
+             sample σ over runs; `fresh scenes` (learn on this seed, test on new simulations) is the \
+             figure to quote.\n\n| protocol | test % correct | test F1 | runs |\n|---|---|---|---|",
+            r.method, r.candidates
+        );
+        for (label, f, runs) in rows {
+            let _ = writeln!(
+                s,
+                "| {label} | {} | {:.3} ± {:.3} | {runs} |",
+                c(f.percent_correct),
+                f.f1.mean,
+                f.f1.sd
+            );
+        }
+    }
     let d = &r.test_detection;
     let _ = writeln!(
         s,
@@ -109,8 +128,8 @@ pub fn report_md(r: &Report, figures: &[&str]) -> String {
     let _ = writeln!(
         s,
         "\n## Timing\n\n| stage | s |\n|---|---|\n| simulate | {:.2} |\n| examples | {:.2} |\n\
-         | learn | {:.2} |\n| fresh seed | {:.2} |\n| total | {:.2} |",
-        t.simulate, t.examples, t.learn, t.fresh_seed, t.total
+         | learn | {:.2} |\n| blocked | {:.2} |\n| fresh scenes | {:.2} |\n| total | {:.2} |",
+        t.simulate, t.examples, t.learn, t.blocked, t.fresh_seed, t.total
     );
     if !figures.is_empty() {
         let _ = writeln!(s, "\n## Figures\n");

@@ -4,7 +4,8 @@
 //! `examples`, `train`, `test`, `test_detection`, `simulated_s`, `timing_s`. Added here:
 //! `version`, `per_fold` (the figures and the learned rules of each fold), `pr_curve` (test
 //! folds, over the classification threshold), `test_fresh_seed` (the contract's recommended
-//! fresh-seed test) and `measure` (the *measure* table of paper-notes.md).
+//! fresh-seed test), `measure` (the *measure* table of paper-notes.md), `method`,
+//! `candidates` and `protocols` (`shuffled`, `blocked`, `fresh_scenes`).
 
 use serde::{Deserialize, Serialize};
 
@@ -163,8 +164,12 @@ pub struct Timing {
     /// Cross-validated learning and evaluation.
     pub learn: f64,
     /// The fresh-seed test (simulation, examples, learning on all, evaluation); 0 if not run.
+    /// With the `fresh_scenes` protocol: all of its test scenes.
     #[serde(default)]
     pub fresh_seed: f64,
+    /// The `blocked` protocol's cross-validation; 0 if not run.
+    #[serde(default)]
+    pub blocked: f64,
     /// The whole run.
     pub total: f64,
 }
@@ -237,6 +242,41 @@ pub struct MeasureRow {
     pub seconds: f64,
 }
 
+/// One evaluation protocol's figures (see [`crate::protocol`]): over its runs (folds, or
+/// fresh scenes), the test `percent_correct` (the paper's arithmetic) and pattern F1 as mean
+/// and sample sd, and the detection counts pooled.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ProtocolFigures {
+    /// Test % correct over runs.
+    pub percent_correct: Stat,
+    /// Test pattern F1 over runs.
+    pub f1: Stat,
+    /// Runs (folds or test scenes).
+    pub runs: usize,
+    /// Detection counts of every run's test patterns, pooled.
+    pub detection: DetectionFigures,
+    /// Seeds of the test scenes (`fresh_scenes` only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub seeds: Vec<u64>,
+    /// Scans left out between training and test (`blocked` only): the temporal window.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap_scans: Option<usize>,
+}
+
+/// The evaluation protocols of a run (`protocols` in `report.json`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Protocols {
+    /// The paper's scan-shuffled folds (Table I).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shuffled: Option<ProtocolFigures>,
+    /// Folds of contiguous time blocks with a gap of the temporal window.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocked: Option<ProtocolFigures>,
+    /// Learn on seed s, test on seeds s+1000 ... (the headline figure).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fresh_scenes: Option<ProtocolFigures>,
+}
+
 /// `report.json`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Report {
@@ -279,6 +319,15 @@ pub struct Report {
     /// The *measure* table, when run.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub measure: Vec<MeasureRow>,
+    /// The detection method (`qftr`, `qftr-no-temporal`, `pnew-threshold`, ...).
+    #[serde(default)]
+    pub method: String,
+    /// How candidates are made (`minima`: the paper's local minima).
+    #[serde(default)]
+    pub candidates: String,
+    /// The evaluation protocols.
+    #[serde(default)]
+    pub protocols: Protocols,
 }
 
 /// Scans of the run.

@@ -1,7 +1,7 @@
 //! Table I as a terminal table, our row beside the paper's, and the other summaries printed
 //! by `qftr paper` and `qftr eval`.
 
-use crate::report::{DetectionFigures, Report, Stat, TableStats, Timing};
+use crate::report::{DetectionFigures, ProtocolFigures, Report, Stat, TableStats, Timing};
 use std::fmt::Write;
 
 /// The paper's Table I (Sec. V): five-fold cross-validation on its hall data.
@@ -127,8 +127,11 @@ pub fn timing_line(t: &Timing, simulated_s: f64, frames: usize) -> String {
         },
         seconds(t.learn)
     );
+    if t.blocked > 0.0 {
+        let _ = write!(s, ", blocked {}", seconds(t.blocked));
+    }
     if t.fresh_seed > 0.0 {
-        let _ = write!(s, ", fresh seed {}", seconds(t.fresh_seed));
+        let _ = write!(s, ", fresh scenes {}", seconds(t.fresh_seed));
     }
     let _ = write!(s, ", total {}", seconds(t.total));
     s
@@ -154,10 +157,81 @@ fn real_time_ratio(simulated_s: f64, wall_s: f64) -> String {
     }
 }
 
+/// The protocols of a run, one labelled row each: `(label, figures, runs)`, in the order
+/// `shuffled`, `blocked`, `fresh_scenes` (those that ran).
+pub fn protocol_rows(report: &Report) -> Vec<(String, &ProtocolFigures, String)> {
+    let p = &report.protocols;
+    let mut rows = Vec::new();
+    if let Some(f) = &p.shuffled {
+        rows.push((
+            "shuffled (the paper's folds, Table I)".to_owned(),
+            f,
+            format!("{} folds", f.runs),
+        ));
+    }
+    if let Some(f) = &p.blocked {
+        rows.push((
+            format!(
+                "blocked (time blocks, gap {} scans)",
+                f.gap_scans.unwrap_or(0)
+            ),
+            f,
+            format!("{} folds", f.runs),
+        ));
+    }
+    if let Some(f) = &p.fresh_scenes {
+        let seeds = match (f.seeds.first(), f.seeds.last()) {
+            (Some(a), Some(b)) if a != b => format!("seeds {a}-{b}"),
+            (Some(a), _) => format!("seed {a}"),
+            _ => String::new(),
+        };
+        rows.push((
+            format!("fresh scenes ({seeds}), headline"),
+            f,
+            format!("{} scenes", f.runs),
+        ));
+    }
+    rows
+}
+
+/// The protocols as a terminal table: test % correct and pattern F1, mean ± σ over runs.
+pub fn protocols_table(report: &Report) -> String {
+    let mut s = String::new();
+    let rows = protocol_rows(report);
+    if rows.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "Protocols: method `{}`, candidates `{}`",
+        report.method, report.candidates
+    );
+    let _ = writeln!(
+        s,
+        "{:<44} {:>15} {:>15} {:>10}",
+        "", "test % correct", "test F1", "runs"
+    );
+    for (label, f, runs) in rows {
+        let _ = writeln!(
+            s,
+            "{:<44} {:>15} {:>15} {:>10}",
+            label,
+            cell(f.percent_correct),
+            format!("{:.3} ± {:.3}", f.f1.mean, f.f1.sd),
+            runs
+        );
+    }
+    s
+}
+
 /// Everything `qftr paper` prints on stdout after the run.
 pub fn summary(report: &Report) -> String {
     let mut s = table_i(report);
     s.push('\n');
+    s.push_str(&protocols_table(report));
+    if report.protocols.shuffled.is_some() {
+        s.push('\n');
+    }
     s.push_str(&detection_line(
         "detection on the test folds (all patterns)",
         &report.test_detection,
@@ -226,6 +300,7 @@ mod tests {
             examples: 0.1,
             learn: 0.8,
             fresh_seed: 0.0,
+            blocked: 0.0,
             total: 1.0,
         };
         let line = timing_line(&t, 67.0, 670);

@@ -7,6 +7,7 @@
 //! - [`fuzzy`], [`qftp`], [`rule`], [`chromosome`]: the QFTR model (Sec. III, Fig. 4, 6).
 //! - [`grid`], [`pnew`], [`segment`], [`icp`], [`perception`]: the front end (Sec. II).
 //! - [`learner`], [`metrics`]: the evolutionary algorithm (Sec. IV) and Table I.
+//! - [`method`]: the detection methods (the paper's and the baselines) behind one trait.
 #![warn(missing_docs)]
 
 pub mod chromosome;
@@ -15,6 +16,7 @@ pub mod fuzzy;
 pub mod grid;
 pub mod icp;
 pub mod learner;
+pub mod method;
 pub mod metrics;
 pub mod pattern;
 pub mod perception;

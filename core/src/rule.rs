@@ -8,6 +8,7 @@
 use std::fmt;
 
 use crate::fuzzy::Trapezoid;
+use crate::method::MethodName;
 use crate::pattern::Pattern;
 use crate::perception::PerceptionParams;
 use crate::qftp::{Persistence, Qftp};
@@ -183,6 +184,10 @@ pub struct KnowledgeBase {
     /// apply.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub perception: Option<PerceptionParams>,
+    /// The method that learned this model and scores patterns with it (`qftr`, the default,
+    /// is left out of the JSON, so files written before this field read as `qftr`).
+    #[serde(default, skip_serializing_if = "MethodName::is_qftr")]
+    pub method: MethodName,
 }
 
 impl KnowledgeBase {
@@ -192,6 +197,7 @@ impl KnowledgeBase {
             rules,
             threshold: DEFAULT_THRESHOLD,
             perception: None,
+            method: MethodName::Qftr,
         }
     }
 
@@ -203,12 +209,23 @@ impl KnowledgeBase {
         }
     }
 
-    /// The largest DOF of the rules on `p` and the index of the (first) rule that gave it;
+    /// The score of `p` under this model's method and the index of the rule that gave it:
+    /// for the rule methods the largest DOF of the rules and the (first) rule that gave it,
     /// `(0.0, None)` when there is no rule or every rule gives 0.
     pub fn best(&self, p: &Pattern) -> (f32, Option<usize>) {
+        self.method.method().score(self, p)
+    }
+
+    /// The largest `dof(rule, p)` over the rules and the index of the (first) rule that gave
+    /// it; `(0.0, None)` when there is no rule or every rule gives 0.
+    pub fn best_rule(
+        &self,
+        p: &Pattern,
+        dof: impl Fn(&Rule, &Pattern) -> f32,
+    ) -> (f32, Option<usize>) {
         let mut best = (0.0f32, None);
         for (i, r) in self.rules.iter().enumerate() {
-            let d = r.dof(p);
+            let d = dof(r, p);
             if d > best.0 {
                 best = (d, Some(i));
                 if d >= 1.0 {
@@ -436,6 +453,7 @@ mod tests {
             rules: vec![r],
             threshold: 0.0,
             perception: None,
+            method: MethodName::Qftr,
         };
         let p0 = pattern(0.0, 5, 4);
         assert_eq!(kb.best(&p0), (0.0, None));
@@ -617,7 +635,7 @@ mod tests {
             rules in prop::collection::vec(rule_strategy(), 0..5),
             threshold in 0.0f32..=1.0,
         ) {
-            let kb = KnowledgeBase { rules, threshold, perception: None };
+            let kb = KnowledgeBase { rules, threshold, perception: None, method: MethodName::Qftr };
             let text = kb.to_json();
             let back = KnowledgeBase::from_json(&text).unwrap();
             prop_assert_eq!(&back, &kb);

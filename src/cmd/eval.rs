@@ -291,6 +291,7 @@ pub fn evaluate(kb: &KnowledgeBase, loaded: &Loaded, started: Instant) -> Report
             examples: 0.0,
             learn: t0.elapsed().as_secs_f64(),
             fresh_seed: 0.0,
+            blocked: 0.0,
             total: started.elapsed().as_secs_f64(),
         },
         version: env!("CARGO_PKG_VERSION").to_owned(),

@@ -2,25 +2,34 @@
 //! scenario, builds the examples, runs k-fold cross-validation with the paper's GA
 //! parameters, prints Table I beside the paper's row with the detection metrics and the
 //! timing of each stage, and writes `report.json`, `report.md`, `kb-fold-K.json` and PNG
-//! figures. Optionally the fresh-seed test (on by default) and the *measure* table.
+//! figures. Also the other evaluation protocols (`blocked` folds of contiguous time blocks,
+//! `fresh_scenes`: learn on seed s, test on seeds s+1000 ..., on by default), any method
+//! behind `--method`, and optionally the *measure* table.
 
 use super::eval::{build, build_timed, resolve_scenario};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::atomic::write_atomic;
 use qftr_bench::cv::{
-    CvError, CvResult, cross_validate, detection_figures, domains, examples_of, figures, fold_seed,
-    pr_thresholds, rule_labels,
+    CvError, CvResult, cross_validate_splits, detection_figures, domains, examples_of, figures,
+    fold_seed, pr_thresholds, rule_labels,
 };
 use qftr_bench::folds::FoldError;
 use qftr_bench::markdown::report_md;
 use qftr_bench::plots::{membership_png, pr_png};
 use qftr_bench::progress;
-use qftr_bench::report::{Examples, FreshSeed, MeasureRow, Report, ScanCounts, Stat, Timing};
+use qftr_bench::protocol::{
+    Split, blocked_splits, protocol_figures, shuffled_splits, temporal_window,
+};
+use qftr_bench::report::{
+    Examples, FreshSeed, MeasureRow, ProtocolFigures, Protocols, Report, ScanCounts, Stat, Timing,
+};
 use qftr_bench::table::summary;
 use qftr_core::dataset::Dataset;
-use qftr_core::learner::{Confidence, ExampleValues, GaParams, LearnerError, ValidGaParams, learn};
+use qftr_core::learner::{Confidence, ExampleValues, GaParams, LearnerError, ValidGaParams};
+use qftr_core::method::MethodName;
 use qftr_core::metrics::{detection, table_figures};
 use qftr_scenarios::Scenario;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -48,9 +57,22 @@ pub struct Args {
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
-    /// Skip the fresh-seed test (train on all, test on a new simulation).
+    /// Skip the fresh-scenes protocol (train on all, test on new simulations).
     #[arg(long)]
     pub no_fresh_seed: bool,
+    /// Test scenes of the fresh-scenes protocol (seeds s+1000 ... s+1000+N-1).
+    #[arg(long, value_name = "N", default_value_t = 5)]
+    pub fresh_scenes: usize,
+    /// Skip the blocked protocol (folds of contiguous time blocks).
+    #[arg(long)]
+    pub no_blocked: bool,
+    /// The detection method: `qftr` (the paper's rules), `qftr-no-temporal` (the rules on the
+    /// current scan only), `pnew-threshold` (one threshold on the mean P_new).
+    #[arg(long, value_name = "M", default_value = "qftr", value_parser = method_parser())]
+    pub method: String,
+    /// How candidates are made: `minima` (the paper's local minima of the range histogram).
+    #[arg(long, value_name = "C", default_value = "minima", value_parser = ["minima"])]
+    pub candidates: String,
     /// Also run the *measure* table of paper-notes.md (Eq. 11 reading, example values, scan
     /// matching) by cross-validation on each of --measure-scenarios.
     #[arg(long)]
@@ -126,6 +148,10 @@ impl Args {
             json: false,
             quiet: false,
             no_fresh_seed: false,
+            fresh_scenes: 5,
+            no_blocked: false,
+            method: "qftr".into(),
+            candidates: "minima".into(),
             measure: false,
             measure_scenarios: vec!["paper-hall".into(), "corridor".into()],
             ga: GaArgs::default(),
@@ -143,9 +169,20 @@ impl Args {
     }
 }
 
-/// Seed of the fresh-seed test's simulation.
+/// Seed of the fresh-seed test's simulation (the first of the fresh scenes).
 pub fn fresh_seed_of(seed: u64) -> u64 {
     seed.wrapping_add(1000)
+}
+
+/// The `--method` names, for clap.
+pub fn method_parser() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(MethodName::ALL.map(MethodName::as_str))
+}
+
+/// The method of a `--method` value clap has checked.
+pub fn method_of(name: &str) -> anyhow::Result<MethodName> {
+    name.parse::<MethodName>()
+        .map_err(|e| InputError(e.to_string()).into())
 }
 
 /// Maps a cross-validation error: too many folds or no example is the user's input.
@@ -162,18 +199,37 @@ fn cv_error(e: CvError, scenario: &str) -> anyhow::Error {
     }
 }
 
-/// Cross-validates with a progress bar of folds x iterations.
+/// Cross-validates `method` on the paper's shuffled folds, with a progress bar of folds x
+/// iterations.
+#[allow(clippy::too_many_arguments)]
 fn run_cv(
     data: &Dataset,
     folds: usize,
+    method: MethodName,
     params: &ValidGaParams,
     seed: u64,
     stage: &str,
     quiet: bool,
     scenario: &str,
 ) -> anyhow::Result<CvResult> {
-    let bar = progress::bar(stage, (folds * params.max_iterations) as u64, quiet);
-    let cv = cross_validate(data, folds, params, seed, &mut |k, s| {
+    let splits = shuffled_splits(data, folds, seed).map_err(|e| cv_error(e.into(), scenario))?;
+    run_splits(data, &splits, method, params, seed, stage, quiet, scenario)
+}
+
+/// Learns and tests `method` on each split, with a progress bar of splits x iterations.
+#[allow(clippy::too_many_arguments)]
+fn run_splits(
+    data: &Dataset,
+    splits: &[Split],
+    method: MethodName,
+    params: &ValidGaParams,
+    seed: u64,
+    stage: &str,
+    quiet: bool,
+    scenario: &str,
+) -> anyhow::Result<CvResult> {
+    let bar = progress::bar(stage, (splits.len() * params.max_iterations) as u64, quiet);
+    let cv = cross_validate_splits(data, splits, method, params, seed, &mut |k, s| {
         bar.set_message(format!("fold {} best fitness {:.3}", k + 1, s.best_fitness));
         bar.inc(1);
     })
@@ -182,33 +238,104 @@ fn run_cv(
     Ok(cv)
 }
 
-/// The fresh-seed test: learn on all of `data`, test on a new simulation of `scen`.
-fn fresh_seed_test(
+/// A protocol's figures from a cross-validation's test folds.
+fn cv_protocol(cv: &CvResult) -> ProtocolFigures {
+    let runs: Vec<_> = cv
+        .folds
+        .iter()
+        .map(|f| detection_figures(&f.detection))
+        .collect();
+    protocol_figures(&runs)
+}
+
+/// The `blocked` protocol: folds of contiguous time blocks, training scans within the
+/// temporal window of the test block left out.
+#[allow(clippy::too_many_arguments)]
+fn blocked_protocol(
+    data: &Dataset,
+    folds: usize,
+    method: MethodName,
+    params: &ValidGaParams,
+    seed: u64,
+    quiet: bool,
+    scenario: &str,
+) -> anyhow::Result<ProtocolFigures> {
+    let gap = temporal_window(data);
+    let splits = blocked_splits(data, folds, gap).map_err(|e| cv_error(e.into(), scenario))?;
+    let cv = run_splits(
+        data, &splits, method, params, seed, "blocked", quiet, scenario,
+    )?;
+    Ok(ProtocolFigures {
+        gap_scans: Some(gap),
+        ..cv_protocol(&cv)
+    })
+}
+
+/// What the fresh-scenes protocol gives: its figures, the first scene as the fresh-seed test,
+/// and the model learned on all of the run's patterns.
+struct FreshScenes {
+    figures: ProtocolFigures,
+    first: FreshSeed,
+    kb: qftr_core::rule::KnowledgeBase,
+}
+
+/// The fresh-scenes protocol: learn `method` on all of `data`, test on new simulations of
+/// `scen` with seeds `s+1000 ... s+1000+scenes-1` (built in parallel; each scene depends on
+/// its seed only).
+#[allow(clippy::too_many_arguments)]
+fn fresh_scenes_test(
     scen: &Scenario,
     data: &Dataset,
+    method: MethodName,
     params: &ValidGaParams,
     seed: u64,
     folds: usize,
+    scenes: usize,
     quiet: bool,
-) -> anyhow::Result<(FreshSeed, qftr_core::rule::KnowledgeBase)> {
+) -> anyhow::Result<FreshScenes> {
     let all: Vec<_> = data.patterns.iter().collect();
     let bar = progress::bar("learn all", params.max_iterations as u64, quiet);
-    let kb = learn(&all, params, fold_seed(seed, folds), &mut |_| bar.inc(1))
+    let kb = method
+        .method()
+        .fit(&all, params, fold_seed(seed, folds), &mut |_| bar.inc(1))
         .map_err(|e| InputError(format!("scenario `{}`: {e}", scen.name)))?;
     bar.finish_and_clear();
-    let fresh = fresh_seed_of(seed);
-    let built = build(scen, fresh, quiet)?;
-    let test: Vec<_> = built.dataset.patterns.iter().collect();
-    Ok((
-        FreshSeed {
-            seed: fresh,
-            examples: examples_of(&test),
-            train: figures(&table_figures(&kb, &all)),
-            test: figures(&table_figures(&kb, &test)),
-            detection: detection_figures(&detection(&kb, &test)),
+    let seeds: Vec<u64> = (0..scenes as u64)
+        .map(|i| fresh_seed_of(seed).wrapping_add(i))
+        .collect();
+    let bar = progress::bar("fresh scenes", seeds.len() as u64, quiet);
+    let built = seeds
+        .par_iter()
+        .map(|&s| {
+            let b = build(scen, s, true);
+            bar.inc(1);
+            b
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    bar.finish_and_clear();
+    let runs: Vec<_> = built
+        .iter()
+        .map(|b| {
+            let test: Vec<_> = b.dataset.patterns.iter().collect();
+            detection_figures(&detection(&kb, &test))
+        })
+        .collect();
+    let first_test: Vec<_> = built[0].dataset.patterns.iter().collect();
+    let first = FreshSeed {
+        seed: seeds[0],
+        examples: examples_of(&first_test),
+        train: figures(&table_figures(&kb, &all)),
+        test: figures(&table_figures(&kb, &first_test)),
+        detection: runs[0],
+    };
+    Ok(FreshScenes {
+        figures: ProtocolFigures {
+            seeds,
+            ..protocol_figures(&runs)
         },
+        first,
         kb,
-    ))
+    })
 }
 
 fn measure_row(
@@ -263,7 +390,17 @@ fn measure(
         let seed = seed.unwrap_or(scen.seed);
         let built = build(&scen, seed, quiet)?;
         let t = Instant::now();
-        let cv = run_cv(&built.dataset, folds, params, seed, "measure", quiet, name)?;
+        let qftr = MethodName::Qftr;
+        let cv = run_cv(
+            &built.dataset,
+            folds,
+            qftr,
+            params,
+            seed,
+            "measure",
+            quiet,
+            name,
+        )?;
         let default_s = t.elapsed().as_secs_f64();
         // One choice: the default's row, then the variant's, cross-validated on `data` with
         // `alt` (timed from `started`, so a rebuilt data set counts in the variant's time).
@@ -274,7 +411,7 @@ fn measure(
                            alt: &ValidGaParams,
                            started: Instant|
          -> anyhow::Result<()> {
-            let alt_cv = run_cv(data, folds, alt, seed, "measure", quiet, name)?;
+            let alt_cv = run_cv(data, folds, qftr, alt, seed, "measure", quiet, name)?;
             let alt_s = started.elapsed().as_secs_f64();
             rows.push(measure_row(name, choice, default, true, &cv, default_s));
             rows.push(measure_row(name, choice, variant, false, &alt_cv, alt_s));
@@ -326,16 +463,16 @@ fn measure(
     Ok(rows)
 }
 
-/// Writes the run's files into `out`: `report.json`, `report.md`, `kb-fold-K.json`
-/// (and `kb-all.json` from the fresh-seed test), `rules-fold-K.png`, `pr.png`.
-fn write_outputs(
+/// Writes the run's models and figures into `out`: `kb-fold-K.json` (and `kb-all.json` from
+/// the fresh-scenes protocol), `rules-fold-K.png`, `pr.png`; returns the figures' names.
+fn write_figures(
     out: &Path,
     report: &Report,
     cv: &CvResult,
     kb_all: Option<&qftr_core::rule::KnowledgeBase>,
     data: &Dataset,
     perception: &qftr_core::perception::PerceptionParams,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Vec<String>> {
     // Each knowledge base records the perception settings of its patterns (eval and detect
     // use them).
     let with_perception = |kb: &qftr_core::rule::KnowledgeBase| {
@@ -380,10 +517,22 @@ fn write_outputs(
         threshold,
     )?;
     figures.insert(0, "pr.png".into());
+    Ok(figures)
+}
+
+/// Writes `report.json` and `report.md` (listing `figures`) into `out`, and removes what an
+/// earlier run left there.
+fn write_report(
+    out: &Path,
+    report: &Report,
+    figures: &[String],
+    folds: usize,
+    wrote_kb_all: bool,
+) -> anyhow::Result<()> {
     let names: Vec<&str> = figures.iter().map(String::as_str).collect();
     write_atomic(&out.join("report.md"), report_md(report, &names).as_bytes())?;
     write_atomic(&out.join("report.json"), report.to_json().as_bytes())?;
-    remove_stale_outputs(out, cv.folds.len(), kb_all.is_some())
+    remove_stale_outputs(out, folds, wrote_kb_all)
 }
 
 /// Removes what an earlier run with more folds (or with the fresh-seed test) left in `out`,
@@ -431,10 +580,12 @@ pub fn run(mut args: Args) -> CmdResult {
     let timed = build_timed(&scen, seed, args.quiet)?;
     let built = &timed.built;
 
+    let method = method_of(&args.method)?;
     let t = Instant::now();
     let cv = run_cv(
         &built.dataset,
         args.folds,
+        method,
         &params,
         seed,
         "learn",
@@ -444,12 +595,35 @@ pub fn run(mut args: Args) -> CmdResult {
     let learn_s = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let (fresh, kb_all) = if args.no_fresh_seed {
-        (None, None)
+    let blocked = if args.no_blocked {
+        None
     } else {
-        let (f, kb) =
-            fresh_seed_test(&scen, &built.dataset, &params, seed, args.folds, args.quiet)?;
-        (Some(f), Some(kb))
+        Some(blocked_protocol(
+            &built.dataset,
+            args.folds,
+            method,
+            &params,
+            seed,
+            args.quiet,
+            &scen.name,
+        )?)
+    };
+    let blocked_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let fresh = if args.no_fresh_seed || args.fresh_scenes == 0 {
+        None
+    } else {
+        Some(fresh_scenes_test(
+            &scen,
+            &built.dataset,
+            method,
+            &params,
+            seed,
+            args.folds,
+            args.fresh_scenes,
+            args.quiet,
+        )?)
     };
     let fresh_s = if fresh.is_some() {
         t.elapsed().as_secs_f64()
@@ -469,6 +643,10 @@ pub fn run(mut args: Args) -> CmdResult {
         Vec::new()
     };
 
+    let (fresh_figures, first, kb_all) = match fresh {
+        Some(f) => (Some(f.figures), Some(f.first), Some(f.kb)),
+        None => (None, None, None),
+    };
     let mut report = Report {
         scenario: scen.name.clone(),
         seed,
@@ -486,20 +664,19 @@ pub fn run(mut args: Args) -> CmdResult {
         ga: serde_json::to_value(params.params()).unwrap_or_default(),
         per_fold: cv.fold_reports(),
         pr_curve: cv.pr_curve(&pr_thresholds()),
-        test_fresh_seed: fresh,
+        test_fresh_seed: first,
         measure: measure_rows,
+        method: method.as_str().to_owned(),
+        candidates: args.candidates.clone(),
+        protocols: Protocols {
+            shuffled: Some(cv_protocol(&cv)),
+            blocked,
+            fresh_scenes: fresh_figures,
+        },
         ..Default::default()
     };
     report.summarise_folds();
-    report.timing_s = Timing {
-        simulate: timed.simulate_s,
-        examples: timed.examples_s,
-        learn: learn_s,
-        fresh_seed: fresh_s,
-        total: 0.0,
-    };
-    report.timing_s.total = started.elapsed().as_secs_f64();
-    write_outputs(
+    let figures = write_figures(
         &args.out,
         &report,
         &cv,
@@ -507,7 +684,23 @@ pub fn run(mut args: Args) -> CmdResult {
         &built.dataset,
         &scen.perception,
     )?;
-    report.timing_s.total = started.elapsed().as_secs_f64();
+    // One total: the run up to its report (figures and models written), the same figure in
+    // report.json and on the terminal.
+    report.timing_s = Timing {
+        simulate: timed.simulate_s,
+        examples: timed.examples_s,
+        learn: learn_s,
+        fresh_seed: fresh_s,
+        blocked: blocked_s,
+        total: started.elapsed().as_secs_f64(),
+    };
+    write_report(
+        &args.out,
+        &report,
+        &figures,
+        cv.folds.len(),
+        kb_all.is_some(),
+    )?;
     if args.json {
         print!("{}", report.to_json());
     } else {

@@ -1,0 +1,128 @@
+//! Detection methods behind one trait: how a model is learned from labelled patterns and how
+//! it scores a pattern. Every command (`paper`, `eval`, `detect`, `train`, `sweep`) learns and
+//! classifies through [`Method`], so that methods are compared on the same patterns and folds.
+//!
+//! - [`qftr`]: the paper's quantified fuzzy temporal rules learned by its GA (the default).
+//! - [`no_temporal`]: the same rules with the temporal part fixed to the current scan
+//!   (`t_b = 1` only), which measures what the temporal quantifier adds.
+//! - [`pnew_threshold`]: one threshold on the pattern's mean `P_new` of the current scan.
+//!
+//! The model of every method is a [`KnowledgeBase`] that names its method
+//! ([`KnowledgeBase::method`]); a knowledge base file without the field is `qftr`.
+
+pub mod no_temporal;
+pub mod pnew_threshold;
+pub mod qftr;
+
+use crate::dataset::LabeledPattern;
+use crate::learner::{IterStats, LearnerError, ValidGaParams};
+use crate::pattern::Pattern;
+use crate::rule::KnowledgeBase;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// The name of a method, as written on the command line and in model files.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum MethodName {
+    /// The paper's rules (`qftr`).
+    #[default]
+    #[serde(rename = "qftr")]
+    Qftr,
+    /// One threshold on the mean `P_new` (`pnew-threshold`).
+    #[serde(rename = "pnew-threshold")]
+    PnewThreshold,
+    /// The paper's rules on the current scan only (`qftr-no-temporal`).
+    #[serde(rename = "qftr-no-temporal")]
+    QftrNoTemporal,
+}
+
+impl MethodName {
+    /// Every method, in the order reports list them.
+    pub const ALL: [MethodName; 3] = [
+        MethodName::Qftr,
+        MethodName::QftrNoTemporal,
+        MethodName::PnewThreshold,
+    ];
+
+    /// The name as written on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MethodName::Qftr => "qftr",
+            MethodName::PnewThreshold => "pnew-threshold",
+            MethodName::QftrNoTemporal => "qftr-no-temporal",
+        }
+    }
+
+    /// `true` for the default method (model files leave the field out then).
+    pub fn is_qftr(&self) -> bool {
+        *self == MethodName::Qftr
+    }
+
+    /// The method's implementation.
+    pub fn method(self) -> &'static dyn Method {
+        match self {
+            MethodName::Qftr => &qftr::Qftr,
+            MethodName::PnewThreshold => &pnew_threshold::PnewThreshold,
+            MethodName::QftrNoTemporal => &no_temporal::QftrNoTemporal,
+        }
+    }
+}
+
+impl fmt::Display for MethodName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A method name that is not one of [`MethodName::ALL`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown method `{0}` (methods: qftr, qftr-no-temporal, pnew-threshold)")]
+pub struct UnknownMethod(pub String);
+
+impl FromStr for MethodName {
+    type Err = UnknownMethod;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        MethodName::ALL
+            .into_iter()
+            .find(|m| m.as_str() == s)
+            .ok_or_else(|| UnknownMethod(s.to_owned()))
+    }
+}
+
+/// A detection method: learns a model on labelled patterns, scores a pattern with it.
+pub trait Method: Sync {
+    /// The method's name (recorded in the model).
+    fn name(&self) -> MethodName;
+
+    /// Learns a model on `train`. The GA's parameters drive the rule learners; the others use
+    /// what applies (none, for a threshold). Deterministic in `seed`. `observer` is called
+    /// after every GA iteration (never, for methods without iterations).
+    fn fit(
+        &self,
+        train: &[&LabeledPattern],
+        params: &ValidGaParams,
+        seed: u64,
+        observer: &mut dyn FnMut(&IterStats),
+    ) -> Result<KnowledgeBase, LearnerError>;
+
+    /// The score of `p` under `kb` (a moving object when at least `kb.threshold`) and the
+    /// index of the rule that gave it, if any.
+    fn score(&self, kb: &KnowledgeBase, p: &Pattern) -> (f32, Option<usize>);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for m in MethodName::ALL {
+            assert_eq!(m.as_str().parse::<MethodName>(), Ok(m));
+            assert_eq!(m.method().name(), m);
+            let json = serde_json::to_string(&m).unwrap();
+            assert_eq!(json, format!("\"{}\"", m.as_str()));
+        }
+        assert!("geometric".parse::<MethodName>().is_err());
+    }
+}
