@@ -160,13 +160,124 @@ fn quick_report_follows_the_contract() {
     assert!(run.stdout.contains("precision"));
 }
 
+/// A wall-clock figure as the terminal prints it (`bench/src/table.rs`).
+fn printed_seconds(s: f64) -> String {
+    if s < 1.0 {
+        format!("{s:.3} s")
+    } else if s < 10.0 {
+        format!("{s:.2} s")
+    } else {
+        format!("{s:.1} s")
+    }
+}
+
+#[test]
+fn quick_report_has_the_protocols_and_one_total() {
+    let run = quick_run();
+    let r = &run.report;
+    assert_eq!(r["method"], "qftr");
+    assert_eq!(r["candidates"], "minima");
+    for p in ["shuffled", "blocked", "fresh_scenes"] {
+        for k in ["percent_correct", "f1"] {
+            let m = num(r, &format!("/protocols/{p}/{k}/mean"));
+            let sd = num(r, &format!("/protocols/{p}/{k}/sd"));
+            assert!(m > 0.0 && sd >= 0.0, "{p} {k}: {m} {sd}");
+        }
+        assert_eq!(num(r, &format!("/protocols/{p}/runs")), 5.0, "{p}");
+    }
+    // Shuffled is Table I: the same mean over the same folds.
+    assert_eq!(
+        num(r, "/protocols/shuffled/percent_correct/mean"),
+        num(r, "/test/percent_correct/mean")
+    );
+    // Blocked tests every pattern once; fresh scenes are seeds s+1000 ... s+1004.
+    let blocked = &r["protocols"]["blocked"]["detection"];
+    let patterns = num(r, "/examples/moving") + num(r, "/examples/static");
+    assert_eq!(
+        num(blocked, "/tp") + num(blocked, "/fp") + num(blocked, "/fn") + num(blocked, "/tn"),
+        patterns
+    );
+    assert_eq!(num(r, "/protocols/blocked/gap_scans"), 10.0);
+    let seeds: Vec<u64> = r["protocols"]["fresh_scenes"]["seeds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(seeds, vec![1007, 1008, 1009, 1010, 1011]);
+    assert_eq!(r["test_fresh_seed"]["seed"], 1007);
+    assert!(
+        run.stdout.contains("fresh scenes (seeds 1007-1011)"),
+        "{}",
+        run.stdout
+    );
+    // One total: report.json's is the one printed.
+    let total = printed_seconds(num(r, "/timing_s/total"));
+    assert!(
+        run.stdout.contains(&format!("total {total}")),
+        "report.json's total {total} is not the printed one: {}",
+        run.stdout
+    );
+    let md = std::fs::read_to_string(run.out.join("report.md")).unwrap();
+    assert!(md.contains("## Protocols"), "{md}");
+}
+
+/// Every method trains, records itself in its model file, and evaluates through it.
+#[test]
+fn baselines_train_record_their_method_and_evaluate() {
+    for method in ["pnew-threshold", "qftr-no-temporal"] {
+        let (dir, o) = qftr(&[
+            "train",
+            "--scenario",
+            "quick",
+            "--method",
+            method,
+            "--out",
+            "m.json",
+            "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let model: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("m.json")).unwrap())
+                .unwrap();
+        assert_eq!(model["method"], method);
+        let o = qftr_in(
+            dir.path(),
+            &[
+                "eval",
+                "--kb",
+                "m.json",
+                "--scenario",
+                "quick",
+                "--json",
+                "--quiet",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(r["method"], method);
+        // Better than calling everything static (a real classifier, not a stub).
+        assert!(num(&r, "/test_detection/f1") > 0.8, "{method}: {r}");
+    }
+    let (_dir, o) = qftr(&[
+        "train",
+        "--scenario",
+        "quick",
+        "--method",
+        "nope",
+        "--out",
+        "m.json",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
 #[test]
 fn gate_passes_and_fails_with_a_sentence() {
     let run = quick_run();
     let report = run.out.join("report.json");
     let report = report.to_str().unwrap();
     let pc = num(&run.report, "/test/percent_correct/mean");
-    let o = crate::util::qftr_in(
+    let o = qftr_in(
         Path::new("."),
         &["gate", "--report", report, "--min-accuracy", "50"],
     );

@@ -11,6 +11,7 @@
 //! - [`person`]: person-level scoring on real logs (DROW convention).
 //! - [`plots`]: PNG figures with a shipped font; [`atomic`]: files written by temp + rename.
 //! - [`progress`]: stderr progress bars, hidden when stderr is not a terminal.
+//! - [`visible`]: which people a scan can see (a leg hit by at least 3 beams).
 //! - [`sweep`]: density and group-size sweeps (`qftr sweep`, `qftr merge`).
 //!
 //! ```
@@ -43,3 +44,4 @@ pub mod protocol;
 pub mod report;
 pub mod sweep;
 pub mod table;
+pub mod visible;

@@ -145,6 +145,7 @@ pub fn protocol_figures(runs: &[DetectionFigures]) -> ProtocolFigures {
             .fold(DetectionFigures::default(), |acc, d| acc.merged(d)),
         seeds: Vec::new(),
         gap_scans: None,
+        person: None,
     }
 }
 

@@ -261,6 +261,25 @@ pub struct ProtocolFigures {
     /// Scans left out between training and test (`blocked` only): the temporal window.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gap_scans: Option<usize>,
+    /// Person-level figures over the test scenes (`fresh_scenes` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub person: Option<PersonStats>,
+}
+
+/// Person-level figures over runs (walking people in range matched one-to-one within 0.5 m to
+/// the detections merged into people): recall over all people in range beside recall over
+/// the visible ones (a leg hit by at least 3 beams), so occlusion and the detector's own
+/// misses are told apart.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PersonStats {
+    /// Precision (against all people in range).
+    pub precision: Stat,
+    /// Recall over all walking people in range, occluded ones included.
+    pub recall_all: Stat,
+    /// Recall over the visible walking people in range.
+    pub recall_visible: Stat,
+    /// F1 (against all people in range).
+    pub f1: Stat,
 }
 
 /// The evaluation protocols of a run (`protocols` in `report.json`).

@@ -24,7 +24,9 @@
 use crate::cv::{detection_figures, figures};
 use crate::person::{Window, score};
 use crate::report::{DetectionFigures, Stat};
-use qftr_core::learner::{ValidGaParams, learn};
+use crate::visible::visible_people;
+use qftr_core::learner::ValidGaParams;
+use qftr_core::method::MethodName;
 use qftr_core::metrics::{detection, table_figures};
 use qftr_core::perception::Perception;
 use qftr_core::rule::KnowledgeBase;
@@ -279,6 +281,10 @@ pub struct Row {
     /// Person-level detection metrics on the test simulation (`tn` is 0: there are no
     /// negatives at person level).
     pub person: DetectionFigures,
+    /// Person-level figures against the visible people only (a leg hit by at least 3 beams):
+    /// read its recall beside `person`'s (sweeps written before this field: zeros).
+    #[serde(default)]
+    pub person_visible: DetectionFigures,
 }
 
 impl Row {
@@ -309,6 +315,17 @@ pub fn run_job(
     seed: u64,
     params: &ValidGaParams,
 ) -> Result<Row, SweepError> {
+    run_job_with(base, cell, seed, params, MethodName::Qftr)
+}
+
+/// [`run_job`] with any detection method.
+pub fn run_job_with(
+    base: &Scenario,
+    cell: Cell,
+    seed: u64,
+    params: &ValidGaParams,
+    method: MethodName,
+) -> Result<Row, SweepError> {
     let s = variant(base, cell)?;
     let sim_err = |source| SweepError::Scenario {
         cell: cell.to_string(),
@@ -316,15 +333,18 @@ pub fn run_job(
     };
     let train = build_dataset(&s, seed, &mut |_, _| {}).map_err(sim_err)?;
     let all: Vec<_> = train.dataset.patterns.iter().collect();
-    let kb = learn(&all, params, seed, &mut |_| {}).map_err(|e| SweepError::Learn {
-        cell: cell.to_string(),
-        seed,
-        reason: e.to_string(),
-    })?;
+    let kb = method
+        .method()
+        .fit(&all, params, seed, &mut |_| {})
+        .map_err(|e| SweepError::Learn {
+            cell: cell.to_string(),
+            seed,
+            reason: e.to_string(),
+        })?;
     let test = build_dataset(&s, fresh_seed(seed), &mut |_, _| {}).map_err(sim_err)?;
     let test_refs: Vec<_> = test.dataset.patterns.iter().collect();
     let f = figures(&table_figures(&kb, &test_refs));
-    let person = person_level(&s, fresh_seed(seed), &kb).map_err(|e| match e {
+    let person = person_levels(&s, fresh_seed(seed), &kb).map_err(|e| match e {
         PersonLevelError::Scenario(source) => sim_err(source),
         PersonLevelError::Perception(reason) => SweepError::Learn {
             cell: cell.to_string(),
@@ -344,7 +364,8 @@ pub fn run_job(
         test_static: test.dataset.static_count(),
         test_percent_correct: f.percent_correct,
         test: detection_figures(&detection(&kb, &test_refs)),
-        person,
+        person: person.all,
+        person_visible: person.visible,
     })
 }
 
@@ -357,16 +378,38 @@ pub enum PersonLevelError {
     Perception(String),
 }
 
-/// Person-level figures of `kb` on a simulation of `s` with `seed`: on the frames the data set
-/// samples (every `sample_every`-th once `T_BEFORE` frames of history exist), the detections
-/// (patterns the knowledge base calls moving, merged into people within 0.5 m) are matched
-/// one-to-one within 0.5 m to the walking people inside the hall within the lasers' range,
-/// in the robot's frame. The knowledge base's perception settings are used when it has them.
+/// Person-level figures of `kb` on a simulation of `s` with `seed` (see [`person_levels`]):
+/// over all the walking people in range.
 pub fn person_level(
     s: &Scenario,
     seed: u64,
     kb: &KnowledgeBase,
 ) -> Result<DetectionFigures, PersonLevelError> {
+    Ok(person_levels(s, seed, kb)?.all)
+}
+
+/// Person-level figures against two sets of people: all the walking people in range, and the
+/// visible ones only ([`crate::visible`]: a leg hit by at least 3 beams).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PersonLevels {
+    /// Against every walking person in range, occluded ones included.
+    pub all: DetectionFigures,
+    /// Against the visible walking people in range (its recall is the one to read: a
+    /// detection of an occluded person counts as a false positive here).
+    pub visible: DetectionFigures,
+}
+
+/// Person-level figures of `kb` on a simulation of `s` with `seed`: on the frames the data set
+/// samples (every `sample_every`-th once `T_BEFORE` frames of history exist), the detections
+/// (patterns the knowledge base calls moving, merged into people within 0.5 m) are matched
+/// one-to-one within 0.5 m to the walking people inside the hall within the lasers' range,
+/// in the robot's frame, once against all of them and once against the visible ones. The
+/// knowledge base's perception settings are used when it has them.
+pub fn person_levels(
+    s: &Scenario,
+    seed: u64,
+    kb: &KnowledgeBase,
+) -> Result<PersonLevels, PersonLevelError> {
     let mut sim = Simulation::new(&s.sim, seed)
         .map_err(|e| PersonLevelError::Scenario(ScenarioError::from(e)))?;
     let params = kb
@@ -380,6 +423,7 @@ pub fn person_level(
     let (length, width) = (s.sim.hall.length_m, s.sim.hall.width_m);
     let mut detections: Vec<Vec<[f64; 2]>> = Vec::new();
     let mut truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
+    let mut visible_truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
     while let Some(f) = sim.next_frame() {
         perception
             .update(&f.scans, f.odom)
@@ -398,7 +442,8 @@ pub fn person_level(
                 .collect(),
         );
         let from_world = f.true_pose.inverse();
-        let people: Vec<[f64; 2]> = f
+        let seen = visible_people(&f.labels);
+        let people: Vec<(bool, [f64; 2])> = f
             .people
             .iter()
             .filter(|p| person_moves(p, s.dataset.moving_speed_mps))
@@ -406,18 +451,26 @@ pub fn person_level(
                 let [x, y] = p.position;
                 (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
             })
-            .map(|p| from_world.transform_point(p.position))
-            .filter(|q| q[0].hypot(q[1]) <= range)
+            .map(|p| (seen.contains(&p.id), from_world.transform_point(p.position)))
+            .filter(|(_, q)| q[0].hypot(q[1]) <= range)
             .collect();
+        let k = detections.len() - 1;
         if !people.is_empty() {
-            truth.insert(detections.len() - 1, people);
+            truth.insert(k, people.iter().map(|p| p.1).collect());
+        }
+        let visible: Vec<[f64; 2]> = people.iter().filter(|p| p.0).map(|p| p.1).collect();
+        if !visible.is_empty() {
+            visible_truth.insert(k, visible);
         }
     }
     let all = Window {
         min: -std::f64::consts::PI,
         max: std::f64::consts::PI,
     };
-    Ok(score(&detections, &truth, all).all)
+    Ok(PersonLevels {
+        all: score(&detections, &truth, all).all,
+        visible: score(&detections, &visible_truth, all).all,
+    })
 }
 
 /// One cell over its seeds.
@@ -447,6 +500,9 @@ pub struct Summary {
     pub person_recall: Stat,
     /// Person-level precision over seeds.
     pub person_precision: Stat,
+    /// Person-level recall over the visible people, over seeds.
+    #[serde(default)]
+    pub person_visible_recall: Stat,
 }
 
 /// Where a series (one group size and speed, people growing) breaks.
@@ -460,6 +516,14 @@ pub struct BreakingPoint {
     pub people: Option<u32>,
     /// The most people of the series whose mean F1 met the bar below the breaking point.
     pub last_ok: Option<u32>,
+    /// The fewest people whose mean person-level recall over all people in range is below
+    /// the bar; None if no cell is.
+    #[serde(default)]
+    pub recall_all: Option<u32>,
+    /// The fewest people whose mean person-level recall over the visible people is below the
+    /// bar; None if no cell is. Between the two lies what occlusion takes.
+    #[serde(default)]
+    pub recall_visible: Option<u32>,
 }
 
 /// A sweep's results: `sweep.json`.
@@ -481,6 +545,9 @@ pub struct SweepReport {
     pub summary: Vec<Summary>,
     /// Every series' breaking point.
     pub breaking_points: Vec<BreakingPoint>,
+    /// The detection method (sweeps written before this field: `qftr`).
+    #[serde(default)]
+    pub method: MethodName,
 }
 
 impl SweepReport {
@@ -504,6 +571,7 @@ impl SweepReport {
             rows,
             summary,
             breaking_points,
+            method: MethodName::Qftr,
         }
     }
 
@@ -559,9 +627,13 @@ impl SweepReport {
         let (scenario, ga, min_f1) = (first.scenario.clone(), first.ga.clone(), first.min_f1);
         let mut rows: Vec<Row> = Vec::new();
         for p in &parts {
-            if p.scenario != scenario || p.ga != ga || p.min_f1 != min_f1 {
+            if p.scenario != scenario
+                || p.ga != ga
+                || p.min_f1 != min_f1
+                || p.method != first.method
+            {
                 return Err(SweepError::Merge(format!(
-                    "sweeps of `{}` and `{}` differ in scenario, GA settings or --min-f1",
+                    "sweeps of `{}` and `{}` differ in scenario, GA settings, method or --min-f1",
                     scenario, p.scenario
                 )));
             }
@@ -579,7 +651,9 @@ impl SweepReport {
                 }
             }
         }
-        Ok(SweepReport::new(&scenario, ga, min_f1, Shard::ALL, rows))
+        let mut merged = SweepReport::new(&scenario, ga, min_f1, Shard::ALL, rows);
+        merged.method = first.method;
+        Ok(merged)
     }
 }
 
@@ -604,6 +678,7 @@ pub fn summarise(rows: &[Row]) -> Vec<Summary> {
             person_f1: of(|r| r.person.f1),
             person_recall: of(|r| r.person.recall),
             person_precision: of(|r| r.person.precision),
+            person_visible_recall: of(|r| r.person_visible.recall),
         });
         i = j;
     }
@@ -633,11 +708,15 @@ pub fn breaking_points(summary: &[Summary], min_f1: f64) -> Vec<BreakingPoint> {
                 Some(k) => Some(cells[k - 1].people),
                 None => cells.last().map(|s| s.people),
             };
+            let below =
+                |f: fn(&Summary) -> f64| cells.iter().find(|s| f(s) < min_f1).map(|s| s.people);
             BreakingPoint {
                 group_size: g,
                 robot_speed_mps: f64::from_bits(v),
                 people,
                 last_ok,
+                recall_all: below(|s| s.person_recall.mean),
+                recall_visible: below(|s| s.person_visible_recall.mean),
             }
         })
         .collect()
@@ -667,6 +746,7 @@ mod tests {
                 f1,
                 ..Default::default()
             },
+            person_visible: DetectionFigures::default(),
         }
     }
 

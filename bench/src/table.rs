@@ -221,6 +221,18 @@ pub fn protocols_table(report: &Report) -> String {
             runs
         );
     }
+    if let Some(p) = report
+        .protocols
+        .fresh_scenes
+        .as_ref()
+        .and_then(|f| f.person)
+    {
+        let _ = writeln!(
+            s,
+            "person level on the fresh scenes: precision {:.3}, recall {:.3} over all people in range, {:.3} over visible people (a leg of >= 3 beams), F1 {:.3}",
+            p.precision.mean, p.recall_all.mean, p.recall_visible.mean, p.f1.mean
+        );
+    }
     s
 }
 

@@ -300,6 +300,7 @@ pub fn evaluate(kb: &KnowledgeBase, loaded: &Loaded, started: Instant) -> Report
             sampled: loaded.built.sampled_scans,
         },
         pr_curve: pr,
+        method: kb.method.as_str().to_owned(),
         ..Default::default()
     }
 }
@@ -413,8 +414,9 @@ pub fn run(args: Args) -> CmdResult {
     } else {
         let t = &report.test;
         println!(
-            "{} on `{}` (seed {}): {} rules, {} moving / {} static patterns",
+            "{} (`{}`) on `{}` (seed {}): {} rules, {} moving / {} static patterns",
             args.kb.display(),
+            kb.method,
             report.scenario,
             report.seed,
             kb.rules.len(),

@@ -6,7 +6,7 @@
 //! `fresh_scenes`: learn on seed s, test on seeds s+1000 ..., on by default), any method
 //! behind `--method`, and optionally the *measure* table.
 
-use super::eval::{build, build_timed, resolve_scenario};
+use super::eval::{build, build_timed, resolve_scenario, scenario_error};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::atomic::write_atomic;
 use qftr_bench::cv::{
@@ -21,8 +21,10 @@ use qftr_bench::protocol::{
     Split, blocked_splits, protocol_figures, shuffled_splits, temporal_window,
 };
 use qftr_bench::report::{
-    Examples, FreshSeed, MeasureRow, ProtocolFigures, Protocols, Report, ScanCounts, Stat, Timing,
+    Examples, FreshSeed, MeasureRow, PersonStats, ProtocolFigures, Protocols, Report, ScanCounts,
+    Stat, Timing,
 };
+use qftr_bench::sweep::{PersonLevelError, PersonLevels, person_levels};
 use qftr_bench::table::summary;
 use qftr_core::dataset::Dataset;
 use qftr_core::learner::{Confidence, ExampleValues, GaParams, LearnerError, ValidGaParams};
@@ -304,15 +306,28 @@ fn fresh_scenes_test(
         .map(|i| fresh_seed_of(seed).wrapping_add(i))
         .collect();
     let bar = progress::bar("fresh scenes", seeds.len() as u64, quiet);
-    let built = seeds
+    let (built, persons): (Vec<_>, Vec<_>) = seeds
         .par_iter()
-        .map(|&s| {
-            let b = build(scen, s, true);
+        .map(|&s| -> anyhow::Result<_> {
+            let b = build(scen, s, true)?;
+            let p = person_levels(scen, s, &kb).map_err(|e| match e {
+                PersonLevelError::Scenario(e) => scenario_error(e),
+                PersonLevelError::Perception(r) => anyhow::anyhow!("seed {s}: {r}"),
+            })?;
             bar.inc(1);
-            b
+            Ok((b, p))
         })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .collect::<anyhow::Result<Vec<_>>>()?
+        .into_iter()
+        .unzip();
     bar.finish_and_clear();
+    let stat = |f: fn(&PersonLevels) -> f64| Stat::of(&persons.iter().map(f).collect::<Vec<_>>());
+    let person = PersonStats {
+        precision: stat(|p| p.all.precision),
+        recall_all: stat(|p| p.all.recall),
+        recall_visible: stat(|p| p.visible.recall),
+        f1: stat(|p| p.all.f1),
+    };
     let runs: Vec<_> = built
         .iter()
         .map(|b| {
@@ -331,6 +346,7 @@ fn fresh_scenes_test(
     Ok(FreshScenes {
         figures: ProtocolFigures {
             seeds,
+            person: Some(person),
             ..protocol_figures(&runs)
         },
         first,

@@ -56,6 +56,9 @@ pub struct Args {
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// The detection method (see `qftr paper --method`).
+    #[arg(long, value_name = "M", default_value = "qftr", value_parser = super::paper::method_parser())]
+    pub method: String,
     /// The GA's settings.
     #[command(flatten)]
     pub ga: GaArgs,
@@ -82,13 +85,14 @@ pub fn write_outputs(out: &Path, report: &SweepReport) -> anyhow::Result<()> {
 /// The summary on stdout: one line per cell, then the breaking points.
 pub fn print_summary(report: &SweepReport) {
     println!(
-        "{:>7} {:>6} {:>10} {:>6} | {:>15} {:>15} {:>15} | {:>15} {:>15} {:>6}",
+        "{:>7} {:>6} {:>10} {:>6} | {:>15} {:>15} {:>15} {:>15} | {:>15} {:>15} {:>6}",
         "people",
         "group",
         "speed m/s",
         "seeds",
         "person F1",
         "person recall",
+        "visible recall",
         "person prec.",
         "pattern F1",
         "% correct",
@@ -97,13 +101,14 @@ pub fn print_summary(report: &SweepReport) {
     let pm = |s: &qftr_bench::report::Stat, d: usize| format!("{:.d$} ± {:.d$}", s.mean, s.sd);
     for s in &report.summary {
         println!(
-            "{:>7} {:>6} {:>10} {:>6} | {:>15} {:>15} {:>15} | {:>15} {:>15} {:>6.1}",
+            "{:>7} {:>6} {:>10} {:>6} | {:>15} {:>15} {:>15} {:>15} | {:>15} {:>15} {:>6.1}",
             s.people,
             s.group_size,
             s.robot_speed_mps,
             s.seeds,
             pm(&s.person_f1, 3),
             pm(&s.person_recall, 3),
+            pm(&s.person_visible_recall, 3),
             pm(&s.person_precision, 3),
             pm(&s.f1, 3),
             pm(&s.percent_correct, 2),
@@ -129,6 +134,13 @@ pub fn print_summary(report: &SweepReport) {
                 report.min_f1
             ),
         }
+        let at = |p: Option<u32>| p.map_or("none".to_owned(), |p| format!("{p} people"));
+        println!(
+            "  person recall below {}: over all people in range at {}, over visible people at {}",
+            report.min_f1,
+            at(b.recall_all),
+            at(b.recall_visible)
+        );
     }
 }
 
@@ -178,6 +190,7 @@ pub fn run(mut args: Args) -> CmdResult {
         ga.pop_size = 30;
     }
     let params = args.ga.apply(ga)?;
+    let method = super::paper::method_of(&args.method)?;
     let seeds: Vec<u64> = (0..args.seeds).map(|k| base.seed.wrapping_add(k)).collect();
     let todo = jobs(&people, &groups, &speeds, &seeds, shard);
     // Every cell's scenario must be valid before hours of work start.
@@ -188,7 +201,7 @@ pub fn run(mut args: Args) -> CmdResult {
     let rows: Vec<Row> = todo
         .par_iter()
         .map(|(_, cell, seed)| {
-            let r = qftr_bench::sweep::run_job(&base, *cell, *seed, &params);
+            let r = qftr_bench::sweep::run_job_with(&base, *cell, *seed, &params, method);
             bar.inc(1);
             r
         })
@@ -199,7 +212,8 @@ pub fn run(mut args: Args) -> CmdResult {
         })?;
     bar.finish_and_clear();
     let ga_json = serde_json::to_value(params.params()).unwrap_or_default();
-    let report = SweepReport::new(&base.name, ga_json, args.min_f1, shard, rows);
+    let mut report = SweepReport::new(&base.name, ga_json, args.min_f1, shard, rows);
+    report.method = method;
     write_outputs(&args.out, &report)?;
     if args.json {
         print!("{}", report.to_json());

@@ -6,7 +6,7 @@ use super::{CmdResult, InputError, Outcome};
 use qftr_bench::atomic::write_atomic;
 use qftr_bench::cv::figures;
 use qftr_bench::progress;
-use qftr_core::learner::{GaParams, LearnerError, learn};
+use qftr_core::learner::{GaParams, LearnerError};
 use qftr_core::metrics::table_figures;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -34,6 +34,9 @@ pub struct Args {
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// The detection method (see `qftr paper --method`); the file records it.
+    #[arg(long, value_name = "M", default_value = "qftr", value_parser = super::paper::method_parser())]
+    pub method: String,
 }
 
 /// Runs `qftr train`.
@@ -49,22 +52,28 @@ pub fn run(args: Args) -> CmdResult {
     let seed = loaded.seed;
     let refs: Vec<_> = loaded.built.dataset.patterns.iter().collect();
     let bar = progress::bar("learn", params.max_iterations as u64, args.quiet);
-    let kb = learn(&refs, &params, seed, &mut |_| bar.inc(1)).map_err(|e| match e {
-        // Data with nothing to learn from (e.g. `empty-hall`) is the user's input.
-        LearnerError::NoExamples { .. } | LearnerError::InconsistentPatterns { .. } => {
-            anyhow::Error::new(InputError(format!("`{}`: {e}", loaded.name)))
-        }
-        other => anyhow::Error::new(other),
-    })?;
+    let method = super::paper::method_of(&args.method)?;
+    let kb = method
+        .method()
+        .fit(&refs, &params, seed, &mut |_| bar.inc(1))
+        .map_err(|e| match e {
+            // Data with nothing to learn from (e.g. `empty-hall`) is the user's input.
+            LearnerError::NoExamples { .. } | LearnerError::InconsistentPatterns { .. } => {
+                anyhow::Error::new(InputError(format!("`{}`: {e}", loaded.name)))
+            }
+            other => anyhow::Error::new(other),
+        })?;
     bar.finish_and_clear();
     // The rules judge patterns built with these settings: eval and detect use them.
     let kb = kb.with_perception(loaded.perception.clone());
     write_atomic(&args.out, kb.to_json().as_bytes())?;
     let f = figures(&table_figures(&kb, &refs));
     println!(
-        "learned {} rules on {} moving / {} static patterns of `{}` (seed {seed}) in {:.1} s: \
-         training fp {} fn {} % correct {:.2}; wrote {}",
+        "learned `{}` ({} rules, threshold {}) on {} moving / {} static patterns of `{}` (seed \
+         {seed}) in {:.1} s: training fp {} fn {} % correct {:.2}; wrote {}",
+        kb.method,
         kb.rules.len(),
+        kb.threshold,
         loaded.built.dataset.moving(),
         loaded.built.dataset.static_count(),
         loaded.name,

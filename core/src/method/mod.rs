@@ -125,4 +125,21 @@ mod tests {
         }
         assert!("geometric".parse::<MethodName>().is_err());
     }
+
+    #[test]
+    fn model_files_record_their_method_and_old_files_read_as_qftr() {
+        let old = r#"{"rules": [], "threshold": 0.5}"#;
+        assert_eq!(
+            KnowledgeBase::from_json(old).unwrap().method,
+            MethodName::Qftr
+        );
+        // The default is left out, so a qftr file is what it was before the field.
+        assert!(!KnowledgeBase::new(vec![]).to_json().contains("method"));
+        let mut kb = KnowledgeBase::new(vec![]);
+        kb.method = MethodName::PnewThreshold;
+        kb.threshold = 0.25;
+        let back = KnowledgeBase::from_json(&kb.to_json()).unwrap();
+        assert_eq!(back, kb);
+        assert!(kb.to_json().contains("\"method\": \"pnew-threshold\""));
+    }
 }
