@@ -347,6 +347,10 @@ pub struct Report {
     /// The evaluation protocols.
     #[serde(default)]
     pub protocols: Protocols,
+    /// Person-level figures against all and against the visible walking people in range
+    /// (`qftr eval --scenario`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub person: Option<crate::sweep::PersonLevels>,
 }
 
 /// Scans of the run.

@@ -408,7 +408,17 @@ pub fn run(args: Args) -> CmdResult {
         args.quiet,
     )?;
     warn_if_other_perception(&kb, &loaded.perception, &format!("`{}`", loaded.name));
-    let report = evaluate(&kb, &loaded, started);
+    let mut report = evaluate(&kb, &loaded, started);
+    if let Some(name) = &args.scenario {
+        // Person level needs the simulation's people: a scenario, not a data folder.
+        let scen = resolve_scenario(name)?;
+        report.person = Some(
+            qftr_bench::sweep::person_levels(&scen, loaded.seed, &kb).map_err(|e| match e {
+                qftr_bench::sweep::PersonLevelError::Scenario(e) => scenario_error(e),
+                qftr_bench::sweep::PersonLevelError::Perception(r) => anyhow::anyhow!(r),
+            })?,
+        );
+    }
     if args.json {
         print!("{}", report.to_json());
     } else {
@@ -431,6 +441,12 @@ pub fn run(args: Args) -> CmdResult {
             "{}",
             qftr_bench::table::detection_line("detection (all patterns)", &report.test_detection)
         );
+        if let Some(p) = &report.person {
+            println!(
+                "person level: precision {:.4}, recall {:.4} over all walking people in range, {:.4} over visible ones (a leg of >= 3 beams), F1 {:.4}",
+                p.all.precision, p.all.recall, p.visible.recall, p.all.f1
+            );
+        }
     }
     Ok(Outcome::Ok)
 }
