@@ -5,11 +5,12 @@
 //! - [`pattern`]: a local minimum of the range histogram and its `P_new` block.
 //! - [`dataset`]: labelled patterns.
 //! - [`fuzzy`], [`qftp`], [`rule`], [`chromosome`]: the QFTR model (Sec. III, Fig. 4, 6).
-//! - [`grid`], [`pnew`], [`segment`], [`icp`], [`perception`]: the front end (Sec. II).
+//! - [`grid`], [`pnew`], [`segment`], [`candidates`], [`icp`], [`perception`]: the front end (Sec. II).
 //! - [`learner`], [`metrics`]: the evolutionary algorithm (Sec. IV) and Table I.
 //! - [`method`]: the detection methods (the paper's and the baselines) behind one trait.
 #![warn(missing_docs)]
 
+pub mod candidates;
 pub mod chromosome;
 pub mod dataset;
 pub mod fuzzy;

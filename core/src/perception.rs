@@ -39,12 +39,13 @@
 //! # Ok::<(), qftr_core::perception::PerceptionError>(())
 //! ```
 
+use crate::candidates::Candidates;
 use crate::grid::{GridConfig, OccupancyGrid, Ray, fan_starts};
 use crate::icp::{self, IcpParams, IcpReference, IcpResult};
 use crate::pattern::Pattern;
 use crate::pnew::{PnewScratch, pnew_block};
 use crate::scan::{LaserMount, LaserScan, Pose2, Reading, ScanError, classify_range};
-use crate::segment::{Histogram, SegmentParams, local_minima};
+use crate::segment::{Histogram, SegmentParams};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -126,6 +127,10 @@ pub struct PerceptionParams {
     /// shiny surfaces and at grazing angles; clearing such a beam's whole length clears cells
     /// of objects that are there, which then read new at their next return.
     pub no_return_free_m: f32,
+    /// How candidates are made: `minima` (the paper's local minima, default) or `segments`
+    /// (every jump-distance segment of plausible width; see [`crate::candidates`]).
+    #[serde(skip_serializing_if = "Candidates::is_minima")]
+    pub candidates: Candidates,
 }
 
 impl Default for PerceptionParams {
@@ -157,6 +162,7 @@ impl Default for PerceptionParams {
             max_range_m: 0.0,
             unseen_not_free: false,
             no_return_free_m: 0.0,
+            candidates: Candidates::Minima,
         }
     }
 }
@@ -692,7 +698,7 @@ impl Perception {
             let (p, q) = (beams[a].end, beams[b].end);
             ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() as f32
         };
-        let runs = local_minima(
+        let runs = self.params.candidates.runs(
             &ranges,
             &hits,
             self.hist.circular,

@@ -26,6 +26,7 @@ use qftr_bench::report::{
 };
 use qftr_bench::sweep::{PersonLevelError, PersonLevels, person_levels};
 use qftr_bench::table::summary;
+use qftr_core::candidates::Candidates;
 use qftr_core::dataset::Dataset;
 use qftr_core::learner::{Confidence, ExampleValues, GaParams, LearnerError, ValidGaParams};
 use qftr_core::method::MethodName;
@@ -72,8 +73,9 @@ pub struct Args {
     /// current scan only), `pnew-threshold` (one threshold on the mean P_new).
     #[arg(long, value_name = "M", default_value = "qftr", value_parser = method_parser())]
     pub method: String,
-    /// How candidates are made: `minima` (the paper's local minima of the range histogram).
-    #[arg(long, value_name = "C", default_value = "minima", value_parser = ["minima"])]
+    /// How candidates are made: `minima` (the paper's local minima of the range histogram) or
+    /// `segments` (every jump-distance segment of plausible width, as the ROS leg detectors).
+    #[arg(long, value_name = "C", default_value = "minima", value_parser = ["minima", "segments"])]
     pub candidates: String,
     /// Also run the *measure* table of paper-notes.md (Eq. 11 reading, example values, scan
     /// matching) by cross-validation on each of --measure-scenarios.
@@ -174,6 +176,11 @@ impl Args {
 /// Seed of the fresh-seed test's simulation (the first of the fresh scenes).
 pub fn fresh_seed_of(seed: u64) -> u64 {
     seed.wrapping_add(1000)
+}
+
+/// The candidates of a `--candidates` value.
+pub fn candidates_of(name: &str) -> anyhow::Result<Candidates> {
+    name.parse::<Candidates>().map_err(|e| InputError(e).into())
 }
 
 /// The `--method` names, for clap.
@@ -590,7 +597,8 @@ pub fn run(mut args: Args) -> CmdResult {
         .scenario
         .clone()
         .unwrap_or_else(|| if args.quick { "quick" } else { "paper-hall" }.to_owned());
-    let scen = resolve_scenario(&name)?;
+    let mut scen = resolve_scenario(&name)?;
+    scen.perception.candidates = candidates_of(&args.candidates)?;
     let seed = args.seed.unwrap_or(scen.seed);
 
     let timed = build_timed(&scen, seed, args.quiet)?;

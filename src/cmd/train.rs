@@ -1,11 +1,12 @@
 //! `qftr train`: learn a knowledge base on every example of a data folder or a simulated
 //! scenario, and write it as JSON.
 
-use super::eval::load;
+use super::eval::{Loaded, build, load, resolve_scenario};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::atomic::write_atomic;
 use qftr_bench::cv::figures;
 use qftr_bench::progress;
+use qftr_core::candidates::Candidates;
 use qftr_core::learner::{GaParams, LearnerError};
 use qftr_core::metrics::table_figures;
 use std::path::PathBuf;
@@ -37,18 +38,44 @@ pub struct Args {
     /// The detection method (see `qftr paper --method`); the file records it.
     #[arg(long, value_name = "M", default_value = "qftr", value_parser = super::paper::method_parser())]
     pub method: String,
+    /// How candidates are made (see `qftr paper --candidates`); with --scenario only.
+    #[arg(long, value_name = "C", default_value = "minima", value_parser = ["minima", "segments"])]
+    pub candidates: String,
 }
 
 /// Runs `qftr train`.
 pub fn run(args: Args) -> CmdResult {
     let t0 = Instant::now();
     let params = args.ga.apply(GaParams::default())?;
-    let loaded = load(
-        args.data.as_deref(),
-        args.scenario.as_deref(),
-        args.seed,
-        args.quiet,
-    )?;
+    let candidates = super::paper::candidates_of(&args.candidates)?;
+    let loaded = match (&args.scenario, candidates) {
+        (_, Candidates::Minima) => load(
+            args.data.as_deref(),
+            args.scenario.as_deref(),
+            args.seed,
+            args.quiet,
+        )?,
+        (Some(name), c) => {
+            let t = Instant::now();
+            let mut scen = resolve_scenario(name)?;
+            scen.perception.candidates = c;
+            let seed = args.seed.unwrap_or(scen.seed);
+            Loaded {
+                name: scen.name.clone(),
+                seed,
+                built: build(&scen, seed, args.quiet)?,
+                seconds: t.elapsed().as_secs_f64(),
+                perception: scen.perception,
+            }
+        }
+        (None, c) => {
+            return Err(InputError(format!(
+                "--candidates {}: give --scenario (a data folder's patterns are built with its own settings)",
+                c.as_str()
+            ))
+            .into());
+        }
+    };
     let seed = loaded.seed;
     let refs: Vec<_> = loaded.built.dataset.patterns.iter().collect();
     let bar = progress::bar("learn", params.max_iterations as u64, args.quiet);
