@@ -541,3 +541,42 @@ fn learning_does_not_depend_on_the_thread_count() {
         "same seed, different thread counts, different rules"
     );
 }
+
+/// `--candidates segments` finds at least the minima's moving examples (every local minimum of
+/// plausible width is also a segment) and the model file records it.
+#[test]
+fn segments_are_recorded_and_find_at_least_the_minima() {
+    let moving = |candidates: &str| {
+        let (dir, o) = qftr(&[
+            "train",
+            "--scenario",
+            "quick",
+            "--candidates",
+            candidates,
+            "--out",
+            "m.json",
+            "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let model: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("m.json")).unwrap())
+                .unwrap();
+        let recorded = model["perception"]["candidates"]
+            .as_str()
+            .map(str::to_owned);
+        let out = text(&o);
+        // "... on N moving / M static patterns ..."
+        let n: usize = out
+            .split(" moving / ")
+            .next()
+            .and_then(|s| s.rsplit(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no moving count in {out}"));
+        (n, recorded)
+    };
+    let (minima, rec_minima) = moving("minima");
+    let (segments, rec_segments) = moving("segments");
+    assert_eq!(rec_minima, None, "the default is left out of the file");
+    assert_eq!(rec_segments.as_deref(), Some("segments"));
+    assert!(segments >= minima, "segments {segments} < minima {minima}");
+}
