@@ -73,6 +73,18 @@ pub fn report_md(r: &Report, figures: &[&str]) -> String {
                 f.f1.sd
             );
         }
+        if let Some(p) = r.protocols.fresh_scenes.as_ref().and_then(|f| f.person) {
+            let _ = writeln!(
+                s,
+                "\nPerson level on the fresh scenes (walking people in range matched within 0.5 m): \
+                 precision {}, recall {} over all people, {} over visible people (a leg hit by at \
+                 least 3 beams), F1 {}.",
+                c(p.precision),
+                c(p.recall_all),
+                c(p.recall_visible),
+                c(p.f1)
+            );
+        }
     }
     let d = &r.test_detection;
     let _ = writeln!(
