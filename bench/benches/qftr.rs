@@ -70,6 +70,7 @@ fn pattern(instants: usize, cells: usize, rng: &mut ChaCha8Rng) -> Pattern {
         laser: 0,
         laser_xy: [0.0; 2],
         odom_xy: [0.0; 2],
+        shape: Default::default(),
     }
 }
 

@@ -539,6 +539,7 @@ mod tests {
             laser: 0,
             laser_xy: [0.0; 2],
             odom_xy: [0.0; 2],
+            shape: Default::default(),
         };
         let ps = [p(0.4, 7), p(1.7, 3), p(f32::INFINITY, 2)];
         let r = GeneRanges::from_patterns(&ps, 10, 5);

@@ -13,6 +13,7 @@
 pub mod candidates;
 pub mod chromosome;
 pub mod dataset;
+pub mod features;
 pub mod fuzzy;
 pub mod grid;
 pub mod icp;

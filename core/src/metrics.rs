@@ -261,6 +261,7 @@ mod tests {
                 laser: 0,
                 laser_xy: [0.0, 0.0],
                 odom_xy: [0.0, 0.0],
+                shape: Default::default(),
             },
             moving,
             scan: 0,

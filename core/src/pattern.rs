@@ -87,6 +87,10 @@ pub struct Pattern {
     pub laser_xy: [f64; 2],
     /// Centre of the run's end points in the odometry frame, metres.
     pub odom_xy: [f64; 2],
+    /// The run's end points and occlusion flags, for the geometric features
+    /// (`crate::features`); empty in patterns stored before the field.
+    #[serde(default, skip_serializing_if = "crate::features::Shape::is_empty")]
+    pub shape: crate::features::Shape,
 }
 
 /// The Eq. (10) summary of a pattern for a given `n_neighbors` and `t_b`: what seeds a
@@ -193,6 +197,7 @@ mod tests {
             laser: 0,
             laser_xy: [0.0, 0.0],
             odom_xy: [0.0, 0.0],
+            shape: Default::default(),
         }
     }
 

@@ -40,12 +40,13 @@
 //! ```
 
 use crate::candidates::Candidates;
+use crate::features::Shape;
 use crate::grid::{GridConfig, OccupancyGrid, Ray, fan_starts};
 use crate::icp::{self, IcpParams, IcpReference, IcpResult};
 use crate::pattern::Pattern;
 use crate::pnew::{PnewScratch, pnew_block};
 use crate::scan::{LaserMount, LaserScan, Pose2, Reading, ScanError, classify_range};
-use crate::segment::{Histogram, SegmentParams};
+use crate::segment::{Histogram, Run, SegmentParams};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -753,6 +754,7 @@ impl Perception {
                     }
                 }
             }
+            let shape = self.shape_of(&run, laser, &ranges, &hits);
             out.push(Pattern {
                 gap: run.gap,
                 beams: run.len as u32,
@@ -765,9 +767,49 @@ impl Perception {
                 laser: laser as u16,
                 laser_xy,
                 odom_xy: centre,
+                shape,
             });
         }
         out
+    }
+
+    /// The run's end points in the frame of `laser` and whether a nearer return lies just
+    /// before its first or just after its last beam (histogram order; the ends of a
+    /// non-circular histogram are not occluded).
+    fn shape_of(&self, run: &Run, laser: usize, ranges: &[f32], hits: &[bool]) -> Shape {
+        let beams = &self.hist.beams;
+        let n = beams.len();
+        let pose = self.hist.laser_poses[laser];
+        let points = run
+            .indices(n)
+            .map(|i| {
+                let e = beams[i].end;
+                let q = pose.map(|p| p.inverse_transform_point(e)).unwrap_or(e);
+                [q[0] as f32, q[1] as f32]
+            })
+            .collect();
+        let circular = self.hist.circular;
+        let (s, e) = (run.start, (run.start + run.len - 1) % n.max(1));
+        let nearer =
+            |nb: Option<usize>, end: usize| nb.is_some_and(|j| hits[j] && ranges[j] < ranges[end]);
+        let before = if s > 0 {
+            Some(s - 1)
+        } else if circular && n > run.len {
+            Some(n - 1)
+        } else {
+            None
+        };
+        let after = if e + 1 < n {
+            Some(e + 1)
+        } else if circular && n > run.len {
+            Some(0)
+        } else {
+            None
+        };
+        Shape {
+            points,
+            occluded: [nearer(before, s), nearer(after, e)],
+        }
     }
 }
 

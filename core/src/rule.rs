@@ -188,6 +188,9 @@ pub struct KnowledgeBase {
     /// is left out of the JSON, so files written before this field read as `qftr`).
     #[serde(default, skip_serializing_if = "MethodName::is_qftr")]
     pub method: MethodName,
+    /// The random forest of the `geometric-rf` methods (None for rule-based methods).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forest: Option<crate::method::geometric_rf::Forest>,
 }
 
 impl KnowledgeBase {
@@ -198,6 +201,7 @@ impl KnowledgeBase {
             threshold: DEFAULT_THRESHOLD,
             perception: None,
             method: MethodName::Qftr,
+            forest: None,
         }
     }
 
@@ -331,6 +335,7 @@ mod tests {
             laser: 0,
             laser_xy: [0.0; 2],
             odom_xy: [0.0; 2],
+            shape: Default::default(),
         }
     }
 
@@ -454,6 +459,7 @@ mod tests {
             threshold: 0.0,
             perception: None,
             method: MethodName::Qftr,
+            forest: None,
         };
         let p0 = pattern(0.0, 5, 4);
         assert_eq!(kb.best(&p0), (0.0, None));
@@ -578,6 +584,7 @@ mod tests {
                         laser: 0,
                         laser_xy: [0.0; 2],
                         odom_xy: [0.0; 2],
+                        shape: Default::default(),
                     }
                 })
             },
@@ -635,7 +642,7 @@ mod tests {
             rules in prop::collection::vec(rule_strategy(), 0..5),
             threshold in 0.0f32..=1.0,
         ) {
-            let kb = KnowledgeBase { rules, threshold, perception: None, method: MethodName::Qftr };
+            let kb = KnowledgeBase { rules, threshold, perception: None, method: MethodName::Qftr, forest: None };
             let text = kb.to_json();
             let back = KnowledgeBase::from_json(&text).unwrap();
             prop_assert_eq!(&back, &kb);

@@ -312,6 +312,7 @@ mod tests {
             laser: 0,
             laser_xy: [0.0; 2],
             odom_xy: [0.0; 2],
+            shape: Default::default(),
         }
     }
 

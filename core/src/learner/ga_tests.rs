@@ -25,6 +25,7 @@ fn flat(gap: f32, beams: u32, v: f32, moving: bool) -> LabeledPattern {
             laser: 0,
             laser_xy: [0.0, 0.0],
             odom_xy: [0.0, 0.0],
+            shape: Default::default(),
         },
         moving,
         scan: 0,

@@ -92,6 +92,7 @@ fn pattern<R: Rng + ?Sized>(spec: &SyntheticSpec, moving: bool, rng: &mut R) -> 
         laser: 0,
         laser_xy: [0.0, 0.0],
         odom_xy: [0.0, 0.0],
+        shape: Default::default(),
     }
 }
 

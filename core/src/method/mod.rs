@@ -6,10 +6,13 @@
 //! - [`no_temporal`]: the same rules with the temporal part fixed to the current scan
 //!   (`t_b = 1` only), which measures what the temporal quantifier adds.
 //! - [`pnew_threshold`]: one threshold on the pattern's mean `P_new` of the current scan.
+//! - [`geometric_rf`]: a random forest on the ROS leg detectors' cluster features
+//!   (`geometric-rf`), and on those and `P_new` statistics (`geometric-rf-pnew`).
 //!
 //! The model of every method is a [`KnowledgeBase`] that names its method
 //! ([`KnowledgeBase::method`]); a knowledge base file without the field is `qftr`.
 
+pub mod geometric_rf;
 pub mod no_temporal;
 pub mod pnew_threshold;
 pub mod qftr;
@@ -35,14 +38,22 @@ pub enum MethodName {
     /// The paper's rules on the current scan only (`qftr-no-temporal`).
     #[serde(rename = "qftr-no-temporal")]
     QftrNoTemporal,
+    /// A random forest on the geometric cluster features (`geometric-rf`).
+    #[serde(rename = "geometric-rf")]
+    GeometricRf,
+    /// The same forest with `P_new` statistics of the cluster's cells (`geometric-rf-pnew`).
+    #[serde(rename = "geometric-rf-pnew")]
+    GeometricRfPnew,
 }
 
 impl MethodName {
     /// Every method, in the order reports list them.
-    pub const ALL: [MethodName; 3] = [
+    pub const ALL: [MethodName; 5] = [
         MethodName::Qftr,
         MethodName::QftrNoTemporal,
         MethodName::PnewThreshold,
+        MethodName::GeometricRf,
+        MethodName::GeometricRfPnew,
     ];
 
     /// The name as written on the command line.
@@ -51,6 +62,8 @@ impl MethodName {
             MethodName::Qftr => "qftr",
             MethodName::PnewThreshold => "pnew-threshold",
             MethodName::QftrNoTemporal => "qftr-no-temporal",
+            MethodName::GeometricRf => "geometric-rf",
+            MethodName::GeometricRfPnew => "geometric-rf-pnew",
         }
     }
 
@@ -65,6 +78,8 @@ impl MethodName {
             MethodName::Qftr => &qftr::Qftr,
             MethodName::PnewThreshold => &pnew_threshold::PnewThreshold,
             MethodName::QftrNoTemporal => &no_temporal::QftrNoTemporal,
+            MethodName::GeometricRf => &geometric_rf::GeometricRf { pnew: false },
+            MethodName::GeometricRfPnew => &geometric_rf::GeometricRf { pnew: true },
         }
     }
 }
@@ -77,7 +92,9 @@ impl fmt::Display for MethodName {
 
 /// A method name that is not one of [`MethodName::ALL`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown method `{0}` (methods: qftr, qftr-no-temporal, pnew-threshold)")]
+#[error(
+    "unknown method `{0}` (methods: qftr, qftr-no-temporal, pnew-threshold, geometric-rf, geometric-rf-pnew)"
+)]
 pub struct UnknownMethod(pub String);
 
 impl FromStr for MethodName {
