@@ -580,3 +580,71 @@ fn segments_are_recorded_and_find_at_least_the_minima() {
     assert_eq!(rec_segments.as_deref(), Some("segments"));
     assert!(segments >= minima, "segments {segments} < minima {minima}");
 }
+
+/// The random forests train on `quick`, record their method and forest in the model file,
+/// give the same model bytes whatever the thread count, and evaluate on a fresh scene (seed 2)
+/// better than calling everything static.
+#[test]
+fn random_forests_train_record_themselves_and_evaluate_on_a_fresh_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for method in ["geometric-rf", "geometric-rf-pnew"] {
+        let mut models = Vec::new();
+        for threads in ["1", "2"] {
+            let out = format!("{method}-{threads}.json");
+            let o = std::process::Command::new(env!("CARGO_BIN_EXE_qftr"))
+                .args([
+                    "train",
+                    "--scenario",
+                    "quick",
+                    "--method",
+                    method,
+                    "--out",
+                    &out,
+                    "--quiet",
+                ])
+                .env("RAYON_NUM_THREADS", threads)
+                .current_dir(d)
+                .output()
+                .unwrap();
+            assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+            models.push(std::fs::read_to_string(d.join(&out)).unwrap());
+        }
+        assert_eq!(
+            models[0], models[1],
+            "{method}: the thread count changed the model"
+        );
+        let model: serde_json::Value = serde_json::from_str(&models[0]).unwrap();
+        assert_eq!(model["method"], method);
+        assert_eq!(model["forest"]["pnew"], method == "geometric-rf-pnew");
+        assert!(model["forest"]["trees"].as_array().unwrap().len() >= 10);
+        let o = qftr_in(
+            d,
+            &[
+                "eval",
+                "--kb",
+                &format!("{method}-1.json"),
+                "--scenario",
+                "quick",
+                "--seed",
+                "2",
+                "--json",
+                "--quiet",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(r["method"], method);
+        // Better than the majority class by 5 points (calling everything moving gives an F1
+        // near 0.9 on `quick`, so F1 alone would not tell).
+        let c = |k: &str| num(&r, &format!("/test_detection/{k}"));
+        let (pos, neg) = (c("tp") + c("fn"), c("fp") + c("tn"));
+        let correct = (c("tp") + c("tn")) / (pos + neg);
+        let majority = pos.max(neg) / (pos + neg);
+        assert!(
+            correct > majority + 0.05,
+            "{method}: {correct} vs {majority}: {r}"
+        );
+        assert!(c("f1") > 0.9, "{method}: {r}");
+    }
+}
