@@ -1036,6 +1036,50 @@ mod tests {
         assert_eq!(pat.p_new.len(), 6 * 10 * pat.n_cells);
     }
 
+    #[test]
+    fn a_pattern_carries_its_points_in_the_laser_frame_for_the_features() {
+        // A leg of radius 0.1 m at (2, 0.2) in the odometry frame, before a wall; the robot
+        // (and its one laser) at x = 0.5, so the leg's centre is (1.5, 0.2) in the laser frame.
+        let scene = Scene {
+            segments: vec![[[3.5, -10.0], [3.5, 10.0]]],
+            circles: vec![([2.0, 0.2], 0.1)],
+        };
+        let robot = Pose2 {
+            x: 0.5,
+            y: 0.0,
+            theta: 0.0,
+        };
+        let inc = 0.5f64.to_radians();
+        let scan = scene.scan(
+            0,
+            &front_only()[0],
+            robot,
+            -std::f64::consts::FRAC_PI_2,
+            inc,
+            361,
+            8.0,
+        );
+        let mut p = Perception::new(PerceptionParams::default(), &front_only()).unwrap();
+        p.update(&[scan], robot).unwrap();
+        let pats = p.patterns();
+        assert_eq!(pats.len(), 1, "{pats:?}");
+        let shape = &pats[0].shape;
+        assert_eq!(shape.points.len(), pats[0].beams as usize);
+        for q in &shape.points {
+            let d = (q[0] as f64 - 1.5).hypot(q[1] as f64 - 0.2);
+            assert!(
+                (d - 0.1).abs() < 1e-3,
+                "{q:?} is {d} m from the leg's centre"
+            );
+        }
+        // The wall behind is farther on both sides: not occluded.
+        assert_eq!(shape.occluded, [false, false]);
+        let f = crate::features::geometric(shape);
+        assert!((f[6] - 0.1).abs() < 5e-3, "radius {}", f[6]);
+        assert!(f[5] < 1e-3, "circularity {}", f[5]);
+        assert!((f[14] - 1.45).abs() < 0.03, "distance {}", f[14]);
+    }
+
     fn hall_with_posts() -> Scene {
         let mut s = Scene::hall(-5.0, -3.0, 5.0, 3.0);
         s.circles
