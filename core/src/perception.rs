@@ -1080,6 +1080,35 @@ mod tests {
         assert!((f[14] - 1.45).abs() < 0.03, "distance {}", f[14]);
     }
 
+    #[test]
+    fn a_segment_beside_a_nearer_post_is_occluded_on_that_side() {
+        // The leg spans bearings of about 3.8..11.4 degrees; a post at 1 m, bearing 1.5
+        // degrees, spans about -1.4..4.4: it hides the leg's lower-bearing edge, which comes
+        // first in beam order.
+        let b = 1.5f64.to_radians();
+        let scene = Scene {
+            segments: vec![[[3.0, -10.0], [3.0, 10.0]]],
+            circles: vec![([1.5, 0.2], 0.1), ([b.cos(), b.sin()], 0.05)],
+        };
+        let params = PerceptionParams {
+            candidates: Candidates::Segments,
+            ..PerceptionParams::default()
+        };
+        let mut p = Perception::new(params, &front_only()).unwrap();
+        p.update(&[front_scan(&scene)], Pose2::default()).unwrap();
+        let pats = p.patterns();
+        let leg = pats
+            .iter()
+            .find(|q| (q.laser_xy[0] - 1.45).abs() < 0.1 && (q.laser_xy[1] - 0.2).abs() < 0.1)
+            .unwrap_or_else(|| panic!("no leg segment in {pats:?}"));
+        assert_eq!(leg.shape.occluded, [true, false]);
+        let post = pats
+            .iter()
+            .find(|q| (q.laser_xy[0] - 0.96).abs() < 0.1 && q.laser_xy[1].abs() < 0.1)
+            .unwrap_or_else(|| panic!("no post segment in {pats:?}"));
+        assert_eq!(post.shape.occluded, [false, false]);
+    }
+
     fn hall_with_posts() -> Scene {
         let mut s = Scene::hall(-5.0, -3.0, 5.0, 3.0);
         s.circles
