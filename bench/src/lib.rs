@@ -5,12 +5,14 @@
 //!   figures per fold.
 //! - [`folds`]: k folds over scans, balanced by moving examples (static patterns follow their
 //!   scan).
+//! - [`protocol`]: the evaluation protocols (`shuffled`, `blocked`, `fresh_scenes`).
 //! - [`report`]: `report.json` (the contract's schema) and its parts; [`markdown`] writes
 //!   `report.md`, [`table`] prints Table I beside the paper's row.
 //! - [`person`]: person-level scoring on real logs (DROW convention).
 //! - [`clear_mot`]: CLEAR-MOT tracking figures with the Leigh et al. benchmark's protocol.
 //! - [`plots`]: PNG figures with a shipped font; [`atomic`]: files written by temp + rename.
 //! - [`progress`]: stderr progress bars, hidden when stderr is not a terminal.
+//! - [`visible`]: which people a scan can see (a leg hit by at least 3 beams).
 //! - [`sweep`]: density and group-size sweeps (`qftr sweep`, `qftr merge`).
 //! - [`tracking`]: the tracker in simulation, scored with CLEAR-MOT on true identities.
 //!
@@ -41,8 +43,10 @@ pub mod markdown;
 pub mod person;
 pub mod plots;
 pub mod progress;
+pub mod protocol;
 pub mod realism;
 pub mod report;
 pub mod sweep;
 pub mod table;
 pub mod tracking;
+pub mod visible;

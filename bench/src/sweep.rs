@@ -24,7 +24,9 @@
 use crate::cv::{detection_figures, figures};
 use crate::person::{Window, score};
 use crate::report::{DetectionFigures, Stat};
-use qftr_core::learner::{ValidGaParams, learn};
+use crate::visible::visible_people;
+use qftr_core::learner::ValidGaParams;
+use qftr_core::method::MethodName;
 use qftr_core::metrics::{detection, table_figures};
 use qftr_core::perception::Perception;
 use qftr_core::rule::KnowledgeBase;
@@ -283,6 +285,10 @@ pub struct Row {
     /// identities ([`crate::tracking`]); absent in sweeps written before it.
     #[serde(default)]
     pub tracking: Option<crate::tracking::TrackingFigures>,
+    /// Person-level figures against the visible people only (a leg hit by at least 3 beams):
+    /// read its recall beside `person`'s (sweeps written before this field: zeros).
+    #[serde(default)]
+    pub person_visible: DetectionFigures,
 }
 
 impl Row {
@@ -313,6 +319,17 @@ pub fn run_job(
     seed: u64,
     params: &ValidGaParams,
 ) -> Result<Row, SweepError> {
+    run_job_with(base, cell, seed, params, MethodName::Qftr)
+}
+
+/// [`run_job`] with any detection method.
+pub fn run_job_with(
+    base: &Scenario,
+    cell: Cell,
+    seed: u64,
+    params: &ValidGaParams,
+    method: MethodName,
+) -> Result<Row, SweepError> {
     let s = variant(base, cell)?;
     let sim_err = |source| SweepError::Scenario {
         cell: cell.to_string(),
@@ -320,15 +337,18 @@ pub fn run_job(
     };
     let train = build_dataset(&s, seed, &mut |_, _| {}).map_err(sim_err)?;
     let all: Vec<_> = train.dataset.patterns.iter().collect();
-    let kb = learn(&all, params, seed, &mut |_| {}).map_err(|e| SweepError::Learn {
-        cell: cell.to_string(),
-        seed,
-        reason: e.to_string(),
-    })?;
+    let kb = method
+        .method()
+        .fit(&all, params, seed, &mut |_| {})
+        .map_err(|e| SweepError::Learn {
+            cell: cell.to_string(),
+            seed,
+            reason: e.to_string(),
+        })?;
     let test = build_dataset(&s, fresh_seed(seed), &mut |_, _| {}).map_err(sim_err)?;
     let test_refs: Vec<_> = test.dataset.patterns.iter().collect();
     let f = figures(&table_figures(&kb, &test_refs));
-    let person = person_level(&s, fresh_seed(seed), &kb).map_err(|e| match e {
+    let person = person_levels(&s, fresh_seed(seed), &kb).map_err(|e| match e {
         PersonLevelError::Scenario(source) => sim_err(source),
         PersonLevelError::Perception(reason) => SweepError::Learn {
             cell: cell.to_string(),
@@ -364,7 +384,8 @@ pub fn run_job(
         test_static: test.dataset.static_count(),
         test_percent_correct: f.percent_correct,
         test: detection_figures(&detection(&kb, &test_refs)),
-        person,
+        person: person.all,
+        person_visible: person.visible,
     })
 }
 
@@ -377,16 +398,38 @@ pub enum PersonLevelError {
     Perception(String),
 }
 
-/// Person-level figures of `kb` on a simulation of `s` with `seed`: on the frames the data set
-/// samples (every `sample_every`-th once `T_BEFORE` frames of history exist), the detections
-/// (patterns the knowledge base calls moving, merged into people within 0.5 m) are matched
-/// one-to-one within 0.5 m to the walking people inside the hall within the lasers' range,
-/// in the robot's frame. The knowledge base's perception settings are used when it has them.
+/// Person-level figures of `kb` on a simulation of `s` with `seed` (see [`person_levels`]):
+/// over all the walking people in range.
 pub fn person_level(
     s: &Scenario,
     seed: u64,
     kb: &KnowledgeBase,
 ) -> Result<DetectionFigures, PersonLevelError> {
+    Ok(person_levels(s, seed, kb)?.all)
+}
+
+/// Person-level figures against two sets of people: all the walking people in range, and the
+/// visible ones only ([`crate::visible`]: a leg hit by at least 3 beams).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PersonLevels {
+    /// Against every walking person in range, occluded ones included.
+    pub all: DetectionFigures,
+    /// Against the visible walking people in range (its recall is the one to read: a
+    /// detection of an occluded person counts as a false positive here).
+    pub visible: DetectionFigures,
+}
+
+/// Person-level figures of `kb` on a simulation of `s` with `seed`: on the frames the data set
+/// samples (every `sample_every`-th once `T_BEFORE` frames of history exist), the detections
+/// (patterns the knowledge base calls moving, merged into people within 0.5 m) are matched
+/// one-to-one within 0.5 m to the walking people inside the hall within the lasers' range,
+/// in the robot's frame, once against all of them and once against the visible ones. The
+/// knowledge base's perception settings are used when it has them.
+pub fn person_levels(
+    s: &Scenario,
+    seed: u64,
+    kb: &KnowledgeBase,
+) -> Result<PersonLevels, PersonLevelError> {
     let mut sim = Simulation::new(&s.sim, seed)
         .map_err(|e| PersonLevelError::Scenario(ScenarioError::from(e)))?;
     let params = kb
@@ -400,6 +443,7 @@ pub fn person_level(
     let (length, width) = (s.sim.hall.length_m, s.sim.hall.width_m);
     let mut detections: Vec<Vec<[f64; 2]>> = Vec::new();
     let mut truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
+    let mut visible_truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
     while let Some(f) = sim.next_frame() {
         perception
             .update(&f.scans, f.odom)
@@ -418,7 +462,8 @@ pub fn person_level(
                 .collect(),
         );
         let from_world = f.true_pose.inverse();
-        let people: Vec<[f64; 2]> = f
+        let seen = visible_people(&f.labels);
+        let people: Vec<(bool, [f64; 2])> = f
             .people
             .iter()
             .filter(|p| person_moves(p, s.dataset.moving_speed_mps))
@@ -426,18 +471,26 @@ pub fn person_level(
                 let [x, y] = p.position;
                 (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
             })
-            .map(|p| from_world.transform_point(p.position))
-            .filter(|q| q[0].hypot(q[1]) <= range)
+            .map(|p| (seen.contains(&p.id), from_world.transform_point(p.position)))
+            .filter(|(_, q)| q[0].hypot(q[1]) <= range)
             .collect();
+        let k = detections.len() - 1;
         if !people.is_empty() {
-            truth.insert(detections.len() - 1, people);
+            truth.insert(k, people.iter().map(|p| p.1).collect());
+        }
+        let visible: Vec<[f64; 2]> = people.iter().filter(|p| p.0).map(|p| p.1).collect();
+        if !visible.is_empty() {
+            visible_truth.insert(k, visible);
         }
     }
     let all = Window {
         min: -std::f64::consts::PI,
         max: std::f64::consts::PI,
     };
-    Ok(score(&detections, &truth, all).all)
+    Ok(PersonLevels {
+        all: score(&detections, &truth, all).all,
+        visible: score(&detections, &visible_truth, all).all,
+    })
 }
 
 /// One cell over its seeds.
@@ -473,6 +526,9 @@ pub struct Summary {
     /// Tracker recall (people matched to a track) over the seeds that have it.
     #[serde(default)]
     pub track_recall: Option<Stat>,
+    /// Person-level recall over the visible people, over seeds.
+    #[serde(default)]
+    pub person_visible_recall: Stat,
 }
 
 /// Where a series (one group size and speed, people growing) breaks.
@@ -486,6 +542,14 @@ pub struct BreakingPoint {
     pub people: Option<u32>,
     /// The most people of the series whose mean F1 met the bar below the breaking point.
     pub last_ok: Option<u32>,
+    /// The fewest people whose mean person-level recall over all people in range is below
+    /// the bar; None if no cell is.
+    #[serde(default)]
+    pub recall_all: Option<u32>,
+    /// The fewest people whose mean person-level recall over the visible people is below the
+    /// bar; None if no cell is. Between the two lies what occlusion takes.
+    #[serde(default)]
+    pub recall_visible: Option<u32>,
 }
 
 /// A sweep's results: `sweep.json`.
@@ -510,6 +574,9 @@ pub struct SweepReport {
     /// Every series' breaking point on the tracker's mean MOTA (bar [`MIN_MOTA`]).
     #[serde(default)]
     pub mota_breaking_points: Vec<BreakingPoint>,
+    /// The detection method (sweeps written before this field: `qftr`).
+    #[serde(default)]
+    pub method: MethodName,
 }
 
 /// The bar of the tracking breaking point: mean MOTA below it breaks (issue 13's target on
@@ -519,32 +586,19 @@ pub const MIN_MOTA: f64 = 0.3;
 /// The breaking point of every series on the tracker's mean MOTA: the fewest people whose
 /// mean MOTA is below `min_mota` (a cell without tracking figures breaks nothing).
 pub fn mota_breaking_points(summary: &[Summary], min_mota: f64) -> Vec<BreakingPoint> {
-    let mut series: Vec<(u32, u64)> = summary
-        .iter()
-        .map(|s| (s.group_size, s.robot_speed_mps.to_bits()))
-        .collect();
-    series.sort_unstable();
-    series.dedup();
-    series
+    series(summary)
         .into_iter()
-        .map(|(g, v)| {
-            let mut cells: Vec<&Summary> = summary
-                .iter()
-                .filter(|s| s.group_size == g && s.robot_speed_mps.to_bits() == v)
-                .collect();
-            cells.sort_by_key(|s| s.people);
+        .map(|(g, v, cells)| {
             let broken = cells
                 .iter()
                 .position(|s| s.mota.is_some_and(|m| m.mean < min_mota));
             BreakingPoint {
                 group_size: g,
-                robot_speed_mps: f64::from_bits(v),
+                robot_speed_mps: v,
                 people: broken.map(|k| cells[k].people),
-                last_ok: match broken {
-                    Some(0) => None,
-                    Some(k) => Some(cells[k - 1].people),
-                    None => cells.last().map(|s| s.people),
-                },
+                last_ok: last_ok(&cells, broken),
+                recall_all: None,
+                recall_visible: None,
             }
         })
         .collect()
@@ -573,6 +627,7 @@ impl SweepReport {
             rows,
             summary,
             breaking_points,
+            method: MethodName::Qftr,
         }
     }
 
@@ -630,9 +685,13 @@ impl SweepReport {
         let (scenario, ga, min_f1) = (first.scenario.clone(), first.ga.clone(), first.min_f1);
         let mut rows: Vec<Row> = Vec::new();
         for p in &parts {
-            if p.scenario != scenario || p.ga != ga || p.min_f1 != min_f1 {
+            if p.scenario != scenario
+                || p.ga != ga
+                || p.min_f1 != min_f1
+                || p.method != first.method
+            {
                 return Err(SweepError::Merge(format!(
-                    "sweeps of `{}` and `{}` differ in scenario, GA settings or --min-f1",
+                    "sweeps of `{}` and `{}` differ in scenario, GA settings, method or --min-f1",
                     scenario, p.scenario
                 )));
             }
@@ -650,7 +709,9 @@ impl SweepReport {
                 }
             }
         }
-        Ok(SweepReport::new(&scenario, ga, min_f1, Shard::ALL, rows))
+        let mut merged = SweepReport::new(&scenario, ga, min_f1, Shard::ALL, rows);
+        merged.method = first.method;
+        Ok(merged)
     }
 }
 
@@ -696,6 +757,7 @@ pub fn summarise(rows: &[Row]) -> Vec<Summary> {
                     .iter()
                     .map(|r| r.tracking.as_ref().and_then(|t| t.track_recall)),
             ),
+            person_visible_recall: of(|r| r.person_visible.recall),
         });
         i = j;
     }
@@ -704,35 +766,51 @@ pub fn summarise(rows: &[Row]) -> Vec<Summary> {
 
 /// The breaking point of every series (group size, speed), people in increasing order.
 pub fn breaking_points(summary: &[Summary], min_f1: f64) -> Vec<BreakingPoint> {
-    let mut series: Vec<(u32, u64)> = summary
+    series(summary)
+        .into_iter()
+        .map(|(g, v, cells)| {
+            let broken = cells.iter().position(|s| s.person_f1.mean < min_f1);
+            let below =
+                |f: fn(&Summary) -> f64| cells.iter().find(|s| f(s) < min_f1).map(|s| s.people);
+            BreakingPoint {
+                group_size: g,
+                robot_speed_mps: v,
+                people: broken.map(|k| cells[k].people),
+                last_ok: last_ok(&cells, broken),
+                recall_all: below(|s| s.person_recall.mean),
+                recall_visible: below(|s| s.person_visible_recall.mean),
+            }
+        })
+        .collect()
+}
+
+/// The series of a sweep (largest group, robot speed) with their cells by number of people.
+fn series(summary: &[Summary]) -> Vec<(u32, f64, Vec<&Summary>)> {
+    let mut keys: Vec<(u32, u64)> = summary
         .iter()
         .map(|s| (s.group_size, s.robot_speed_mps.to_bits()))
         .collect();
-    series.sort_unstable();
-    series.dedup();
-    series
-        .into_iter()
+    keys.sort_unstable();
+    keys.dedup();
+    keys.into_iter()
         .map(|(g, v)| {
             let mut cells: Vec<&Summary> = summary
                 .iter()
                 .filter(|s| s.group_size == g && s.robot_speed_mps.to_bits() == v)
                 .collect();
             cells.sort_by_key(|s| s.people);
-            let broken = cells.iter().position(|s| s.person_f1.mean < min_f1);
-            let people = broken.map(|k| cells[k].people);
-            let last_ok = match broken {
-                Some(0) => None,
-                Some(k) => Some(cells[k - 1].people),
-                None => cells.last().map(|s| s.people),
-            };
-            BreakingPoint {
-                group_size: g,
-                robot_speed_mps: f64::from_bits(v),
-                people,
-                last_ok,
-            }
+            (g, f64::from_bits(v), cells)
         })
         .collect()
+}
+
+/// The most people of a series that met the bar below its breaking cell `broken`.
+fn last_ok(cells: &[&Summary], broken: Option<usize>) -> Option<u32> {
+    match broken {
+        Some(0) => None,
+        Some(k) => Some(cells[k - 1].people),
+        None => cells.last().map(|s| s.people),
+    }
 }
 
 #[cfg(test)]
@@ -760,6 +838,7 @@ mod tests {
                 ..Default::default()
             },
             tracking: None,
+            person_visible: DetectionFigures::default(),
         }
     }
 

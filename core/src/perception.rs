@@ -39,12 +39,14 @@
 //! # Ok::<(), qftr_core::perception::PerceptionError>(())
 //! ```
 
+use crate::candidates::Candidates;
+use crate::features::Shape;
 use crate::grid::{GridConfig, OccupancyGrid, Ray, fan_starts};
 use crate::icp::{self, IcpParams, IcpReference, IcpResult};
 use crate::pattern::Pattern;
 use crate::pnew::{PnewScratch, pnew_block};
 use crate::scan::{LaserMount, LaserScan, Pose2, Reading, ScanError, classify_range};
-use crate::segment::{Histogram, SegmentParams, local_minima};
+use crate::segment::{Histogram, Run, SegmentParams};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -126,6 +128,10 @@ pub struct PerceptionParams {
     /// shiny surfaces and at grazing angles; clearing such a beam's whole length clears cells
     /// of objects that are there, which then read new at their next return.
     pub no_return_free_m: f32,
+    /// How candidates are made: `minima` (the paper's local minima, default) or `segments`
+    /// (every jump-distance segment of plausible width; see [`crate::candidates`]).
+    #[serde(skip_serializing_if = "Candidates::is_minima")]
+    pub candidates: Candidates,
 }
 
 impl Default for PerceptionParams {
@@ -157,6 +163,7 @@ impl Default for PerceptionParams {
             max_range_m: 0.0,
             unseen_not_free: false,
             no_return_free_m: 0.0,
+            candidates: Candidates::Minima,
         }
     }
 }
@@ -692,7 +699,7 @@ impl Perception {
             let (p, q) = (beams[a].end, beams[b].end);
             ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() as f32
         };
-        let runs = local_minima(
+        let runs = self.params.candidates.runs(
             &ranges,
             &hits,
             self.hist.circular,
@@ -747,6 +754,7 @@ impl Perception {
                     }
                 }
             }
+            let shape = self.shape_of(&run, laser, &ranges, &hits);
             out.push(Pattern {
                 gap: run.gap,
                 beams: run.len as u32,
@@ -759,9 +767,49 @@ impl Perception {
                 laser: laser as u16,
                 laser_xy,
                 odom_xy: centre,
+                shape,
             });
         }
         out
+    }
+
+    /// The run's end points in the frame of `laser` and whether a nearer return lies just
+    /// before its first or just after its last beam (histogram order; the ends of a
+    /// non-circular histogram are not occluded).
+    fn shape_of(&self, run: &Run, laser: usize, ranges: &[f32], hits: &[bool]) -> Shape {
+        let beams = &self.hist.beams;
+        let n = beams.len();
+        let pose = self.hist.laser_poses[laser];
+        let points = run
+            .indices(n)
+            .map(|i| {
+                let e = beams[i].end;
+                let q = pose.map(|p| p.inverse_transform_point(e)).unwrap_or(e);
+                [q[0] as f32, q[1] as f32]
+            })
+            .collect();
+        let circular = self.hist.circular;
+        let (s, e) = (run.start, (run.start + run.len - 1) % n.max(1));
+        let nearer =
+            |nb: Option<usize>, end: usize| nb.is_some_and(|j| hits[j] && ranges[j] < ranges[end]);
+        let before = if s > 0 {
+            Some(s - 1)
+        } else if circular && n > run.len {
+            Some(n - 1)
+        } else {
+            None
+        };
+        let after = if e + 1 < n {
+            Some(e + 1)
+        } else if circular && n > run.len {
+            Some(0)
+        } else {
+            None
+        };
+        Shape {
+            points,
+            occluded: [nearer(before, s), nearer(after, e)],
+        }
     }
 }
 
@@ -986,6 +1034,79 @@ mod tests {
         // First scan: no history yet.
         assert_eq!(pat.instants, 0);
         assert_eq!(pat.p_new.len(), 6 * 10 * pat.n_cells);
+    }
+
+    #[test]
+    fn a_pattern_carries_its_points_in_the_laser_frame_for_the_features() {
+        // A leg of radius 0.1 m at (2, 0.2) in the odometry frame, before a wall; the robot
+        // (and its one laser) at x = 0.5, so the leg's centre is (1.5, 0.2) in the laser frame.
+        let scene = Scene {
+            segments: vec![[[3.5, -10.0], [3.5, 10.0]]],
+            circles: vec![([2.0, 0.2], 0.1)],
+        };
+        let robot = Pose2 {
+            x: 0.5,
+            y: 0.0,
+            theta: 0.0,
+        };
+        let inc = 0.5f64.to_radians();
+        let scan = scene.scan(
+            0,
+            &front_only()[0],
+            robot,
+            -std::f64::consts::FRAC_PI_2,
+            inc,
+            361,
+            8.0,
+        );
+        let mut p = Perception::new(PerceptionParams::default(), &front_only()).unwrap();
+        p.update(&[scan], robot).unwrap();
+        let pats = p.patterns();
+        assert_eq!(pats.len(), 1, "{pats:?}");
+        let shape = &pats[0].shape;
+        assert_eq!(shape.points.len(), pats[0].beams as usize);
+        for q in &shape.points {
+            let d = (q[0] as f64 - 1.5).hypot(q[1] as f64 - 0.2);
+            assert!(
+                (d - 0.1).abs() < 1e-3,
+                "{q:?} is {d} m from the leg's centre"
+            );
+        }
+        // The wall behind is farther on both sides: not occluded.
+        assert_eq!(shape.occluded, [false, false]);
+        let f = crate::features::geometric(shape);
+        assert!((f[6] - 0.1).abs() < 5e-3, "radius {}", f[6]);
+        assert!(f[5] < 1e-3, "circularity {}", f[5]);
+        assert!((f[14] - 1.45).abs() < 0.03, "distance {}", f[14]);
+    }
+
+    #[test]
+    fn a_segment_beside_a_nearer_post_is_occluded_on_that_side() {
+        // The leg spans bearings of about 3.8..11.4 degrees; a post at 1 m, bearing 1.5
+        // degrees, spans about -1.4..4.4: it hides the leg's lower-bearing edge, which comes
+        // first in beam order.
+        let b = 1.5f64.to_radians();
+        let scene = Scene {
+            segments: vec![[[3.0, -10.0], [3.0, 10.0]]],
+            circles: vec![([1.5, 0.2], 0.1), ([b.cos(), b.sin()], 0.05)],
+        };
+        let params = PerceptionParams {
+            candidates: Candidates::Segments,
+            ..PerceptionParams::default()
+        };
+        let mut p = Perception::new(params, &front_only()).unwrap();
+        p.update(&[front_scan(&scene)], Pose2::default()).unwrap();
+        let pats = p.patterns();
+        let leg = pats
+            .iter()
+            .find(|q| (q.laser_xy[0] - 1.45).abs() < 0.1 && (q.laser_xy[1] - 0.2).abs() < 0.1)
+            .unwrap_or_else(|| panic!("no leg segment in {pats:?}"));
+        assert_eq!(leg.shape.occluded, [true, false]);
+        let post = pats
+            .iter()
+            .find(|q| (q.laser_xy[0] - 0.96).abs() < 0.1 && q.laser_xy[1].abs() < 0.1)
+            .unwrap_or_else(|| panic!("no post segment in {pats:?}"));
+        assert_eq!(post.shape.occluded, [false, false]);
     }
 
     fn hall_with_posts() -> Scene {

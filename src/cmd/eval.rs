@@ -304,6 +304,7 @@ pub fn evaluate(kb: &KnowledgeBase, loaded: &Loaded, started: Instant) -> Report
             examples: 0.0,
             learn: t0.elapsed().as_secs_f64(),
             fresh_seed: 0.0,
+            blocked: 0.0,
             total: started.elapsed().as_secs_f64(),
         },
         version: env!("CARGO_PKG_VERSION").to_owned(),
@@ -312,6 +313,7 @@ pub fn evaluate(kb: &KnowledgeBase, loaded: &Loaded, started: Instant) -> Report
             sampled: loaded.built.sampled_scans,
         },
         pr_curve: pr,
+        method: kb.method.as_str().to_owned(),
         ..Default::default()
     }
 }
@@ -423,14 +425,25 @@ pub fn run(args: Args) -> CmdResult {
         args.quiet,
     )?;
     warn_if_other_perception(&kb, &loaded.perception, &format!("`{}`", loaded.name));
-    let report = evaluate(&kb, &loaded, started);
+    let mut report = evaluate(&kb, &loaded, started);
+    if let Some(name) = &args.scenario {
+        // Person level needs the simulation's people: a scenario, not a data folder.
+        let scen = resolve_scenario(name)?;
+        report.person = Some(
+            qftr_bench::sweep::person_levels(&scen, loaded.seed, &kb).map_err(|e| match e {
+                qftr_bench::sweep::PersonLevelError::Scenario(e) => scenario_error(e),
+                qftr_bench::sweep::PersonLevelError::Perception(r) => anyhow::anyhow!(r),
+            })?,
+        );
+    }
     if args.json {
         print!("{}", report.to_json());
     } else {
         let t = &report.test;
         println!(
-            "{} on `{}` (seed {}): {} rules, {} moving / {} static patterns",
+            "{} (`{}`) on `{}` (seed {}): {} rules, {} moving / {} static patterns",
             args.kb.display(),
+            kb.method,
             report.scenario,
             report.seed,
             kb.rules.len(),
@@ -445,6 +458,12 @@ pub fn run(args: Args) -> CmdResult {
             "{}",
             qftr_bench::table::detection_line("detection (all patterns)", &report.test_detection)
         );
+        if let Some(p) = &report.person {
+            println!(
+                "person level: precision {:.4}, recall {:.4} over all walking people in range, {:.4} over visible ones (a leg of >= 3 beams), F1 {:.4}",
+                p.all.precision, p.all.recall, p.visible.recall, p.all.f1
+            );
+        }
     }
     Ok(Outcome::Ok)
 }

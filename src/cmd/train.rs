@@ -1,12 +1,13 @@
 //! `qftr train`: learn a knowledge base on every example of a data folder or a simulated
 //! scenario, and write it as JSON.
 
-use super::eval::load;
+use super::eval::{Loaded, build, load, resolve_scenario};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::atomic::write_atomic;
 use qftr_bench::cv::figures;
 use qftr_bench::progress;
-use qftr_core::learner::{GaParams, LearnerError, learn};
+use qftr_core::candidates::Candidates;
+use qftr_core::learner::{GaParams, LearnerError};
 use qftr_core::metrics::table_figures;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -34,37 +35,72 @@ pub struct Args {
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// The detection method (see `qftr paper --method`); the file records it.
+    #[arg(long, value_name = "M", default_value = "qftr", value_parser = super::paper::method_parser())]
+    pub method: String,
+    /// How candidates are made (see `qftr paper --candidates`); with --scenario only.
+    #[arg(long, value_name = "C", default_value = "minima", value_parser = ["minima", "segments"])]
+    pub candidates: String,
 }
 
 /// Runs `qftr train`.
 pub fn run(args: Args) -> CmdResult {
     let t0 = Instant::now();
     let params = args.ga.apply(GaParams::default())?;
-    let loaded = load(
-        args.data.as_deref(),
-        args.scenario.as_deref(),
-        args.seed,
-        args.quiet,
-    )?;
+    let candidates = super::paper::candidates_of(&args.candidates)?;
+    let loaded = match (&args.scenario, candidates) {
+        (_, Candidates::Minima) => load(
+            args.data.as_deref(),
+            args.scenario.as_deref(),
+            args.seed,
+            args.quiet,
+        )?,
+        (Some(name), c) => {
+            let t = Instant::now();
+            let mut scen = resolve_scenario(name)?;
+            scen.perception.candidates = c;
+            let seed = args.seed.unwrap_or(scen.seed);
+            Loaded {
+                name: scen.name.clone(),
+                seed,
+                built: build(&scen, seed, args.quiet)?,
+                seconds: t.elapsed().as_secs_f64(),
+                perception: scen.perception,
+            }
+        }
+        (None, c) => {
+            return Err(InputError(format!(
+                "--candidates {}: give --scenario (a data folder's patterns are built with its own settings)",
+                c.as_str()
+            ))
+            .into());
+        }
+    };
     let seed = loaded.seed;
     let refs: Vec<_> = loaded.built.dataset.patterns.iter().collect();
     let bar = progress::bar("learn", params.max_iterations as u64, args.quiet);
-    let kb = learn(&refs, &params, seed, &mut |_| bar.inc(1)).map_err(|e| match e {
-        // Data with nothing to learn from (e.g. `empty-hall`) is the user's input.
-        LearnerError::NoExamples { .. } | LearnerError::InconsistentPatterns { .. } => {
-            anyhow::Error::new(InputError(format!("`{}`: {e}", loaded.name)))
-        }
-        other => anyhow::Error::new(other),
-    })?;
+    let method = super::paper::method_of(&args.method)?;
+    let kb = method
+        .method()
+        .fit(&refs, &params, seed, &mut |_| bar.inc(1))
+        .map_err(|e| match e {
+            // Data with nothing to learn from (e.g. `empty-hall`) is the user's input.
+            LearnerError::NoExamples { .. } | LearnerError::InconsistentPatterns { .. } => {
+                anyhow::Error::new(InputError(format!("`{}`: {e}", loaded.name)))
+            }
+            other => anyhow::Error::new(other),
+        })?;
     bar.finish_and_clear();
     // The rules judge patterns built with these settings: eval and detect use them.
     let kb = kb.with_perception(loaded.perception.clone());
     write_atomic(&args.out, kb.to_json().as_bytes())?;
     let f = figures(&table_figures(&kb, &refs));
     println!(
-        "learned {} rules on {} moving / {} static patterns of `{}` (seed {seed}) in {:.1} s: \
-         training fp {} fn {} % correct {:.2}; wrote {}",
+        "learned `{}` ({} rules, threshold {}) on {} moving / {} static patterns of `{}` (seed \
+         {seed}) in {:.1} s: training fp {} fn {} % correct {:.2}; wrote {}",
+        kb.method,
         kb.rules.len(),
+        kb.threshold,
         loaded.built.dataset.moving(),
         loaded.built.dataset.static_count(),
         loaded.name,
