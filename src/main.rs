@@ -26,7 +26,7 @@ enum Command {
     Eval(cmd::eval::Args),
     /// Run the detector over a log (CARMEN, ROS 1 bag, MCAP) and print detections per scan.
     Detect(cmd::detect::Args),
-    /// Track people over a CARMEN log and print the confirmed tracks per scan.
+    /// Track people over a log (CARMEN, ROS 1 bag, MCAP) and print the confirmed tracks per scan.
     Track(cmd::track::Args),
     /// A ROS 1 bag or an MCAP file to a CARMEN log (and its annotations to truth.csv).
     Convert(cmd::convert::Args),

@@ -408,18 +408,27 @@ fn decode(schema: &str, data: &[u8]) -> Result<(), String> {
     r.map_err(|e| e.to_string())
 }
 
+fn read_file(path: &Path) -> Result<Vec<u8>, ScenarioError> {
+    std::fs::read(path).map_err(|source| ScenarioError::Read {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The error for a malformed MCAP file at `path`.
+fn bad_mcap(path: &Path) -> impl Fn(String) -> ScenarioError + '_ {
+    move |reason| ScenarioError::BadDataset {
+        file: path.display().to_string(),
+        line: None,
+        reason,
+    }
+}
+
 /// Reads the `foxglove.LaserScan` messages of an MCAP file: `(topic, log time ns, scan)`, in
 /// file order (what a Foxglove user sees; no-return beams are NaN).
 pub fn read_laser_scans(path: &Path) -> Result<Vec<(String, u64, LaserScan)>, ScenarioError> {
-    let bytes = std::fs::read(path).map_err(|source| ScenarioError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let bad = |m: String| ScenarioError::BadDataset {
-        file: path.display().to_string(),
-        line: None,
-        reason: m,
-    };
+    let bytes = read_file(path)?;
+    let bad = bad_mcap(path);
     let mut out = Vec::new();
     for m in mcap::MessageStream::new(&bytes).map_err(|e| bad(e.to_string()))? {
         let m = m.map_err(|e| bad(e.to_string()))?;
@@ -439,15 +448,8 @@ pub fn read_laser_scans(path: &Path) -> Result<Vec<(String, u64, LaserScan)>, Sc
 /// Channels and message counts of an MCAP file: `(topic, schema name, messages)`, in channel
 /// id order. Reads every message (checks the file end to end).
 pub fn summarize(path: &Path) -> Result<Vec<(String, String, usize)>, ScenarioError> {
-    let bytes = std::fs::read(path).map_err(|source| ScenarioError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let bad = |m: String| ScenarioError::BadDataset {
-        file: path.display().to_string(),
-        line: None,
-        reason: m,
-    };
+    let bytes = read_file(path)?;
+    let bad = bad_mcap(path);
     let mut counts: BTreeMap<u16, (String, String, usize)> = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).map_err(|e| bad(e.to_string()))? {
         let m = m.map_err(|e| bad(e.to_string()))?;
