@@ -329,22 +329,24 @@ struct PersonReport<'a> {
     person_level: &'a PersonLevel,
 }
 
+/// `--window-deg` checked: `(min, max)` degrees, finite, min < max.
+pub fn window_deg(args: &Args) -> Result<(f64, f64), InputError> {
+    match args.window_deg[..] {
+        [lo, hi] if lo.is_finite() && hi.is_finite() && lo < hi => Ok((lo, hi)),
+        _ => Err(InputError(format!(
+            "--window-deg needs MIN,MAX with MIN < MAX, got {:?}",
+            args.window_deg
+        ))),
+    }
+}
+
 /// Person-level evaluation on a real log.
 fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path) -> CmdResult {
     let text = std::fs::read_to_string(truth_path)
         .map_err(|e| InputError(format!("cannot read {}: {e}", truth_path.display())))?;
     let truth = parse_truth(&text, &truth_path.display().to_string())
         .map_err(|e| InputError(e.to_string()))?;
-    let (lo, hi) = match args.window_deg[..] {
-        [lo, hi] if lo.is_finite() && hi.is_finite() && lo < hi => (lo, hi),
-        _ => {
-            return Err(InputError(format!(
-                "--window-deg needs MIN,MAX with MIN < MAX, got {:?}",
-                args.window_deg
-            ))
-            .into());
-        }
-    };
+    let (lo, hi) = window_deg(args)?;
     let mut params = perception_for(kb, args.perception.as_deref())?;
     let log = super::recording::read_log(log_path, &args.input)?;
     super::odometry::apply(args.odometry, &log, log_path, &mut params);

@@ -293,16 +293,7 @@ pub fn eval_track(args: &super::eval::Args, kb: &KnowledgeBase) -> CmdResult {
             .map_err(|e| InputError(format!("cannot read {}: {e}", truth_path.display())))?;
         let truth = parse_truth_ids(&text, &truth_path.display().to_string())
             .map_err(|e| InputError(e.to_string()))?;
-        let (lo, hi) = match args.window_deg[..] {
-            [lo, hi] if lo.is_finite() && hi.is_finite() && lo < hi => (lo, hi),
-            _ => {
-                return Err(InputError(format!(
-                    "--window-deg needs MIN,MAX with MIN < MAX, got {:?}",
-                    args.window_deg
-                ))
-                .into());
-            }
-        };
+        let (lo, hi) = super::eval::window_deg(args)?;
         let window = Window {
             min: lo.to_radians(),
             max: hi.to_radians(),
