@@ -58,37 +58,10 @@ pub struct TruthError {
 /// Annotated people per scan (laser frame), from `truth.csv`
 /// (`scan_index,timestamp,person_id,x,y`, a header line first).
 pub fn parse_truth(text: &str, file: &str) -> Result<BTreeMap<usize, Vec<[f64; 2]>>, TruthError> {
-    let mut out: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || (i == 0 && line.starts_with("scan_index")) {
-            continue;
-        }
-        let err = |reason: String| TruthError {
-            file: file.to_owned(),
-            line: i + 1,
-            reason,
-        };
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != 5 {
-            return Err(err(format!(
-                "expected 5 fields (scan_index,timestamp,person_id,x,y), got {}",
-                f.len()
-            )));
-        }
-        let scan: usize = f[0]
-            .parse()
-            .map_err(|_| err(format!("field `scan_index`: not an index: {}", f[0])))?;
-        let num = |k: usize, name: &str| -> Result<f64, TruthError> {
-            f[k].parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| err(format!("field `{name}`: not a number: {}", f[k])))
-        };
-        let (x, y) = (num(3, "x")?, num(4, "y")?);
-        out.entry(scan).or_default().push([x, y]);
-    }
-    Ok(out)
+    Ok(crate::clear_mot::parse_truth_ids(text, file)?
+        .into_iter()
+        .map(|(scan, people)| (scan, people.into_iter().map(|p| p.xy).collect()))
+        .collect())
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
