@@ -15,6 +15,27 @@ use qftr_scenarios::drow::{DROW_LAYOUT, NO_RETURN};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// `qftr simulate --scenario quick --seed SEED --format FORMATS` into `dir/d`.
+fn simulate_quick(dir: &Path, seed: &str, formats: &str) -> std::path::PathBuf {
+    let o = qftr_in(
+        dir,
+        &[
+            "simulate",
+            "--scenario",
+            "quick",
+            "--seed",
+            seed,
+            "--out",
+            "d",
+            "--format",
+            formats,
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    dir.join("d")
+}
+
 /// A `.csv` as `np.genfromtxt(..., delimiter=",")`: every line the same number of numbers.
 fn csv(path: &Path) -> Vec<(u32, f32, Vec<f32>)> {
     let text = std::fs::read_to_string(path).expect("csv");
@@ -113,24 +134,7 @@ fn check_sequence(stem: &Path, phi: &[f64], range_max: f32) -> (usize, usize) {
 #[test]
 fn drow_export_reads_as_dr_spaam_reads_it() {
     let tmp = tempfile::tempdir().expect("tmp");
-    let dir = tmp.path();
-    let o = qftr_in(
-        dir,
-        &[
-            "simulate",
-            "--scenario",
-            "quick",
-            "--seed",
-            "3",
-            "--out",
-            "d",
-            "--format",
-            "carmen,drow,drow-450",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "{}", text(&o));
-    let d = dir.join("d");
+    let d = simulate_quick(tmp.path(), "3", "carmen,drow,drow-450");
     let m: Manifest =
         serde_json::from_str(&std::fs::read_to_string(d.join("manifest.json")).expect("manifest"))
             .expect("manifest parses");
@@ -185,24 +189,7 @@ fn drow_export_reads_as_dr_spaam_reads_it() {
 fn mcap_export_uses_foxglove_schemas_and_hides_no_returns() {
     use foxglove::Encode;
     let tmp = tempfile::tempdir().expect("tmp");
-    let dir = tmp.path();
-    let o = qftr_in(
-        dir,
-        &[
-            "simulate",
-            "--scenario",
-            "quick",
-            "--seed",
-            "2",
-            "--out",
-            "d",
-            "--format",
-            "carmen,mcap",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "{}", text(&o));
-    let d = dir.join("d");
+    let d = simulate_quick(tmp.path(), "2", "carmen,mcap");
     let bytes = std::fs::read(d.join("dataset.mcap")).expect("mcap");
     let summary = mcap::Summary::read(&bytes)
         .expect("summary")

@@ -53,22 +53,8 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
         "the real recording is missing from {}",
         real.display()
     );
-    let scenario = "wheelchair";
     let tmp = tempfile::tempdir().expect("tmp");
-    let o = qftr_in(
-        tmp.path(),
-        &[
-            "train",
-            "--scenario",
-            scenario,
-            "--seed",
-            "1",
-            "--out",
-            "kb.json",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "train: {}", stderr(&o));
+    crate::util::wheelchair_kb(tmp.path());
     let o = qftr_in(
         tmp.path(),
         &[

@@ -1,11 +1,10 @@
 //! End-to-end tests of the tracker (issue 13): `qftr track` and `qftr eval --track` on the
 //! real recording leigh-moving-1 (CLEAR-MOT with the Leigh et al. benchmark's protocol) and
 //! on a simulated scenario with the true identities. The knowledge base is trained in
-//! simulation on `scenarios/files/wheelchair.toml` (seed 1), as in `real_data`; the tracker's
+//! simulation on the built-in `wheelchair` (seed 1), shared with `real_data`; the tracker's
 //! settings are its defaults, chosen in simulation (seeds 2-7), never on `truth.csv`.
 
 use crate::util::{qftr_in, shared_dir, text};
-use std::path::Path;
 
 #[derive(serde::Deserialize)]
 struct ClearMot {
@@ -47,23 +46,8 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
         log.to_str().expect("utf-8 path"),
         truth.to_str().expect("utf-8 path"),
     );
-    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/files/wheelchair.toml");
-    let scenario = scenario.to_str().expect("utf-8 path");
     let tmp = tempfile::tempdir().expect("tmp");
-    let o = qftr_in(
-        tmp.path(),
-        &[
-            "train",
-            "--scenario",
-            scenario,
-            "--seed",
-            "1",
-            "--out",
-            "kb.json",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "train: {}", stderr(&o));
+    crate::util::wheelchair_kb(tmp.path());
 
     // qftr track --json: one line per laser message, the contract's fields.
     let o = qftr_in(
@@ -137,7 +121,7 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
             "--kb",
             "kb.json",
             "--scenario",
-            scenario,
+            "wheelchair",
             "--seed",
             "2",
             "--track",

@@ -53,3 +53,30 @@ pub fn shared_bag() -> &'static Path {
     });
     p
 }
+
+/// The knowledge base of the built-in `wheelchair` scenario, GA seed 1 (the real-log gates'),
+/// trained once per test run and copied to `dir/kb.json`.
+pub fn wheelchair_kb(dir: &Path) {
+    static KB: std::sync::OnceLock<(tempfile::TempDir, std::path::PathBuf)> =
+        std::sync::OnceLock::new();
+    let (_keep, kb) = KB.get_or_init(|| {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let o = qftr_in(
+            tmp.path(),
+            &[
+                "train",
+                "--scenario",
+                "wheelchair",
+                "--seed",
+                "1",
+                "--out",
+                "kb.json",
+                "--quiet",
+            ],
+        );
+        assert!(o.status.success(), "train: {}", text(&o));
+        let kb = tmp.path().join("kb.json");
+        (tmp, kb)
+    });
+    std::fs::copy(kb, dir.join("kb.json")).expect("copy kb.json");
+}
