@@ -35,10 +35,10 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Trains on the built-in `wheelchair` with seed 1 (50 simulated seconds, the paper's GA)
+/// Trains on the built-in `wheelchair` with seed 1 (160 simulated seconds, the paper's GA)
 /// and scores `leigh-moving-1` with the perception settings the knowledge base records (the
-/// scenario's: no `--perception` needed). Measured (seed 1): all scans precision 0.375,
-/// recall 0.429, F1 0.400 (tp 57, fp 95, fn 76); annotated scans precision 0.663, F1 0.521.
+/// scenario's: no `--perception` needed). Measured (seed 1): all scans precision 0.449,
+/// recall 0.361, F1 0.400 (tp 48, fp 59, fn 85); annotated scans precision 0.649, F1 0.464.
 /// (The clean-laser `wheelchair.toml` of before issue 10 gave 0.295 / 0.571 / 0.389 and
 /// 0.580 / 0.576.) The knowledge base of `paper-hall` with the default perception scored F1
 /// 0.167 / 0.419.
@@ -102,16 +102,16 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
         "F1 over all scans fell below 0.37 (measured 0.400): {msg}"
     );
     assert!(
-        n.f1 >= 0.49,
-        "F1 over annotated scans fell below 0.49 (measured 0.521): {msg}"
+        n.f1 >= 0.43,
+        "F1 over annotated scans fell below 0.43 (measured 0.464): {msg}"
     );
     assert!(
-        a.recall >= 0.40,
-        "recall fell below 0.40 (measured 0.429): {msg}"
+        a.recall >= 0.33,
+        "recall fell below 0.33 (measured 0.361): {msg}"
     );
     assert!(
-        a.precision >= 0.35,
-        "precision over all scans fell below 0.35 (measured 0.375): {msg}"
+        a.precision >= 0.42,
+        "precision over all scans fell below 0.42 (measured 0.449): {msg}"
     );
     // Other perception settings than the knowledge base's: a warning naming what differs.
     let o = qftr_in(

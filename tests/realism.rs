@@ -44,7 +44,7 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
     let r: Report = serde_json::from_slice(&o.stdout).expect("--json");
     assert!(tmp.path().join("r/realism.json").is_file());
     assert!(tmp.path().join("r/realism.png").is_file());
-    assert_eq!(r.stats.len(), 13);
+    assert_eq!(r.stats.len(), 15);
     let get = |n: &str| r.stats.iter().find(|s| s.name == n).expect(n);
     let nr = get("no_return");
     assert!((nr.real - 0.460).abs() < 0.005, "{}", nr.real);
@@ -58,8 +58,14 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
         inv.real
     );
     assert!(r.stats.iter().all(|s| (0.0..=1.0).contains(&s.distance)));
-    // Calibrated: measured 0.207 (the clean-laser wheelchair.toml of before measured 0.406).
-    assert!(r.summary < 0.3, "summary distance {}", r.summary);
+    // The recording's chair turns (median 2.4 deg/s, mean 5.6); the simulated one weaves and
+    // turns too (a chair driving straight turns at 0 deg/s outside its end turns).
+    let turn = get("turn_rate_dps");
+    assert!((turn.real - 5.65).abs() < 0.05, "{}", turn.real);
+    assert!(turn.sim > 2.0, "the simulated chair hardly turns: {}", turn.sim);
+    // Calibrated: measured 0.176 (the clean-laser wheelchair.toml of before issue 10 measures
+    // 0.410 with the same 15 statistics).
+    assert!(r.summary < 0.205, "summary distance {}", r.summary);
 }
 
 /// A log whose poses are all the same (no odometry) is read with scan matching, which says

@@ -27,12 +27,12 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Measured once (kb of wheelchair.toml seed 1, now the calibrated built-in `wheelchair` with
-/// its laser artefacts, default tracker): MOTA 6.0 %, MOTP 0.190 m, 41 correct, 0 ID switches,
-/// 92 misses, 33 false positives, 133 objects (part 1 only; leg_tracker's published MOTA over
-/// parts 1 and 2 is 10.2 %, ROS leg_detector's -22.5 %). The thresholds sit slightly below. In
-/// simulation (wheelchair.toml seed 2, a seed the tracker's defaults were chosen on with the
-/// clean laser): MOTA 0.229 with the artefacts; the gate below is 0.18.
+/// Measured once (kb of the built-in `wheelchair` seed 1, with its laser artefacts, the 5 m
+/// hall and the weaving chair; default tracker): MOTA 3.0 %, MOTP 0.128 m, 37 correct, 0 ID
+/// switches, 96 misses, 33 false positives, 133 objects (part 1 only; leg_tracker's published
+/// MOTA over parts 1 and 2 is 10.2 %, ROS leg_detector's -22.5 %). The thresholds sit slightly
+/// below. In simulation (`wheelchair` seed 2, a seed the tracker's defaults were chosen on
+/// with the clean laser): MOTA 0.256; the gate below is 0.18.
 #[test]
 fn tracks_people_in_the_real_log_and_in_simulation() {
     let real = shared_dir().join("data/real/leigh-moving-1");
@@ -101,10 +101,10 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
     );
     assert_eq!(c.objects, 133, "{msg}");
     assert_eq!(c.correct + c.id_switches + c.misses, c.objects, "{msg}");
-    assert!(c.mota >= 0.0, "MOTA fell below 0 % (measured 6.0 %): {msg}");
+    assert!(c.mota >= 0.0, "MOTA fell below 0 % (measured 3.0 %): {msg}");
     assert!(
-        c.correct >= 36,
-        "fewer than 36 correct (measured 41): {msg}"
+        c.correct >= 33,
+        "fewer than 33 correct (measured 37): {msg}"
     );
     assert!(
         c.fp <= 40,

@@ -16,6 +16,13 @@
 //! - `minimum_gap_m`, `pattern_pnew`: per local minimum of the detector's front end (the
 //!   scenario's perception), its gap and its `P_new` (Eq. 2, `n_neighbors` 0, the oldest
 //!   `t_b`), averaged over its cells.
+//! - `structure_pnew`: per local minimum on structure (its centre's cell, or a neighbour, was
+//!   hit by at least 60 % of the scans between 2 s and 1 s before: a wall, a post, a person
+//!   standing), its newness as a rule sees it: the largest over `t_b` of its `P_new`
+//!   (`n_neighbors` 2) averaged over its cells. A real scanner's intermittent returns make
+//!   structure read new; this is how much.
+//! - `turn_rate_dps`: per moving scan, how fast the odometry turned since the scan before,
+//!   degrees per second.
 //! - `odom_error_k5_m`, `icp_heading_k5_deg`: per scan pair 5 apart, how far and how much
 //!   scan matching (ICP, `qftr_core::icp`) moves the odometry's relative pose.
 
@@ -209,6 +216,12 @@ pub fn statistics(rec: &Recording, params: &PerceptionParams) -> Samples {
             }
         }
         s.entry("no_return").or_default().push(nr as f64 / beams);
+        if k > 0 {
+            let turn = rec.instants[k - 1].1.inverse().compose(&rec.instants[k].1).theta;
+            s.entry("turn_rate_dps")
+                .or_default()
+                .push(turn.abs().to_degrees() / period);
+        }
         s.entry("invalid").or_default().push(inv as f64 / beams);
         let Some(p) = &pts[k] else { continue };
         for (name, d) in [("rehit_k1", 1usize), ("rehit_k4", 4)] {
@@ -285,6 +298,23 @@ pub fn statistics(rec: &Recording, params: &PerceptionParams) -> Samples {
                 if pat.laser_xy[0].hypot(pat.laser_xy[1]) > NEAR_M {
                     continue;
                 }
+                if k >= 3 * one_s && pat.instants > 0 && pat.n_max >= 2 {
+                    let c = cell(pat.odom_xy);
+                    let window = k - 3 * one_s..k - one_s;
+                    let seen = window.len() as f64;
+                    let hit = window.filter(|&j| near_cell(&cells[j], c)).count() as f64;
+                    if hit >= 0.3 * seen {
+                        let view = pat.view(2);
+                        let newness = (1..=pat.instants)
+                            .map(|tb| {
+                                let row = view.row(tb);
+                                row.iter().map(|v| f64::from(*v)).sum::<f64>()
+                                    / row.len().max(1) as f64
+                            })
+                            .fold(0.0, f64::max);
+                        s.entry("structure_pnew").or_default().push(newness);
+                    }
+                }
                 s.entry("minimum_gap_m")
                     .or_default()
                     .push(f64::from(pat.gap));
@@ -346,7 +376,7 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 }
 
 /// The names of the statistics, in report order.
-pub const STATS: [&str; 14] = [
+pub const STATS: [&str; 16] = [
     "no_return",
     "invalid",
     "rehit_k1",
@@ -358,8 +388,10 @@ pub const STATS: [&str; 14] = [
     "blob_range_m",
     "minimum_gap_m",
     "pattern_pnew",
+    "structure_pnew",
     "odom_error_k5_m",
     "icp_heading_k5_deg",
+    "turn_rate_dps",
     "moving_scans",
 ];
 

@@ -240,8 +240,8 @@ pub fn fixed_keys() -> Vec<KeyDoc> {
         ),
         k(
             "phase[].motion",
-            KeyKind::Enum(&["straight", "back-and-forth"]),
-            "how the robot moves: straight ahead, or back and forth along the hall",
+            KeyKind::Enum(&["straight", "back-and-forth", "weave"]),
+            "how the robot moves: straight ahead, back and forth along the hall, or back and forth weaving as a wheelchair does",
         ),
         k(
             "laser.resolution_deg",

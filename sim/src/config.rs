@@ -80,6 +80,11 @@ pub enum RobotMotion {
     Straight,
     /// Back and forth along the hall at `robot_speed_mps`, turning before the walls.
     BackAndForth,
+    /// Back and forth as a hand-driven wheelchair goes: the heading weaves around the hall's
+    /// axis (`WEAVE_DEG`, period `WEAVE_PERIOD_S` in `robot.rs`), pulled back to the centre
+    /// line, and the turns before the walls are slower (`WEAVE_TURN_DPS`). Calibrated against
+    /// the turn rates of the shared recording's odometry (`qftr realism`, `turn_rate_dps`).
+    Weave,
 }
 
 /// One phase of the run.

@@ -14,6 +14,15 @@ use crate::world::ROBOT_HALF;
 const TURN_RATE: f64 = 0.8;
 /// A back-and-forth robot turns when the wall ahead is this close, metres.
 const TURN_DISTANCE: f64 = 1.5;
+/// A weaving robot's heading swings this far either side of the hall's axis, degrees.
+const WEAVE_DEG: f64 = 6.0;
+/// Period of the weave, seconds.
+const WEAVE_PERIOD_S: f64 = 9.0;
+/// A weaving robot steers back to the hall's centre line by this much heading per metre off
+/// it, radians per metre.
+const WEAVE_CENTRE_GAIN: f64 = 0.15;
+/// Turning rate of a weaving robot before the walls, degrees per second.
+const WEAVE_TURN_DPS: f64 = 30.0;
 /// Free space a driving robot keeps ahead of its front, metres.
 pub(crate) const SAFETY_GAP: f64 = 0.3;
 /// A straight-driving robot stops this far from a wall, metres.
@@ -121,6 +130,7 @@ impl Robot {
                     p
                 }
             }
+            RobotMotion::Weave => self.weave(t, dt, step),
             RobotMotion::BackAndForth => {
                 if self.turning > 0.0 {
                     let d = (TURN_RATE * dt).min(self.turning);
@@ -143,6 +153,40 @@ impl Robot {
             }
         };
         self.pose
+    }
+
+    /// One step of [`RobotMotion::Weave`]: turn before the walls, else steer towards the
+    /// weaving heading (the axis of travel, swinging by `WEAVE_DEG`, pulled to the centre line)
+    /// at most at the turning rate.
+    fn weave(&mut self, t: f64, dt: f64, step: f64) -> Pose2 {
+        let p = self.pose;
+        let rate = WEAVE_TURN_DPS.to_radians();
+        if self.turning > 0.0 {
+            let d = (rate * dt).min(self.turning);
+            self.turning -= d;
+            return Pose2::new(p.x, p.y, normalize_angle(p.theta + d));
+        }
+        if step <= 0.0 {
+            return p;
+        }
+        let (s, c) = p.theta.sin_cos();
+        let ahead = [
+            p.x + c * (ROBOT_HALF[0] + TURN_DISTANCE),
+            p.y + s * (ROBOT_HALF[0] + TURN_DISTANCE),
+        ];
+        if !self.inside(ahead[0], ahead[1], 0.0) {
+            self.turning = std::f64::consts::PI;
+            return p;
+        }
+        // The axis of travel: along +x or -x, whichever the robot faces.
+        let (axis, sign) = if c >= 0.0 { (0.0, 1.0) } else { (std::f64::consts::PI, -1.0) };
+        let off = p.y - self.width / 2.0;
+        let swing = WEAVE_DEG.to_radians() * (std::f64::consts::TAU * t / WEAVE_PERIOD_S).sin();
+        let target = axis + swing - sign * (WEAVE_CENTRE_GAIN * off).clamp(-0.5, 0.5);
+        let turn = normalize_angle(target - p.theta).clamp(-rate * dt, rate * dt);
+        let theta = normalize_angle(p.theta + turn);
+        let (s, c) = theta.sin_cos();
+        Pose2::new(p.x + c * step, p.y + s * step, theta)
     }
 }
 
@@ -204,5 +248,54 @@ impl Odometry {
     /// The per-run biases drawn: distance fraction, heading fraction, heading per metre.
     pub(crate) fn bias(&self) -> [f64; 3] {
         self.bias
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A weaving chair drives a 40 m x 5 m hall for 120 s: it stays inside, covers nearly its
+    /// whole distance, and turns as the shared recording's chair does (median turn rate a few
+    /// degrees per second, not the straight driver's zero; some fast turns at the ends).
+    #[test]
+    fn a_weaving_robot_turns_gently_stays_inside_and_keeps_going() {
+        let phase = PhaseConfig {
+            duration_s: 120.0,
+            robot_speed_mps: 0.9,
+            motion: RobotMotion::Weave,
+        };
+        let (length, width) = (40.0, 5.0);
+        let mut robot = Robot::new(std::slice::from_ref(&phase), length, width);
+        let dt = 0.05;
+        let mut rates = Vec::new();
+        let mut travelled = 0.0;
+        let mut t = 0.0;
+        while t < phase.duration_s {
+            let before = robot.pose;
+            let after = robot.advance(t, dt, false);
+            travelled += (after.x - before.x).hypot(after.y - before.y);
+            rates.push(normalize_angle(after.theta - before.theta).abs().to_degrees() / dt);
+            let (s, c) = after.theta.sin_cos();
+            for (fx, fy) in [(ROBOT_HALF[0], 0.0), (-ROBOT_HALF[0], 0.0)] {
+                let p = [after.x + c * fx - s * fy, after.y + s * fx + c * fy];
+                assert!(
+                    (0.0..=length).contains(&p[0]) && (0.0..=width).contains(&p[1]),
+                    "left the hall at t = {t:.2}: {p:?}"
+                );
+            }
+            t += dt;
+        }
+        rates.sort_by(f64::total_cmp);
+        let median = rates[rates.len() / 2];
+        let p95 = rates[rates.len() * 95 / 100];
+        assert!((1.0..=6.0).contains(&median), "median turn rate {median:.2} deg/s");
+        assert!(p95 >= 15.0, "95th percentile turn rate {p95:.2} deg/s");
+        assert!(
+            rates.iter().all(|r| *r <= WEAVE_TURN_DPS + 1e-6),
+            "turned faster than {WEAVE_TURN_DPS} deg/s"
+        );
+        // Turning in place at the ends takes 6 s per end (180 deg at 30 deg/s).
+        assert!(travelled >= 0.75 * 0.9 * 120.0, "travelled {travelled:.1} m");
     }
 }
