@@ -1,8 +1,13 @@
 //! End-to-end tests of the whole pipeline, one test binary with a module per area.
 
+mod outputs;
 mod util;
 
+mod cluster;
+mod determinism;
+mod disk_errors;
 mod exports;
+mod kill;
 mod learning;
 mod motion;
 mod real_data;

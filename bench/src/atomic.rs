@@ -2,7 +2,9 @@
 //!
 //! The bytes go to a temporary file in the destination's folder (same file system), which is
 //! flushed to disk and then renamed over the destination; the folder is then flushed too, so
-//! that a crash leaves the old file or the new one, never a torn one.
+//! that a crash leaves the old file or the new one, never a torn one. The temporary is
+//! `.NAME.tmp-PID.EXT` (hidden, named after the writer's process); one left by a killed run is
+//! removed by the next write of the same file (`qftr_scenarios::remove_leftovers`).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -47,12 +49,21 @@ pub fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(tmp)
 }
 
+/// Removes the temporaries that killed runs left while writing `path`.
+fn remove_leftovers_of(path: &Path) {
+    if let Some(name) = path.file_name() {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        qftr_scenarios::remove_leftovers(dir, &name.to_string_lossy());
+    }
+}
+
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 /// Creates the parent folder if needed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(|e| WriteError::new(path, e))?;
     }
+    remove_leftovers_of(path);
     let tmp = temp_path(path);
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
@@ -79,6 +90,7 @@ pub fn produce_atomic<E>(
         std::fs::create_dir_all(parent)
             .map_err(|e| AtomicProduceError::Io(WriteError::new(path, e)))?;
     }
+    remove_leftovers_of(path);
     let tmp = temp_path(path);
     if let Err(e) = produce(&tmp) {
         let _ = std::fs::remove_file(&tmp);

@@ -25,6 +25,7 @@
 pub mod artefact_keys;
 pub mod bag;
 pub mod carmen;
+pub mod carmen_stream;
 pub mod dataset;
 pub mod drow;
 mod error;
@@ -34,6 +35,7 @@ pub mod log_input;
 pub mod mcap_in;
 pub mod output;
 mod scenario;
+pub mod staged;
 pub mod truth;
 
 pub use dataset::{BuiltDataset, DatasetBuilder, build_dataset, dataset_from_dir};
@@ -43,3 +45,4 @@ pub use scenario::{
     BUILTIN_NAMES, DatasetConfig, PAPER_HALL_SAMPLE_EVERY, Scenario, builtin, builtins,
     documented_keys, effective_laser, from_toml_str, load_file, resolve,
 };
+pub use staged::{StagedDir, remove_leftovers};

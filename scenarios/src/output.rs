@@ -1,10 +1,10 @@
 //! `qftr simulate`'s folder: `scans.clf`, `truth.jsonl`, `manifest.json`, and on request
 //! `drow/` and `dataset.mcap`, written atomically.
 //!
-//! Everything is written into a hidden temporary folder beside the destination, which is
-//! renamed into place only when every file is complete: an interrupted or failed run leaves no
-//! partial dataset. An existing destination is replaced only when it is empty or a dataset
-//! (it has a `manifest.json`).
+//! Everything is written into a hidden staging folder beside the destination, which is put in
+//! place only when every file is complete ([`crate::staged`]): an interrupted or failed run
+//! leaves no partial dataset. An existing destination is replaced only when it is empty or a
+//! dataset (it has a `manifest.json`).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -20,6 +20,7 @@ use crate::drow::{DrowSequence, DrowWriter};
 use crate::error::ScenarioError;
 use crate::foxglove::McapExporter;
 use crate::scenario::{Scenario, effective_laser};
+use crate::staged::StagedDir;
 use crate::truth::frame_lines;
 
 /// The output formats of `qftr simulate --format`.
@@ -176,6 +177,10 @@ fn create(path: &Path) -> Result<BufWriter<File>, ScenarioError> {
 
 /// Simulates `s` with `seed` and writes the dataset folder `out` in `formats`
 /// (`progress(done, total)` after every frame). Returns the manifest written.
+///
+/// The files are written as the simulation runs (memory does not grow with the run's length)
+/// into a hidden staging folder beside `out` ([`crate::staged::StagedDir`]), which replaces
+/// `out` only when every file is complete.
 pub fn write_dataset_dir(
     s: &Scenario,
     seed: u64,
@@ -183,74 +188,11 @@ pub fn write_dataset_dir(
     formats: &[Format],
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Manifest, ScenarioError> {
-    let out = &folder_path(out);
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "dataset".into());
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if out.exists() {
-        check_replaceable(out)?;
-    }
-    std::fs::create_dir_all(&parent).map_err(werr(&parent))?;
-    let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).map_err(werr(&tmp))?;
-    }
-    std::fs::create_dir(&tmp).map_err(werr(&tmp))?;
-    let result = write_into(s, seed, &tmp, formats, progress).and_then(|m| {
-        replace_dir(&tmp, out)?;
-        Ok(m)
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
-    }
-    result
-}
-
-fn check_replaceable(out: &Path) -> Result<(), ScenarioError> {
-    let not_ours = |reason: &str| ScenarioError::BadDataset {
-        file: out.display().to_string(),
-        line: None,
-        reason: reason.into(),
-    };
-    if !out.is_dir() {
-        return Err(not_ours(
-            "exists and is not a folder; refusing to overwrite it",
-        ));
-    }
-    let empty = std::fs::read_dir(out).map_err(werr(out))?.next().is_none();
-    if !empty && !out.join(MANIFEST).is_file() {
-        return Err(not_ours(
-            "exists, is not empty and is not a qftr dataset (no manifest.json); refusing to overwrite it",
-        ));
-    }
-    Ok(())
-}
-
-/// Moves `tmp` to `out`, replacing an existing `out` (checked replaceable).
-fn replace_dir(tmp: &Path, out: &Path) -> Result<(), ScenarioError> {
-    if out.exists() {
-        // Named after this run's temporary folder (it carries the process id), so a folder
-        // left by a run killed between the two renames never blocks a later one.
-        let mut old = tmp.as_os_str().to_owned();
-        old.push(".old");
-        let old = PathBuf::from(old);
-        if old.exists() {
-            std::fs::remove_dir_all(&old).map_err(werr(&old))?;
-        }
-        std::fs::rename(out, &old).map_err(werr(out))?;
-        std::fs::rename(tmp, out).map_err(werr(out))?;
-        std::fs::remove_dir_all(&old).map_err(werr(&old))?;
-    } else {
-        std::fs::rename(tmp, out).map_err(werr(out))?;
-    }
-    sync_dir(out);
-    sync_dir(out.parent().unwrap_or(Path::new(".")));
-    Ok(())
+    let staged = StagedDir::new(out, MANIFEST)?;
+    let manifest = write_into(s, seed, staged.path(), formats, progress)
+        .map_err(|e| staged.public_error(e))?;
+    staged.commit()?;
+    Ok(manifest)
 }
 
 fn write_into(

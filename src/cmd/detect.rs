@@ -1,13 +1,17 @@
 //! `qftr detect`: run the detector over a CARMEN log in time order and print, per laser
 //! message, the detected moving objects (position in the laser and odometry frames, DOF,
-//! firing rule), as text or JSON Lines (contract: `qftr detect --json`).
+//! firing rule), as text or JSON Lines (contract: `qftr detect --json`). A CARMEN log is read
+//! as a stream (line by line, printing as it goes), so a log of any length runs in bounded
+//! memory; ROS 1 bags and MCAP files are read whole.
 
 use super::eval::read_kb;
 use super::{CmdResult, InputError, Outcome};
 use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::rule::KnowledgeBase;
 use qftr_core::scan::LaserMount;
-use qftr_scenarios::carmen::CarmenLog;
+use qftr_scenarios::carmen::{CarmenLog, Instant, LaserMessage};
+use qftr_scenarios::carmen_stream::{CarmenStream, InstantStream, Message};
+use qftr_scenarios::log_input::{LogFormat, format_of};
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
@@ -82,6 +86,8 @@ pub struct DetectRun {
     pub failed: usize,
     /// The first refusal, with the file and line.
     pub first_failure: Option<String>,
+    /// The first message of the last instant refused.
+    last_failed: Option<usize>,
 }
 
 /// Reads a CARMEN log, a ROS 1 bag or an MCAP file with the default topics; failures are
@@ -112,82 +118,144 @@ pub fn detect_log_with(
     params: PerceptionParams,
     mut after: impl FnMut(&Perception, &[ScanOut], bool),
 ) -> anyhow::Result<DetectRun> {
-    // The rig from the first message of each laser: its pose relative to the robot's.
-    let n_lasers = log.lasers.iter().map(|m| m.laser).max().unwrap_or(0) + 1;
-    if n_lasers > MAX_LASERS {
-        return Err(InputError(format!(
-            "{}: laser index {} is beyond the {MAX_LASERS} lasers a rig may have",
-            path.display(),
-            n_lasers - 1
-        ))
-        .into());
-    }
-    let mut rig: Vec<Option<LaserMount>> = vec![None; n_lasers];
+    let mut rig = RigSurvey::default();
     for m in &log.lasers {
-        if rig[m.laser].is_none() {
+        rig.see(m, path)?;
+    }
+    let mut perception = rig.perception(params, path)?;
+    let mut run = DetectRun {
+        scans: Vec::with_capacity(log.lasers.len()),
+        failed: 0,
+        first_failure: None,
+        last_failed: None,
+    };
+    for inst in log.instants() {
+        let line = log.lasers.get(inst.first_message).map_or(0, |m| m.line);
+        let per_msg = detect_instant(kb, &mut perception, &inst, path, line, &mut run);
+        after(&perception, &per_msg, per_msg_ok(&run, inst.first_message));
+        run.scans.extend(per_msg);
+    }
+    Ok(run)
+}
+
+/// The rig of a log, from the first message of each laser (its pose relative to the robot's),
+/// and whether the log has odometry (see [`super::odometry::has_odometry`]).
+#[derive(Default)]
+struct RigSurvey {
+    mounts: Vec<Option<LaserMount>>,
+    first_pose: Option<qftr_core::scan::Pose2>,
+    moves: bool,
+    messages: usize,
+}
+
+impl RigSurvey {
+    fn see(&mut self, m: &LaserMessage, path: &std::path::Path) -> anyhow::Result<()> {
+        if m.laser >= MAX_LASERS {
+            return Err(InputError(format!(
+                "{}: laser index {} is beyond the {MAX_LASERS} lasers a rig may have",
+                path.display(),
+                m.laser
+            ))
+            .into());
+        }
+        if self.mounts.len() <= m.laser {
+            self.mounts.resize(m.laser + 1, None);
+        }
+        if self.mounts[m.laser].is_none() {
             let rel = m.robot_pose.inverse().compose(&m.laser_pose);
-            rig[m.laser] = Some(LaserMount {
+            self.mounts[m.laser] = Some(LaserMount {
                 x: rel.x,
                 y: rel.y,
                 yaw: rel.theta,
                 height: 0.4,
             });
         }
+        self.pose(m.robot_pose);
+        self.messages += 1;
+        Ok(())
     }
-    let rig: Vec<LaserMount> = rig.into_iter().map(Option::unwrap_or_default).collect();
-    let mut perception = Perception::new(params, &rig)
-        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
-    let mut run = DetectRun {
-        scans: Vec::with_capacity(log.lasers.len()),
-        failed: 0,
-        first_failure: None,
-    };
-    for inst in log.instants() {
-        let mut per_msg: Vec<ScanOut> = inst
-            .scans
-            .iter()
-            .enumerate()
-            .map(|(i, s)| ScanOut {
-                scan: inst.first_message + i,
-                laser: s.laser,
-                timestamp: s.timestamp,
-                detections: Vec::new(),
-            })
-            .collect();
-        let ok = perception.update(&inst.scans, inst.odom);
-        let failed = ok.is_err();
-        match ok {
-            Ok(()) => {
-                for p in perception.patterns() {
-                    let (dof, rule) = kb.best(&p);
-                    if dof < kb.threshold || dof <= 0.0 {
-                        continue;
-                    }
-                    // A pattern belongs to the laser whose beams make most of it.
-                    if let Some(m) = per_msg.iter_mut().find(|m| m.laser == p.laser as usize) {
-                        m.detections.push(DetectionOut {
-                            laser_xy: p.laser_xy.map(r3),
-                            odom_xy: p.odom_xy.map(r3),
-                            dof,
-                            rule,
-                            gap: (p.gap * 1000.0).round() / 1000.0,
-                            beams: p.beams,
-                        });
-                    }
+
+    fn pose(&mut self, p: qftr_core::scan::Pose2) {
+        match self.first_pose {
+            None => self.first_pose = Some(p),
+            Some(f) => self.moves |= p != f,
+        }
+    }
+
+    fn perception(
+        &self,
+        params: PerceptionParams,
+        path: &std::path::Path,
+    ) -> anyhow::Result<Perception> {
+        let rig: Vec<LaserMount> = if self.mounts.is_empty() {
+            vec![LaserMount::default()]
+        } else {
+            self.mounts
+                .iter()
+                .copied()
+                .map(Option::unwrap_or_default)
+                .collect()
+        };
+        Ok(Perception::new(params, &rig)
+            .map_err(|e| InputError(format!("{}: {e}", path.display())))?)
+    }
+}
+
+/// Whether the instant starting at message `first` was processed (no failure recorded at it).
+fn per_msg_ok(run: &DetectRun, first: usize) -> bool {
+    run.last_failed != Some(first)
+}
+
+/// Runs perception and `kb` over one instant; a refusal is counted in `run` (the first with
+/// its file and `line`).
+fn detect_instant(
+    kb: &KnowledgeBase,
+    perception: &mut Perception,
+    inst: &Instant,
+    path: &std::path::Path,
+    line: usize,
+    run: &mut DetectRun,
+) -> Vec<ScanOut> {
+    let mut per_msg: Vec<ScanOut> = inst
+        .scans
+        .iter()
+        .enumerate()
+        .map(|(i, s)| ScanOut {
+            scan: inst.first_message + i,
+            laser: s.laser,
+            timestamp: s.timestamp,
+            detections: Vec::new(),
+        })
+        .collect();
+    match perception.update(&inst.scans, inst.odom) {
+        Ok(()) => {
+            for p in perception.patterns() {
+                let (dof, rule) = kb.best(&p);
+                if dof < kb.threshold || dof <= 0.0 {
+                    continue;
                 }
-            }
-            Err(e) => {
-                run.failed += 1;
-                if run.first_failure.is_none() {
-                    let line = log.lasers.get(inst.first_message).map_or(0, |m| m.line);
-                    run.first_failure = Some(format!("{}:{line}: {e}", path.display()));
+                // A pattern belongs to the laser whose beams make most of it.
+                if let Some(m) = per_msg.iter_mut().find(|m| m.laser == p.laser as usize) {
+                    m.detections.push(DetectionOut {
+                        laser_xy: p.laser_xy.map(r3),
+                        odom_xy: p.odom_xy.map(r3),
+                        dof,
+                        rule,
+                        gap: (p.gap * 1000.0).round() / 1000.0,
+                        beams: p.beams,
+                    });
                 }
             }
         }
-        after(&perception, &per_msg, !failed);
-        run.scans.extend(per_msg);
+        Err(e) => {
+            run.failed += 1;
+            run.last_failed = Some(inst.first_message);
+            if run.first_failure.is_none() {
+                run.first_failure = Some(format!("{}:{line}: {e}", path.display()));
+            }
+        }
     }
-    Ok(run)
+    per_msg
 }
 
 fn text_line(m: &ScanOut) -> String {
@@ -217,28 +285,84 @@ fn text_line(m: &ScanOut) -> String {
     )
 }
 
-/// Runs `qftr detect`.
-pub fn run(args: Args) -> CmdResult {
-    let kb = read_kb(&args.kb)?;
-    let mut params = super::eval::perception_for(&kb, args.scenario.as_deref())?;
-    let log = super::recording::read_log(&args.log, &args.input)?;
-    super::odometry::apply(args.odometry, &log, &args.log, &mut params);
-    let run = detect_log(&kb, &log, &args.log, params)?;
+/// Writes one laser message's line; `Ok(false)` when stdout was closed (`qftr detect | head`).
+fn emit(out: &mut impl Write, m: &ScanOut, json: bool) -> anyhow::Result<bool> {
+    let line = if json {
+        serde_json::to_string(m)?
+    } else {
+        text_line(m)
+    };
+    match writeln!(out, "{line}") {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// What a run says on stderr after its output.
+fn report(
+    path: &std::path::Path,
+    skipped: Option<String>,
+    run: &DetectRun,
+    messages: usize,
+    detections: usize,
+    json: bool,
+) {
+    if let Some(skipped) = skipped {
+        eprintln!("{}: {skipped}", path.display());
+    }
+    if let Some(f) = &run.first_failure {
+        eprintln!(
+            "warning: {} instant(s) could not be processed; first: {f}",
+            run.failed
+        );
+    }
+    if !json {
+        eprintln!("{messages} laser messages, {detections} detections");
+    }
+}
+
+/// `qftr detect` on a CARMEN log, read as a stream: one pass for the rig and whether the log
+/// has odometry, one that detects and prints as it reads. Memory is that of the detector's
+/// state (its grid and temporal window), whatever the log's length.
+fn run_streaming(args: &Args, kb: &KnowledgeBase, mut params: PerceptionParams) -> CmdResult {
+    let opts = args.input.options().carmen;
+    let input = |e: qftr_scenarios::carmen::CarmenError| InputError(e.to_string());
+    let mut rig = RigSurvey::default();
+    let mut stream = CarmenStream::open(&args.log, &opts).map_err(input)?;
+    for m in stream.by_ref() {
+        match m.map_err(input)? {
+            Message::Laser(l) => rig.see(&l, &args.log)?,
+            Message::Odom(o) => rig.pose(o.pose),
+            Message::TruePos(_) => {}
+        }
+    }
+    if rig.messages == 0 {
+        return Err(InputError(format!(
+            "{}: no laser scan (ROBOTLASERk lines, or LaserScan messages)",
+            args.log.display()
+        ))
+        .into());
+    }
+    super::odometry::apply_known(args.odometry, rig.moves, &args.log, &mut params);
+    let mut perception = rig.perception(params, &args.log)?;
+    let mut run = DetectRun {
+        scans: Vec::new(),
+        failed: 0,
+        first_failure: None,
+        last_failed: None,
+    };
+    let mut instants = InstantStream::new(CarmenStream::open(&args.log, &opts).map_err(input)?);
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let mut detections = 0;
-    for m in &run.scans {
-        detections += m.detections.len();
-        let line = if args.json {
-            serde_json::to_string(m)?
-        } else {
-            text_line(m)
-        };
-        if let Err(e) = writeln!(out, "{line}") {
-            if e.kind() == std::io::ErrorKind::BrokenPipe {
+    for inst in instants.by_ref() {
+        let (inst, line) = inst.map_err(input)?;
+        for m in detect_instant(kb, &mut perception, &inst, &args.log, line, &mut run) {
+            detections += m.detections.len();
+            if !emit(&mut out, &m, args.json)? {
                 return Ok(Outcome::Ok);
             }
-            return Err(e.into());
         }
     }
     if let Err(e) = out.flush()
@@ -247,20 +371,52 @@ pub fn run(args: Args) -> CmdResult {
         return Err(e.into());
     }
     drop(out);
-    if let Some(skipped) = log.skipped_summary() {
-        eprintln!("{}: {skipped}", args.log.display());
+    let skipped = instants.messages().skipped_summary();
+    report(
+        &args.log,
+        skipped,
+        &run,
+        instants.laser_messages(),
+        detections,
+        args.json,
+    );
+    Ok(Outcome::Ok)
+}
+
+/// Runs `qftr detect`.
+pub fn run(args: Args) -> CmdResult {
+    let kb = read_kb(&args.kb)?;
+    let mut params = super::eval::perception_for(&kb, args.scenario.as_deref())?;
+    let format = format_of(&args.log).map_err(|e| InputError(e.to_string()))?;
+    if format == LogFormat::Carmen {
+        return run_streaming(&args, &kb, params);
     }
-    if let Some(f) = &run.first_failure {
-        eprintln!(
-            "warning: {} instant(s) could not be processed; first: {f}",
-            run.failed
-        );
+    // Bags and MCAP files are read whole (their readers index the file).
+    let log = super::recording::read_log(&args.log, &args.input)?;
+    super::odometry::apply(args.odometry, &log, &args.log, &mut params);
+    let run = detect_log(&kb, &log, &args.log, params)?;
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut detections = 0;
+    for m in &run.scans {
+        detections += m.detections.len();
+        if !emit(&mut out, m, args.json)? {
+            return Ok(Outcome::Ok);
+        }
     }
-    if !args.json {
-        eprintln!(
-            "{} laser messages, {detections} detections",
-            log.lasers.len()
-        );
+    if let Err(e) = out.flush()
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        return Err(e.into());
     }
+    drop(out);
+    report(
+        &args.log,
+        log.skipped_summary(),
+        &run,
+        log.lasers.len(),
+        detections,
+        args.json,
+    );
     Ok(Outcome::Ok)
 }

@@ -3,6 +3,7 @@
 
 use super::sweep::{print_summary, write_outputs};
 use super::{CmdResult, InputError, Outcome};
+use anyhow::Context;
 use qftr_bench::sweep::SweepReport;
 use std::path::PathBuf;
 
@@ -20,6 +21,31 @@ pub struct Args {
     pub json: bool,
 }
 
+/// Refuses a set of parts that misses one: for every N of the parts' `--shard K/N` (N > 1),
+/// each K of 1..=N must be there, or the merge would quietly be a smaller sweep (a cluster job
+/// that died). Parts of 1/1 (whole sweeps) are always complete.
+fn check_complete(parts: &[SweepReport], dirs: &[PathBuf]) -> anyhow::Result<()> {
+    let mut ns: Vec<usize> = parts.iter().map(|p| p.shard.n).filter(|&n| n > 1).collect();
+    ns.sort_unstable();
+    ns.dedup();
+    for n in ns {
+        let missing: Vec<String> = (1..=n)
+            .filter(|&k| !parts.iter().any(|p| p.shard.n == n && p.shard.k == k))
+            .map(|k| format!("{k}/{n}"))
+            .collect();
+        if !missing.is_empty() {
+            let given: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+            return Err(InputError(format!(
+                "cannot merge: shard(s) {} missing from {} (rerun them with `qftr sweep ... --shard K/N`)",
+                missing.join(", "),
+                given.join(" ")
+            ))
+            .into());
+        }
+    }
+    Ok(())
+}
+
 /// Runs `qftr merge`.
 pub fn run(mut args: Args) -> CmdResult {
     args.out = qftr_scenarios::folder_path(&args.out);
@@ -32,8 +58,13 @@ pub fn run(mut args: Args) -> CmdResult {
             .map_err(|e| InputError(format!("{}: not a sweep: {e}", path.display())))?;
         parts.push(part);
     }
+    check_complete(&parts, &args.dirs)?;
     let merged = SweepReport::merge(parts).map_err(|e| InputError(e.to_string()))?;
-    write_outputs(&args.out, &merged)?;
+    let staged = qftr_scenarios::StagedDir::new(&args.out, "sweep.json")
+        .map_err(super::scenarios::scenario_error)?;
+    write_outputs(staged.path(), &merged)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    staged.commit().map_err(super::scenarios::scenario_error)?;
     if args.json {
         print!("{}", merged.to_json());
     } else {

@@ -33,7 +33,17 @@ pub fn apply(
     path: &std::path::Path,
     params: &mut PerceptionParams,
 ) {
-    let has = has_odometry(log);
+    apply_known(mode, has_odometry(log), path, params);
+}
+
+/// [`apply`] for a log known to have odometry (`has`) or not, without holding it (a log read
+/// as a stream).
+pub fn apply_known(
+    mode: Option<OdometryMode>,
+    has: bool,
+    path: &std::path::Path,
+    params: &mut PerceptionParams,
+) {
     let mode = mode.unwrap_or(if has {
         OdometryMode::Log
     } else {

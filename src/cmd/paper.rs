@@ -8,6 +8,7 @@
 
 use super::eval::{build, build_timed, resolve_scenario, scenario_error};
 use super::{CmdResult, InputError, Outcome};
+use anyhow::Context;
 use qftr_bench::atomic::write_atomic;
 use qftr_bench::cv::{
     CvError, CvResult, cross_validate_splits, detection_figures, domains, examples_of, figures,
@@ -598,6 +599,9 @@ pub fn run(mut args: Args) -> CmdResult {
         .clone()
         .unwrap_or_else(|| if args.quick { "quick" } else { "paper-hall" }.to_owned());
     let mut scen = resolve_scenario(&name)?;
+    // Every file goes to a hidden folder beside --out, put in place whole at the end.
+    let staged =
+        qftr_scenarios::StagedDir::new(&args.out, "report.json").map_err(scenario_error)?;
     scen.perception.candidates = candidates_of(&args.candidates)?;
     let seed = args.seed.unwrap_or(scen.seed);
 
@@ -701,13 +705,14 @@ pub fn run(mut args: Args) -> CmdResult {
     };
     report.summarise_folds();
     let figures = write_figures(
-        &args.out,
+        staged.path(),
         &report,
         &cv,
         kb_all.as_ref(),
         &built.dataset,
         &scen.perception,
-    )?;
+    )
+    .with_context(|| format!("writing {}", args.out.display()))?;
     // One total: the run up to its report (figures and models written), the same figure in
     // report.json and on the terminal.
     report.timing_s = Timing {
@@ -719,12 +724,14 @@ pub fn run(mut args: Args) -> CmdResult {
         total: started.elapsed().as_secs_f64(),
     };
     write_report(
-        &args.out,
+        staged.path(),
         &report,
         &figures,
         cv.folds.len(),
         kb_all.is_some(),
-    )?;
+    )
+    .with_context(|| format!("writing {}", args.out.display()))?;
+    staged.commit().map_err(scenario_error)?;
     if args.json {
         print!("{}", report.to_json());
     } else {

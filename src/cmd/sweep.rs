@@ -6,6 +6,7 @@
 use super::eval::{resolve_scenario, scenario_error};
 use super::paper::GaArgs;
 use super::{CmdResult, InputError, Outcome};
+use anyhow::Context;
 use qftr_bench::atomic::write_atomic;
 use qftr_bench::plots::sweep_png;
 use qftr_bench::progress;
@@ -225,6 +226,8 @@ pub fn run(mut args: Args) -> CmdResult {
     for (_, cell, _) in &todo {
         variant(&base, *cell).map_err(input)?;
     }
+    // Every file goes to a hidden folder beside --out, put in place whole at the end.
+    let staged = qftr_scenarios::StagedDir::new(&args.out, "sweep.json").map_err(scenario_error)?;
     let bar = progress::bar("sweep", todo.len() as u64, args.quiet);
     let rows: Vec<Row> = todo
         .par_iter()
@@ -242,7 +245,9 @@ pub fn run(mut args: Args) -> CmdResult {
     let ga_json = serde_json::to_value(params.params()).unwrap_or_default();
     let mut report = SweepReport::new(&base.name, ga_json, args.min_f1, shard, rows);
     report.method = method;
-    write_outputs(&args.out, &report)?;
+    write_outputs(staged.path(), &report)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    staged.commit().map_err(scenario_error)?;
     if args.json {
         print!("{}", report.to_json());
     } else {
