@@ -66,7 +66,7 @@ pub fn remove_leftovers(dir: &Path, name: &str) -> usize {
         let file = e.file_name().to_string_lossy().into_owned();
         let pid = leftover_pid(&file, &prefix, "partial-")
             .or_else(|| leftover_pid(&file, &prefix, "tmp-"));
-        if !pid.is_some_and(|p| !alive(p)) {
+        if pid.is_none_or(alive) {
             continue;
         }
         let p = e.path();
