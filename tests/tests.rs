@@ -15,5 +15,6 @@ mod realism;
 mod recordings;
 mod render;
 mod scenarios;
+mod streaming;
 mod sweep;
 mod tracking;

@@ -388,10 +388,12 @@ pub fn run(args: Args) -> CmdResult {
     let kb = read_kb(&args.kb)?;
     let mut params = super::eval::perception_for(&kb, args.scenario.as_deref())?;
     let format = format_of(&args.log).map_err(|e| InputError(e.to_string()))?;
-    if format == LogFormat::Carmen {
+    // Streaming reads the file twice, so it must be a regular file (not a pipe).
+    if format == LogFormat::Carmen && args.log.metadata().is_ok_and(|m| m.is_file()) {
         return run_streaming(&args, &kb, params);
     }
-    // Bags and MCAP files are read whole (their readers index the file).
+    // Bags and MCAP files are read whole (their readers index the file), and so is a CARMEN
+    // log that comes through a pipe.
     let log = super::recording::read_log(&args.log, &args.input)?;
     super::odometry::apply(args.odometry, &log, &args.log, &mut params);
     let run = detect_log(&kb, &log, &args.log, params)?;
