@@ -70,7 +70,10 @@ fn kill_at_random_moments(
             before.as_ref().is_none_or(|b| stripped(b) != reference),
             "{what}: the old and new runs must differ for the test to mean anything"
         );
-        let at = took.mul_f64(rng.unit());
+        // Half the moments anywhere in the run, half in its last 30 % (and a little past
+        // it), where the files are written and put in place.
+        let u = rng.unit();
+        let at = took.mul_f64(if i % 4 < 2 { u } else { 0.7 + 0.35 * u });
         let mut child = Command::new(env!("CARGO_BIN_EXE_qftr"))
             .args(&new)
             .current_dir(dir)
