@@ -46,6 +46,7 @@ enum Command {
 
 fn main() -> ExitCode {
     restore_sigpipe();
+    stdout_errors_exit_1();
     let cli = Cli::parse();
     let result = match cli.command {
         None => cmd::paper::run(cmd::paper::Args::default_args()),
@@ -76,4 +77,24 @@ fn restore_sigpipe() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+}
+
+/// A failed write to stdout (a full disk behind `qftr ... > out.txt`, `/dev/full`) ends the
+/// program with a clear error and exit code 1, not a panic: `println!` reports such a failure
+/// by panicking, and this hook turns that one panic into the contract's error. Every other
+/// panic goes to the default hook.
+fn stdout_errors_exit_1() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let msg = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied());
+        if let Some(rest) = msg.and_then(|m| m.strip_prefix("failed printing to stdout: ")) {
+            eprintln!("error: cannot write the output to stdout: {rest}");
+            std::process::exit(1);
+        }
+        default(info);
+    }));
 }

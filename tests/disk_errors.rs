@@ -152,3 +152,38 @@ fn detections_to_a_full_stdout_are_an_error() {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("No space left on device"), "{}", text(&o));
 }
+
+#[test]
+fn any_output_to_a_full_stdout_is_an_error_not_a_panic() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    for args in [
+        &["scenarios"][..],
+        &["scenarios", "--keys"],
+        &[
+            "simulate",
+            "--scenario",
+            "quick",
+            "--out",
+            "d",
+            "--quiet",
+            "--json",
+        ],
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_qftr"))
+            .args(args)
+            .current_dir(tmp.path())
+            .stdout(full.try_clone().unwrap())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", text(&o));
+        let t = text(&o);
+        assert!(
+            t.contains("cannot write the output to stdout: No space left"),
+            "{t}"
+        );
+        assert!(!t.contains("panicked"), "{t}");
+    }
+}
