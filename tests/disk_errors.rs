@@ -29,11 +29,11 @@ fn in_namespace(dir: &std::path::Path, script: &str) -> Option<String> {
 fn a_full_disk_is_a_clear_error_and_leaves_the_old_output_whole() {
     let tmp = tempfile::tempdir().unwrap();
     std::fs::create_dir(tmp.path().join("disk")).unwrap();
-    // On a 4 MB disk: an old dataset and an old sweep, then the disk is filled and both are
+    // On an 8 MB disk: an old dataset and an old sweep, then the disk is filled and both are
     // written again; then a paper report into the full disk.
     let script = r#"
 set -u
-mount -t tmpfs -o size=4m none disk || exit 3
+mount -t tmpfs -o size=8m none disk || exit 3
 sum() { find "$1" -type f | sort | xargs cat | cksum; }
 "$QFTR" simulate --scenario quick --seed 1 --out disk/d --quiet > /dev/null || exit 4
 "$QFTR" sweep --quick --people 2 --group-size 1 --seeds 1 --max-iterations 2 --quiet --out disk/s > /dev/null || exit 5
