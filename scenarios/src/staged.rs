@@ -14,7 +14,9 @@
 //! exchange, the old folder under the staging name). The next run into the same destination
 //! removes every `.NAME.partial-PID*` and every `.FILE.tmp-PID*` (the per-file temporaries of
 //! `qftr_bench::atomic`) whose process is gone ([`remove_leftovers`]; Linux, where `/proc`
-//! says which processes live; elsewhere they stay and are harmless, being hidden).
+//! says which processes live; elsewhere they stay and are harmless, being hidden). On shared
+//! storage a process is judged by the local `/proc`: two runs into the same destination at once
+//! from two machines are not supported (the cluster examples give each shard its own folder).
 
 use std::path::{Path, PathBuf};
 

@@ -20,6 +20,9 @@ spec:
   parallelism: 10
   # Per-index retries (Kubernetes >= 1.29): a failed shard is rerun, the others are not.
   backoffLimitPerIndex: 3
+  # A replacement pod starts only once the failed one has stopped, so two pods never write the
+  # same part at once.
+  podReplacementPolicy: Failed
   template:
     spec:
       restartPolicy: Never
