@@ -45,4 +45,22 @@ fn a_streamed_log_detects_as_the_same_log_read_whole() {
         streamed.stdout == whole.stdout,
         "the streamed run printed other detections"
     );
+    // A pipe whose first line is a message, not a comment: no byte of it may be lost to
+    // sniffing the format (a pipe cannot be read twice).
+    let mut child = detect("/dev/stdin", Stdio::piped());
+    let messages: String = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .flat_map(|l| [l, "\n"])
+        .collect();
+    let mut stdin = child.stdin.take().unwrap();
+    let feeder = std::thread::spawn(move || stdin.write_all(messages.as_bytes()));
+    let piped = child.wait_with_output().unwrap();
+    feeder.join().unwrap().unwrap();
+    assert_eq!(piped.status.code(), Some(0), "{}", text(&piped));
+    assert!(
+        streamed.stdout == piped.stdout,
+        "a piped log without comments printed other detections"
+    );
 }

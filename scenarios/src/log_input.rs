@@ -100,16 +100,21 @@ pub const BAG_MAGIC: &[u8] = b"#ROSBAG V2.0\n";
 pub const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 /// The format of `path`: by its first bytes, else by its extension (`.bag`, `.mcap`), else CARMEN.
+/// A pipe or other non-regular file (`/dev/stdin`) is not sniffed, since the bytes read could
+/// not be read again: it goes by its extension, else CARMEN (bags and MCAP files need seeking).
 pub fn format_of(path: &Path) -> Result<LogFormat, LogError> {
     use std::io::Read;
     let file = path.display().to_string();
+    let io = |source| LogError::Io {
+        file: file.clone(),
+        source,
+    };
     let mut head = Vec::with_capacity(16);
-    std::fs::File::open(path)
-        .and_then(|f| f.take(16).read_to_end(&mut head))
-        .map_err(|source| LogError::Io {
-            file: file.clone(),
-            source,
-        })?;
+    if std::fs::metadata(path).map_err(io)?.is_file() {
+        std::fs::File::open(path)
+            .and_then(|f| f.take(16).read_to_end(&mut head))
+            .map_err(io)?;
+    }
     if head.starts_with(BAG_MAGIC) {
         return Ok(LogFormat::Bag);
     }
