@@ -62,7 +62,11 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
     // turns too (a chair driving straight turns at 0 deg/s outside its end turns).
     let turn = get("turn_rate_dps");
     assert!((turn.real - 5.65).abs() < 0.05, "{}", turn.real);
-    assert!(turn.sim > 2.0, "the simulated chair hardly turns: {}", turn.sim);
+    assert!(
+        turn.sim > 2.0,
+        "the simulated chair hardly turns: {}",
+        turn.sim
+    );
     // Calibrated: measured 0.176 (the clean-laser wheelchair.toml of before issue 10 measures
     // 0.410 with the same 15 statistics).
     assert!(r.summary < 0.205, "summary distance {}", r.summary);

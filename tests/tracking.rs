@@ -176,3 +176,60 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("confirm_hits"), "{}", stderr(&o));
 }
+
+/// `qftr track --mcap`: the scans and the tracks as Foxglove scene entities, read back with
+/// the mcap crate and the official Foxglove types: one `/tracks` update per laser message
+/// holding exactly the tracks `--json` prints, each with its id.
+#[test]
+fn tracks_go_into_mcap_as_foxglove_scene_entities() {
+    use foxglove::Decode;
+    let log = shared_dir().join("data/real/leigh-moving-1/scans.clf");
+    let log = log.to_str().expect("utf-8 path");
+    let tmp = tempfile::tempdir().expect("tmp");
+    crate::util::wheelchair_kb(tmp.path());
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "track", "--kb", "kb.json", "--log", log, "--json", "--mcap", "t.mcap",
+        ],
+    );
+    assert!(o.status.success(), "track --mcap: {}", stderr(&o));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    let bytes = std::fs::read(tmp.path().join("t.mcap")).expect("t.mcap");
+    let mut updates = Vec::new();
+    let mut scans = 0;
+    for m in mcap::MessageStream::new(&bytes).expect("an MCAP file") {
+        let m = m.expect("a message");
+        match m.channel.topic.as_str() {
+            "/tracks" => updates
+                .push(foxglove::schemas::SceneUpdate::decode(&m.data[..]).expect("a SceneUpdate")),
+            "/laser/0" => {
+                foxglove::schemas::LaserScan::decode(&m.data[..]).expect("a LaserScan");
+                scans += 1;
+            }
+            _ => {}
+        }
+    }
+    assert_eq!((scans, updates.len()), (873, 873));
+    let mut shown = 0;
+    for (u, l) in updates.iter().zip(&lines) {
+        let want: Vec<String> = l["tracks"]
+            .as_array()
+            .expect("tracks")
+            .iter()
+            .map(|t| format!("track-{}", t["id"]))
+            .collect();
+        let got: Vec<String> = u.entities.iter().map(|e| e.id.clone()).collect();
+        assert_eq!(got, want, "scan {}", l["scan"]);
+        assert!(
+            u.entities
+                .iter()
+                .all(|e| e.cylinders.len() == 1 && e.texts.len() == 1)
+        );
+        shown += got.len();
+    }
+    assert!(shown > 100, "{shown} track entities");
+}

@@ -217,7 +217,11 @@ pub fn statistics(rec: &Recording, params: &PerceptionParams) -> Samples {
         }
         s.entry("no_return").or_default().push(nr as f64 / beams);
         if k > 0 {
-            let turn = rec.instants[k - 1].1.inverse().compose(&rec.instants[k].1).theta;
+            let turn = rec.instants[k - 1]
+                .1
+                .inverse()
+                .compose(&rec.instants[k].1)
+                .theta;
             s.entry("turn_rate_dps")
                 .or_default()
                 .push(turn.abs().to_degrees() / period);

@@ -39,7 +39,7 @@ use crate::output::RigEntry;
 /// draws for a `foxglove.LaserScan` (it keeps ranges in [-inf, +inf]).
 pub const NO_RETURN: f64 = f64::NAN;
 
-fn time(t: f64) -> Timestamp {
+pub(crate) fn time(t: f64) -> Timestamp {
     let ns = nanos(t);
     Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
 }
@@ -48,7 +48,7 @@ fn nanos(t: f64) -> u64 {
     (t.max(0.0) * 1e9).round() as u64
 }
 
-fn pose(x: f64, y: f64, z: f64, yaw: f64) -> Pose {
+pub(crate) fn pose(x: f64, y: f64, z: f64, yaw: f64) -> Pose {
     let (s, c) = (yaw / 2.0).sin_cos();
     Pose {
         position: Some(Vector3 { x, y, z }),
@@ -61,7 +61,7 @@ fn pose(x: f64, y: f64, z: f64, yaw: f64) -> Pose {
     }
 }
 
-fn color(rgba: [f64; 4]) -> Option<Color> {
+pub(crate) fn color(rgba: [f64; 4]) -> Option<Color> {
     Some(Color {
         r: rgba[0],
         g: rgba[1],
@@ -98,10 +98,97 @@ pub fn channels(rig: &[RigEntry]) -> Vec<(String, &'static str)> {
 
 /// Writes a run as MCAP.
 pub struct McapExporter {
+    out: McapOut,
+}
+
+/// An MCAP file of Foxglove channels: creates the schemas and channels, then encodes and
+/// writes messages by topic (shared by the dataset export and `qftr track --mcap`).
+pub(crate) struct McapOut {
     writer: mcap::Writer<BufWriter<File>>,
     path: PathBuf,
     ids: BTreeMap<String, u16>,
     seq: u32,
+}
+
+impl McapOut {
+    /// Creates `path` with one channel per `(topic, schema name, metadata)`, in that order.
+    pub(crate) fn create(
+        path: &Path,
+        channels: Vec<(String, &'static str, BTreeMap<String, String>)>,
+    ) -> Result<Self, ScenarioError> {
+        let f = File::create(path).map_err(|source| ScenarioError::Write {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let e = merr(path);
+        let mut writer = mcap::WriteOptions::new()
+            .profile("")
+            .library("qftr")
+            .create(BufWriter::new(f))
+            .map_err(&e)?;
+        let mut schema_ids: BTreeMap<&str, u16> = BTreeMap::new();
+        let mut ids = BTreeMap::new();
+        for (topic, sname, metadata) in channels {
+            let sid = match schema_ids.get(sname) {
+                Some(&id) => id,
+                None => {
+                    let sc = schema(sname).ok_or_else(|| ScenarioError::Mcap {
+                        path: path.to_path_buf(),
+                        message: format!("no schema for {sname}"),
+                    })?;
+                    let id = writer
+                        .add_schema(&sc.name, &sc.encoding, &sc.data)
+                        .map_err(&e)?;
+                    schema_ids.insert(sname, id);
+                    id
+                }
+            };
+            let id = writer
+                .add_channel(sid, &topic, "protobuf", &metadata)
+                .map_err(&e)?;
+            ids.insert(topic, id);
+        }
+        Ok(Self {
+            writer,
+            path: path.to_path_buf(),
+            ids,
+            seq: 0,
+        })
+    }
+
+    /// Encodes `msg` and writes it on `topic` at time `t` (seconds); an unknown topic is
+    /// skipped.
+    pub(crate) fn put(
+        &mut self,
+        topic: &str,
+        t: f64,
+        msg: &impl Encode,
+    ) -> Result<(), ScenarioError> {
+        let Some(&channel_id) = self.ids.get(topic) else {
+            return Ok(());
+        };
+        let mut data = Vec::with_capacity(msg.encoded_len().unwrap_or(256));
+        msg.encode(&mut data).map_err(|err| ScenarioError::Mcap {
+            path: self.path.clone(),
+            message: format!("encoding a message on {topic}: {err}"),
+        })?;
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: self.seq,
+            log_time: nanos(t),
+            publish_time: nanos(t),
+        };
+        self.seq = self.seq.wrapping_add(1);
+        self.writer
+            .write_to_known_channel(&header, &data)
+            .map_err(merr(&self.path))
+    }
+
+    /// Writes the summary and closes the file.
+    pub(crate) fn finish(mut self) -> Result<(), ScenarioError> {
+        self.writer.finish().map_err(merr(&self.path))?;
+        Ok(())
+    }
 }
 
 fn merr(path: &Path) -> impl Fn(mcap::McapError) -> ScenarioError + '_ {
@@ -111,7 +198,7 @@ fn merr(path: &Path) -> impl Fn(mcap::McapError) -> ScenarioError + '_ {
     }
 }
 
-fn cylinder(
+pub(crate) fn cylinder(
     x: f64,
     y: f64,
     z: f64,
@@ -163,73 +250,27 @@ fn entity(
 impl McapExporter {
     /// Creates the file, its schemas and channels, and writes the static scene at time 0.
     pub fn create(path: &Path, rig: &[RigEntry], scene: &Scene) -> Result<Self, ScenarioError> {
-        let f = File::create(path).map_err(|source| ScenarioError::Write {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let e = merr(path);
-        let mut writer = mcap::WriteOptions::new()
-            .profile("")
-            .library("qftr")
-            .create(BufWriter::new(f))
-            .map_err(&e)?;
-        let mut schema_ids: BTreeMap<&str, u16> = BTreeMap::new();
-        let mut ids = BTreeMap::new();
-        for (topic, sname) in channels(rig) {
-            let sid = match schema_ids.get(sname) {
-                Some(&id) => id,
-                None => {
-                    let sc = schema(sname).ok_or_else(|| ScenarioError::Mcap {
-                        path: path.to_path_buf(),
-                        message: format!("no schema for {sname}"),
-                    })?;
-                    let id = writer
-                        .add_schema(&sc.name, &sc.encoding, &sc.data)
-                        .map_err(&e)?;
-                    schema_ids.insert(sname, id);
-                    id
-                }
-            };
-            // A laser's channel records its maximum range, which `foxglove.LaserScan` lacks.
-            let metadata: BTreeMap<String, String> = rig
-                .iter()
-                .filter(|r| topic == format!("/laser/{}", r.name))
-                .map(|r| ("range_max".to_string(), r.range_max.to_string()))
-                .collect();
-            let id = writer
-                .add_channel(sid, &topic, "protobuf", &metadata)
-                .map_err(&e)?;
-            ids.insert(topic, id);
-        }
+        let list = channels(rig)
+            .into_iter()
+            .map(|(topic, sname)| {
+                // A laser's channel records its maximum range, which `foxglove.LaserScan` lacks.
+                let metadata: BTreeMap<String, String> = rig
+                    .iter()
+                    .filter(|r| topic == format!("/laser/{}", r.name))
+                    .map(|r| ("range_max".to_string(), r.range_max.to_string()))
+                    .collect();
+                (topic, sname, metadata)
+            })
+            .collect();
         let mut me = Self {
-            writer,
-            path: path.to_path_buf(),
-            ids,
-            seq: 0,
+            out: McapOut::create(path, list)?,
         };
         me.scene(scene)?;
         Ok(me)
     }
 
     fn put(&mut self, topic: &str, t: f64, msg: &impl Encode) -> Result<(), ScenarioError> {
-        let Some(&channel_id) = self.ids.get(topic) else {
-            return Ok(());
-        };
-        let mut data = Vec::with_capacity(msg.encoded_len().unwrap_or(256));
-        msg.encode(&mut data).map_err(|err| ScenarioError::Mcap {
-            path: self.path.clone(),
-            message: format!("encoding a message on {topic}: {err}"),
-        })?;
-        let header = mcap::records::MessageHeader {
-            channel_id,
-            sequence: self.seq,
-            log_time: nanos(t),
-            publish_time: nanos(t),
-        };
-        self.seq = self.seq.wrapping_add(1);
-        self.writer
-            .write_to_known_channel(&header, &data)
-            .map_err(merr(&self.path))
+        self.out.put(topic, t, msg)
     }
 
     fn scene(&mut self, scene: &Scene) -> Result<(), ScenarioError> {
@@ -390,9 +431,8 @@ impl McapExporter {
     }
 
     /// Writes the summary and closes the file.
-    pub fn finish(mut self) -> Result<(), ScenarioError> {
-        self.writer.finish().map_err(merr(&self.path))?;
-        Ok(())
+    pub fn finish(self) -> Result<(), ScenarioError> {
+        self.out.finish()
     }
 }
 

@@ -36,6 +36,7 @@ pub mod mcap_in;
 pub mod output;
 mod scenario;
 pub mod staged;
+pub mod track_mcap;
 pub mod truth;
 
 pub use dataset::{BuiltDataset, DatasetBuilder, build_dataset, dataset_from_dir};

@@ -179,7 +179,11 @@ impl Robot {
             return p;
         }
         // The axis of travel: along +x or -x, whichever the robot faces.
-        let (axis, sign) = if c >= 0.0 { (0.0, 1.0) } else { (std::f64::consts::PI, -1.0) };
+        let (axis, sign) = if c >= 0.0 {
+            (0.0, 1.0)
+        } else {
+            (std::f64::consts::PI, -1.0)
+        };
         let off = p.y - self.width / 2.0;
         let swing = WEAVE_DEG.to_radians() * (std::f64::consts::TAU * t / WEAVE_PERIOD_S).sin();
         let target = axis + swing - sign * (WEAVE_CENTRE_GAIN * off).clamp(-0.5, 0.5);
@@ -275,7 +279,12 @@ mod tests {
             let before = robot.pose;
             let after = robot.advance(t, dt, false);
             travelled += (after.x - before.x).hypot(after.y - before.y);
-            rates.push(normalize_angle(after.theta - before.theta).abs().to_degrees() / dt);
+            rates.push(
+                normalize_angle(after.theta - before.theta)
+                    .abs()
+                    .to_degrees()
+                    / dt,
+            );
             let (s, c) = after.theta.sin_cos();
             for (fx, fy) in [(ROBOT_HALF[0], 0.0), (-ROBOT_HALF[0], 0.0)] {
                 let p = [after.x + c * fx - s * fy, after.y + s * fx + c * fy];
@@ -289,13 +298,19 @@ mod tests {
         rates.sort_by(f64::total_cmp);
         let median = rates[rates.len() / 2];
         let p95 = rates[rates.len() * 95 / 100];
-        assert!((1.0..=6.0).contains(&median), "median turn rate {median:.2} deg/s");
+        assert!(
+            (1.0..=6.0).contains(&median),
+            "median turn rate {median:.2} deg/s"
+        );
         assert!(p95 >= 15.0, "95th percentile turn rate {p95:.2} deg/s");
         assert!(
             rates.iter().all(|r| *r <= WEAVE_TURN_DPS + 1e-6),
             "turned faster than {WEAVE_TURN_DPS} deg/s"
         );
         // Turning in place at the ends takes 6 s per end (180 deg at 30 deg/s).
-        assert!(travelled >= 0.75 * 0.9 * 120.0, "travelled {travelled:.1} m");
+        assert!(
+            travelled >= 0.75 * 0.9 * 120.0,
+            "travelled {travelled:.1} m"
+        );
     }
 }

@@ -46,6 +46,10 @@ pub struct Args {
     /// Print one JSON object per laser message instead of the summary.
     #[arg(long)]
     pub json: bool,
+    /// Also write the scans and the confirmed tracks as MCAP for Foxglove (`/laser/<k>`,
+    /// `/tf`, `/tracks` scene entities; written atomically).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub mcap: Option<PathBuf>,
 }
 
 /// One confirmed track at a laser message.
@@ -217,6 +221,9 @@ pub fn run(args: Args) -> CmdResult {
     let log = super::recording::read_log(&args.log, &args.input)?;
     super::odometry::apply(args.odometry, &log, &args.log, &mut params);
     let run = track_log(&kb, &log, &args.log, params, &tp)?;
+    if let Some(path) = &args.mcap {
+        write_mcap(path, &log, &run)?;
+    }
     if args.json {
         let stdout = std::io::stdout();
         let mut out = std::io::BufWriter::new(stdout.lock());
@@ -246,6 +253,42 @@ pub fn run(args: Args) -> CmdResult {
         );
     }
     Ok(Outcome::Ok)
+}
+
+/// Writes the log's scans and `run`'s tracks to `path` as MCAP (temporary file, then rename).
+fn write_mcap(path: &Path, log: &CarmenLog, run: &TrackRun) -> anyhow::Result<()> {
+    use qftr_scenarios::track_mcap::{TrackFrame, TrackMark, write_tracks_mcap};
+    let lasers = log.lasers.iter().map(|m| m.laser + 1).max().unwrap_or(0);
+    let mut range_max = vec![0.0f32; lasers];
+    for m in &log.lasers {
+        range_max[m.laser] = range_max[m.laser].max(m.scan.range_max);
+    }
+    let marks: Vec<Vec<TrackMark>> = run
+        .scans
+        .iter()
+        .map(|s| {
+            s.tracks
+                .iter()
+                .map(|t| TrackMark {
+                    id: t.id,
+                    odom_xy: t.odom_xy,
+                    velocity_xy: t.velocity_xy,
+                    confidence: t.confidence,
+                })
+                .collect()
+        })
+        .collect();
+    let frames = run.scans.iter().zip(&marks).filter_map(|(s, tracks)| {
+        log.lasers.get(s.scan).map(|m| TrackFrame {
+            scan: &m.scan,
+            laser_pose: m.laser_pose,
+            tracks,
+        })
+    });
+    qftr_bench::atomic::produce_atomic(path, |tmp| write_tracks_mcap(tmp, &range_max, frames))
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
+    eprintln!("wrote {}", path.display());
+    Ok(())
 }
 
 /// `qftr eval --track --json`.
