@@ -4,6 +4,7 @@ mod util;
 
 mod exports;
 mod learning;
+mod many_scenes;
 mod motion;
 mod real_data;
 mod realism;

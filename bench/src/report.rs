@@ -294,6 +294,10 @@ pub struct Protocols {
     /// Learn on seed s, test on seeds s+1000 ... (the headline figure).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fresh_scenes: Option<ProtocolFigures>,
+    /// With several training scenarios: `fresh_scenes` on each scenario's own test scenes
+    /// (`fresh_scenes` pools them all).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub fresh_scenes_per_scenario: Vec<ScenarioFigures>,
 }
 
 /// `report.json`.
@@ -347,10 +351,38 @@ pub struct Report {
     /// The evaluation protocols.
     #[serde(default)]
     pub protocols: Protocols,
+    /// The scenes (scenario, seed) whose patterns were joined into the training data, in
+    /// order (one for a single-scene run; `qftr paper` and `qftr train`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub scenes: Vec<SceneEntry>,
     /// Person-level figures against all and against the visible walking people in range
     /// (`qftr eval --scenario`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub person: Option<crate::sweep::PersonLevels>,
+}
+
+/// One scene (scenario and seed) of a run's training data (`scenes` in `report.json`).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SceneEntry {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed of its simulation.
+    pub seed: u64,
+    /// The examples it gave.
+    pub examples: Examples,
+    /// What its scan indices were shifted by in the joined data set (scenes never share a
+    /// scan, so folds over scans keep each scan of each scene whole).
+    pub scan_offset: usize,
+}
+
+/// The fresh-scenes protocol's figures on one scenario's test scenes, when a run learns on
+/// several scenarios.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioFigures {
+    /// Scenario name.
+    pub scenario: String,
+    /// Its fresh scenes' figures (seeds in `seeds`).
+    pub figures: ProtocolFigures,
 }
 
 /// Scans of the run.

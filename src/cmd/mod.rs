@@ -11,6 +11,7 @@ pub mod realism;
 pub mod recording;
 pub mod render;
 pub mod scenarios;
+pub mod scenes;
 pub mod simulate;
 pub mod sweep;
 pub mod track;

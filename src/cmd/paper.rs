@@ -6,7 +6,8 @@
 //! `fresh_scenes`: learn on seed s, test on seeds s+1000 ..., on by default), any method
 //! behind `--method`, and optionally the *measure* table.
 
-use super::eval::{build, build_timed, resolve_scenario, scenario_error};
+use super::eval::{build, resolve_scenario, scenario_error};
+use super::scenes::{Seeds, build_union, resolve_scenes, seeds_arg, union_name};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::atomic::write_atomic;
 use qftr_bench::cv::{
@@ -22,7 +23,7 @@ use qftr_bench::protocol::{
 };
 use qftr_bench::report::{
     Examples, FreshSeed, MeasureRow, PersonStats, ProtocolFigures, Protocols, Report, ScanCounts,
-    Stat, Timing,
+    ScenarioFigures, Stat, Timing,
 };
 use qftr_bench::sweep::{PersonLevelError, PersonLevels, person_levels};
 use qftr_bench::table::summary;
@@ -39,12 +40,17 @@ use std::time::Instant;
 /// Arguments of `qftr paper`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scenario: a built-in name or a TOML file (default `paper-hall`; `quick` with --quick).
+    /// Scenario: a built-in name or a TOML file (default `paper-hall`; `quick` with --quick);
+    /// repeat it to learn on the union of several (scenario order, then seed order).
     #[arg(long, value_name = "S")]
-    pub scenario: Option<String>,
-    /// Seed of the run (default: the scenario's).
+    pub scenario: Vec<String>,
+    /// Seed of the run (default: the scenario's); with --seeds, of the folds, the GA and the
+    /// fresh scenes only (default: the first of --seeds).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+    /// Simulation seeds of every --scenario: `1..=5`, `1..6`, `1,3,7` (learn on the union).
+    #[arg(long, value_name = "LIST", value_parser = seeds_arg)]
+    pub seeds: Option<Seeds>,
     /// Folds of the cross-validation.
     #[arg(long, value_name = "K", default_value_t = 5)]
     pub folds: usize,
@@ -144,8 +150,9 @@ impl Args {
     /// The arguments of a bare `qftr`.
     pub fn default_args() -> Self {
         Self {
-            scenario: None,
+            scenario: Vec::new(),
             seed: None,
+            seeds: None,
             folds: 5,
             out: PathBuf::from("out/paper"),
             quick: false,
@@ -280,20 +287,22 @@ fn blocked_protocol(
     })
 }
 
-/// What the fresh-scenes protocol gives: its figures, the first scene as the fresh-seed test,
-/// and the model learned on all of the run's patterns.
+/// What the fresh-scenes protocol gives: its figures (pooled, and per scenario when there
+/// are several), the first scene as the fresh-seed test, and the model learned on all of the
+/// run's patterns.
 struct FreshScenes {
     figures: ProtocolFigures,
+    per_scenario: Vec<ScenarioFigures>,
     first: FreshSeed,
     kb: qftr_core::rule::KnowledgeBase,
 }
 
 /// The fresh-scenes protocol: learn `method` on all of `data`, test on new simulations of
-/// `scen` with seeds `s+1000 ... s+1000+scenes-1` (built in parallel; each scene depends on
-/// its seed only).
+/// each of `scens` with seeds `s+1000 ... s+1000+scenes-1` (built in parallel; each scene
+/// depends on its seed only).
 #[allow(clippy::too_many_arguments)]
 fn fresh_scenes_test(
-    scen: &Scenario,
+    scens: &[Scenario],
     data: &Dataset,
     method: MethodName,
     params: &ValidGaParams,
@@ -302,20 +311,29 @@ fn fresh_scenes_test(
     scenes: usize,
     quiet: bool,
 ) -> anyhow::Result<FreshScenes> {
+    let names = scens
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect::<Vec<_>>()
+        .join("+");
     let all: Vec<_> = data.patterns.iter().collect();
     let bar = progress::bar("learn all", params.max_iterations as u64, quiet);
     let kb = method
         .method()
         .fit(&all, params, fold_seed(seed, folds), &mut |_| bar.inc(1))
-        .map_err(|e| InputError(format!("scenario `{}`: {e}", scen.name)))?;
+        .map_err(|e| InputError(format!("scenario `{names}`: {e}")))?;
     bar.finish_and_clear();
     let seeds: Vec<u64> = (0..scenes as u64)
         .map(|i| fresh_seed_of(seed).wrapping_add(i))
         .collect();
-    let bar = progress::bar("fresh scenes", seeds.len() as u64, quiet);
-    let (built, persons): (Vec<_>, Vec<_>) = seeds
+    let jobs: Vec<(&Scenario, u64)> = scens
+        .iter()
+        .flat_map(|sc| seeds.iter().map(move |&s| (sc, s)))
+        .collect();
+    let bar = progress::bar("fresh scenes", jobs.len() as u64, quiet);
+    let (built, persons): (Vec<_>, Vec<_>) = jobs
         .par_iter()
-        .map(|&s| -> anyhow::Result<_> {
+        .map(|&(scen, s)| -> anyhow::Result<_> {
             let b = build(scen, s, true)?;
             let p = person_levels(scen, s, &kb).map_err(|e| match e {
                 PersonLevelError::Scenario(e) => scenario_error(e),
@@ -328,12 +346,15 @@ fn fresh_scenes_test(
         .into_iter()
         .unzip();
     bar.finish_and_clear();
-    let stat = |f: fn(&PersonLevels) -> f64| Stat::of(&persons.iter().map(f).collect::<Vec<_>>());
-    let person = PersonStats {
-        precision: stat(|p| p.all.precision),
-        recall_all: stat(|p| p.all.recall),
-        recall_visible: stat(|p| p.visible.recall),
-        f1: stat(|p| p.all.f1),
+    let person_stats = |persons: &[PersonLevels]| {
+        let stat =
+            |f: fn(&PersonLevels) -> f64| Stat::of(&persons.iter().map(f).collect::<Vec<_>>());
+        PersonStats {
+            precision: stat(|p| p.all.precision),
+            recall_all: stat(|p| p.all.recall),
+            recall_visible: stat(|p| p.visible.recall),
+            f1: stat(|p| p.all.f1),
+        }
     };
     let runs: Vec<_> = built
         .iter()
@@ -350,12 +371,30 @@ fn fresh_scenes_test(
         test: figures(&table_figures(&kb, &first_test)),
         detection: runs[0],
     };
+    let n = seeds.len();
+    let per_scenario = if scens.len() > 1 {
+        scens
+            .iter()
+            .enumerate()
+            .map(|(i, sc)| ScenarioFigures {
+                scenario: sc.name.clone(),
+                figures: ProtocolFigures {
+                    seeds: seeds.clone(),
+                    person: Some(person_stats(&persons[i * n..(i + 1) * n])),
+                    ..protocol_figures(&runs[i * n..(i + 1) * n])
+                },
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(FreshScenes {
         figures: ProtocolFigures {
             seeds,
-            person: Some(person),
+            person: Some(person_stats(&persons)),
             ..protocol_figures(&runs)
         },
+        per_scenario,
         first,
         kb,
     })
@@ -593,16 +632,27 @@ pub fn run(mut args: Args) -> CmdResult {
         return Err(InputError(format!("--folds must be at least 2, got {}", args.folds)).into());
     }
     let params = args.ga_params()?;
-    let name = args
-        .scenario
-        .clone()
-        .unwrap_or_else(|| if args.quick { "quick" } else { "paper-hall" }.to_owned());
-    let mut scen = resolve_scenario(&name)?;
-    scen.perception.candidates = candidates_of(&args.candidates)?;
-    let seed = args.seed.unwrap_or(scen.seed);
+    let names = if args.scenario.is_empty() {
+        vec![if args.quick { "quick" } else { "paper-hall" }.to_owned()]
+    } else {
+        args.scenario.clone()
+    };
+    let candidates = candidates_of(&args.candidates)?;
+    let seeds = args.seeds.as_ref().map_or(&[][..], |s| &s.0[..]);
+    let list = resolve_scenes(&names, seeds, args.seed, Some(candidates))?;
+    // The distinct scenarios, in order: the fresh scenes test each.
+    let mut scens: Vec<Scenario> = Vec::new();
+    for (s, _) in &list {
+        if !scens.iter().any(|x| x.name == s.name) {
+            scens.push(s.clone());
+        }
+    }
+    let scen = scens[0].clone();
+    let run_name = union_name(&list);
+    let seed = args.seed.unwrap_or(list[0].1);
 
-    let timed = build_timed(&scen, seed, args.quiet)?;
-    let built = &timed.built;
+    let union = build_union(&list, args.quiet)?;
+    let built = &union.built;
 
     let method = method_of(&args.method)?;
     let t = Instant::now();
@@ -614,7 +664,7 @@ pub fn run(mut args: Args) -> CmdResult {
         seed,
         "learn",
         args.quiet,
-        &scen.name,
+        &run_name,
     )?;
     let learn_s = t.elapsed().as_secs_f64();
 
@@ -629,7 +679,7 @@ pub fn run(mut args: Args) -> CmdResult {
             &params,
             seed,
             args.quiet,
-            &scen.name,
+            &run_name,
         )?)
     };
     let blocked_s = t.elapsed().as_secs_f64();
@@ -639,7 +689,7 @@ pub fn run(mut args: Args) -> CmdResult {
         None
     } else {
         Some(fresh_scenes_test(
-            &scen,
+            &scens,
             &built.dataset,
             method,
             &params,
@@ -667,12 +717,12 @@ pub fn run(mut args: Args) -> CmdResult {
         Vec::new()
     };
 
-    let (fresh_figures, first, kb_all) = match fresh {
-        Some(f) => (Some(f.figures), Some(f.first), Some(f.kb)),
-        None => (None, None, None),
+    let (fresh_figures, per_scenario, first, kb_all) = match fresh {
+        Some(f) => (Some(f.figures), f.per_scenario, Some(f.first), Some(f.kb)),
+        None => (None, Vec::new(), None, None),
     };
     let mut report = Report {
-        scenario: scen.name.clone(),
+        scenario: run_name.clone(),
         seed,
         folds: args.folds,
         examples: Examples {
@@ -696,7 +746,9 @@ pub fn run(mut args: Args) -> CmdResult {
             shuffled: Some(cv_protocol(&cv)),
             blocked,
             fresh_scenes: fresh_figures,
+            fresh_scenes_per_scenario: per_scenario,
         },
+        scenes: union.scenes.clone(),
         ..Default::default()
     };
     report.summarise_folds();
@@ -711,8 +763,8 @@ pub fn run(mut args: Args) -> CmdResult {
     // One total: the run up to its report (figures and models written), the same figure in
     // report.json and on the terminal.
     report.timing_s = Timing {
-        simulate: timed.simulate_s,
-        examples: timed.examples_s,
+        simulate: union.simulate_s,
+        examples: union.examples_s,
         learn: learn_s,
         fresh_seed: fresh_s,
         blocked: blocked_s,

@@ -1,7 +1,8 @@
 //! `qftr train`: learn a knowledge base on every example of a data folder or a simulated
 //! scenario, and write it as JSON.
 
-use super::eval::{Loaded, build, load, resolve_scenario};
+use super::eval::{Loaded, load};
+use super::scenes::{Seeds, build_union, describe, resolve_scenes, seeds_arg, union_name};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::atomic::write_atomic;
 use qftr_bench::cv::figures;
@@ -19,13 +20,17 @@ pub struct Args {
     /// A folder written by `qftr simulate`.
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
-    /// A scenario (built-in name or TOML file) to simulate.
+    /// A scenario (built-in name or TOML file) to simulate; repeat it to learn on the union
+    /// of several (scenario order, then seed order).
     #[arg(long, value_name = "S")]
-    pub scenario: Option<String>,
+    pub scenario: Vec<String>,
     /// Seed of the simulation and of the GA (default: the scenario's, or the folder's
-    /// manifest's).
+    /// manifest's); with --seeds, the GA's only (default: the first of --seeds).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+    /// Simulation seeds of every --scenario: `1..=5`, `1..6`, `1,3,7` (learn on the union).
+    #[arg(long, value_name = "LIST", value_parser = seeds_arg, conflicts_with = "data")]
+    pub seeds: Option<Seeds>,
     /// Where to write the knowledge base.
     #[arg(long, value_name = "KB.json")]
     pub out: PathBuf,
@@ -48,27 +53,26 @@ pub fn run(args: Args) -> CmdResult {
     let t0 = Instant::now();
     let params = args.ga.apply(GaParams::default())?;
     let candidates = super::paper::candidates_of(&args.candidates)?;
-    let loaded = match (&args.scenario, candidates) {
-        (_, Candidates::Minima) => load(
-            args.data.as_deref(),
-            args.scenario.as_deref(),
-            args.seed,
-            args.quiet,
-        )?,
-        (Some(name), c) => {
+    let mut scenes = Vec::new();
+    let loaded = match (&args.data, candidates) {
+        (Some(_), Candidates::Minima) => load(args.data.as_deref(), None, args.seed, args.quiet)?,
+        (None, c) => {
             let t = Instant::now();
-            let mut scen = resolve_scenario(name)?;
-            scen.perception.candidates = c;
-            let seed = args.seed.unwrap_or(scen.seed);
+            let seeds = args.seeds.as_ref().map_or(&[][..], |s| &s.0[..]);
+            // The paper's minima keep a scenario file's own choice, as before.
+            let c = (c != Candidates::Minima).then_some(c);
+            let list = resolve_scenes(&args.scenario, seeds, args.seed, c)?;
+            let union = build_union(&list, args.quiet)?;
+            scenes = union.scenes;
             Loaded {
-                name: scen.name.clone(),
-                seed,
-                built: build(&scen, seed, args.quiet)?,
+                name: union_name(&list),
+                seed: args.seed.unwrap_or(list[0].1),
+                built: union.built,
                 seconds: t.elapsed().as_secs_f64(),
-                perception: scen.perception,
+                perception: list[0].0.perception.clone(),
             }
         }
-        (None, c) => {
+        (Some(_), c) => {
             return Err(InputError(format!(
                 "--candidates {}: give --scenario (a data folder's patterns are built with its own settings)",
                 c.as_str()
@@ -95,15 +99,23 @@ pub fn run(args: Args) -> CmdResult {
     let kb = kb.with_perception(loaded.perception.clone());
     write_atomic(&args.out, kb.to_json().as_bytes())?;
     let f = figures(&table_figures(&kb, &refs));
+    let of = if scenes.len() > 1 {
+        format!(
+            "{} scenes ({}; GA seed {seed})",
+            scenes.len(),
+            describe(&scenes)
+        )
+    } else {
+        format!("`{}` (seed {seed})", loaded.name)
+    };
     println!(
-        "learned `{}` ({} rules, threshold {}) on {} moving / {} static patterns of `{}` (seed \
-         {seed}) in {:.1} s: training fp {} fn {} % correct {:.2}; wrote {}",
+        "learned `{}` ({} rules, threshold {}) on {} moving / {} static patterns of {of} in \
+         {:.1} s: training fp {} fn {} % correct {:.2}; wrote {}",
         kb.method,
         kb.rules.len(),
         kb.threshold,
         loaded.built.dataset.moving(),
         loaded.built.dataset.static_count(),
-        loaded.name,
         t0.elapsed().as_secs_f64(),
         f.fp,
         f.fn_,
