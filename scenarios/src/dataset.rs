@@ -364,6 +364,8 @@ mod tests {
             velocity: [0.06, 0.08],
             standing: false,
             legs: vec![],
+            stop: None,
+            carried: None,
         };
         assert!(!person_moves(&p, 0.1));
         assert!(person_moves(&p, 0.099));

@@ -515,6 +515,7 @@ fn extra_sim_keys(fixed: &[KeyDoc]) -> Vec<KeyDoc> {
 pub fn all_keys() -> Vec<KeyDoc> {
     let mut keys = fixed_keys();
     keys.extend(crate::artefact_keys::keys());
+    keys.extend(crate::behaviour_keys::keys());
     let extra = extra_sim_keys(&keys);
     keys.extend(extra);
     keys.extend(perception_keys());

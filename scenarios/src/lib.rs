@@ -24,6 +24,7 @@
 
 pub mod artefact_keys;
 pub mod bag;
+pub mod behaviour_keys;
 pub mod carmen;
 pub mod dataset;
 pub mod drow;

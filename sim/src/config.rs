@@ -69,6 +69,25 @@ pub struct CrowdConfig {
     pub speed_mean_mps: f64,
     /// Standard deviation of the desired walking speed, m/s.
     pub speed_sd_mps: f64,
+    /// Share of people who are children (smaller legs closer together; their group walks
+    /// slower). See [`crate::behaviour`] for these keys.
+    pub children_share: f64,
+    /// Share of adults in long coats or skirts (both legs one wide blob between hem and hip).
+    pub coat_share: f64,
+    /// Share of walkers alone who push a trolley or pull a case (moving objects).
+    pub trolley_share: f64,
+    /// Share of groups of 2 or more that stop once on their way to talk, standing in a ring.
+    pub talk_share: f64,
+    /// Shortest talk, seconds.
+    pub talk_min_s: f64,
+    /// Longest talk, seconds.
+    pub talk_max_s: f64,
+    /// Share of walkers alone who stop once, stand shifting their weight, turn and walk on.
+    pub pause_share: f64,
+    /// Shortest pause, seconds.
+    pub pause_min_s: f64,
+    /// Longest pause, seconds.
+    pub pause_max_s: f64,
 }
 
 /// How the robot moves during a phase.
@@ -242,6 +261,15 @@ impl Default for CrowdConfig {
             standing: 0,
             speed_mean_mps: 1.3,
             speed_sd_mps: 0.2,
+            children_share: 0.0,
+            coat_share: 0.0,
+            trolley_share: 0.0,
+            talk_share: 0.0,
+            talk_min_s: 3.0,
+            talk_max_s: 30.0,
+            pause_share: 0.0,
+            pause_min_s: 2.0,
+            pause_max_s: 10.0,
         }
     }
 }
@@ -520,6 +548,7 @@ impl SimConfig {
             "crowd.speed_sd_mps",
             format!("must be at most 1 m/s, got {}", c.speed_sd_mps),
         )?;
+        crate::behaviour::check(c)?;
 
         need(!self.phase.is_empty(), "phase", "needs at least one phase")?;
         for (i, p) in self.phase.iter().enumerate() {

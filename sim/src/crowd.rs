@@ -11,8 +11,12 @@ use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+use crate::behaviour::{
+    self as bh, Build, CarriedKind, StopPlan, carried_shape, coat_blob, draw_stop, draw_traits,
+    ring_places, weight_shift,
+};
 use crate::config::CrowdConfig;
-use crate::frame::{LegTruth, PersonTruth};
+use crate::frame::{Carried, LegTruth, PersonTruth};
 use crate::geom::{Shape2, add, dot, norm, rotate, scale, sub};
 use crate::scene::Scene;
 use crate::world::{BODY_RADIUS, PersonHandles, ROBOT_HALF, World};
@@ -65,6 +69,19 @@ const DETOUR_S: f64 = 1.5;
 const DETOUR_ANGLE: f64 = 1.2;
 /// Below this body speed a walker counts as still, m/s (the moving label's threshold).
 const STILL_MPS: f64 = 0.1;
+/// Offset of the behaviour stream from the crowd's.
+const BEHAVIOUR_STREAM: u64 = 1 << 32;
+/// A stop is made only this far (m, beyond the ring) from the robot's lane, inside the hall
+/// at least this far from the end walls.
+const STOP_LANE_CLEAR: f64 = 1.0;
+const STOP_END_CLEAR: f64 = 2.0;
+/// Fastest walk to one's place in a ring, m/s, and the time scale of getting there, s.
+const TO_PLACE_MPS: f64 = 0.8;
+const TO_PLACE_S: f64 = 0.5;
+/// A pausing walker turns to its new direction in the last this many seconds, at most this
+/// fast (rad/s).
+const TURN_S: f64 = 1.2;
+const TURN_RATE: f64 = 2.5;
 
 /// One person.
 pub(crate) struct Person {
@@ -76,10 +93,18 @@ pub(crate) struct Person {
     speed: f64,
     /// Place in the group's formation: x forward, y left, metres.
     slot: [f64; 2],
-    hip_height: f64,
-    leg_spacing: f64,
-    /// Leg radius at 40 cm; grows 5 mm per 10 cm of height.
-    leg_radius_40: f64,
+    /// Hip height, leg spacing and radii (adult or child).
+    build: Build,
+    /// Height of a long coat's or skirt's hem (both legs one blob above it), metres.
+    coat_hem: Option<f64>,
+    /// The trolley or case this person pushes or pulls.
+    carried: Option<CarriedKind>,
+    /// Why this walker stands still on purpose now, its place there, the direction it faces
+    /// and the seconds since it stopped.
+    stop: Option<bh::Stop>,
+    stop_place: [f64; 2],
+    face: [f64; 2],
+    stop_t: f64,
     pub(crate) pos: [f64; 2],
     pub(crate) vel: [f64; 2],
     heading: [f64; 2],
@@ -94,6 +119,11 @@ pub(crate) struct Person {
     detour_side: f64,
     /// Per leg and layer (`leg * layers + k`): cross-section centre and radius.
     pub(crate) legs: Vec<Option<([f64; 2], f64)>>,
+    /// Per layer: the blob a long coat or skirt makes of both legs (the lasers see it instead
+    /// of the legs).
+    pub(crate) blobs: Vec<Option<Shape2>>,
+    /// Per layer: the carried object's cross-section.
+    pub(crate) carried_parts: Vec<Option<Shape2>>,
 }
 
 /// A group walking together.
@@ -103,6 +133,11 @@ struct Group {
     dir: f64,
     waypoints: Vec<[f64; 2]>,
     wp: usize,
+    /// A stop it will make once it has passed waypoint `stop_wp`, and the seconds left of
+    /// the stop under way.
+    plan: Option<StopPlan>,
+    stop_wp: usize,
+    stopped_s: Option<f64>,
 }
 
 /// A group waiting to enter: drawn once, placed when its entry area is clear.
@@ -123,6 +158,8 @@ pub(crate) struct NewPerson {
     pub(crate) standing: bool,
     pub(crate) speed: f64,
     pub(crate) slot: [f64; 2],
+    /// Drawn with the group (children slow it down); `None`: drawn now.
+    pub(crate) traits: Option<bh::Traits>,
 }
 
 /// The crowd.
@@ -135,6 +172,9 @@ pub(crate) struct Crowd {
     next_person: u32,
     next_group: u32,
     rng: ChaCha8Rng,
+    /// The behaviour draws (children, coats, trolleys, stops): a stream of its own, so the
+    /// crowd's draws are those of before the behaviour keys.
+    brng: ChaCha8Rng,
 }
 
 /// The sideways acceleration that takes a walker heading `e` at velocity `vel` past something
@@ -198,7 +238,10 @@ pub(crate) fn formation(size: usize, density: f64) -> Vec<[f64; 2]> {
 
 impl Crowd {
     pub(crate) fn new(cfg: &CrowdConfig, heights: &[f64], rng: ChaCha8Rng) -> Self {
+        let mut brng = rng.clone();
+        brng.set_stream(rng.get_stream().wrapping_add(BEHAVIOUR_STREAM));
         Crowd {
+            brng,
             cfg: cfg.clone(),
             heights: heights.to_vec(),
             people: Vec::new(),
@@ -229,18 +272,25 @@ impl Crowd {
             standing,
             speed,
             slot,
+            traits,
         } = n;
         let id = self.next_person;
         self.next_person += 1;
-        let hip_height = self.rng.random_range(0.85..0.95);
-        let leg_spacing = self.rng.random_range(0.2..0.3);
-        let leg_radius_40 = self.rng.random_range(0.05..0.07);
+        // The adult draws always come from the crowd's stream (so it stays aligned); a child
+        // or a coat comes from the behaviour stream.
+        let adult = Build::adult(&mut self.rng);
+        let traits = match traits {
+            Some(t) => t,
+            None => draw_traits(&self.cfg, &mut self.brng, false),
+        };
+        let build = if traits.child {
+            Build::child(&mut self.brng)
+        } else {
+            adult
+        };
         let layers = self.heights.len();
         let radii: Vec<Option<f64>> = (0..2 * layers)
-            .map(|i| {
-                let z = self.heights[i % layers];
-                (z < hip_height).then(|| (leg_radius_40 + 0.05 * (z - 0.4)).clamp(0.03, 0.1))
-            })
+            .map(|i| build.leg_radius(self.heights[i % layers]))
             .collect();
         let handles = world.add_person(id, pos, standing, &radii);
         let mut p = Person {
@@ -250,9 +300,13 @@ impl Crowd {
             handles,
             speed,
             slot,
-            hip_height,
-            leg_spacing,
-            leg_radius_40,
+            build,
+            coat_hem: traits.coat_hem,
+            carried: traits.carried,
+            stop: None,
+            stop_place: pos,
+            face: heading,
+            stop_t: 0.0,
             pos,
             vel: [0.0, 0.0],
             heading,
@@ -264,6 +318,8 @@ impl Crowd {
             detour_s: 0.0,
             detour_side: 1.0,
             legs: vec![None; 2 * layers],
+            blobs: vec![None; layers],
+            carried_parts: vec![None; layers],
         };
         p.feet = [p.neutral(0), p.neutral(1)];
         p.lift = p.feet;
@@ -304,7 +360,7 @@ impl Crowd {
                 let exit = if spec.dir > 0.0 { scene.length_m } else { 0.0 };
                 let y = scene.width_m / 2.0 + spec.lane_out;
                 let waypoints = vec![[exit - spec.dir * 1.5, y], [exit + spec.dir * 3.0, y]];
-                self.add_group(spec, &slots, &members, heading, waypoints, world);
+                self.add_group(spec, &slots, &members, heading, waypoints, false, world);
             }
         }
         for _ in 0..self.cfg.standing {
@@ -328,6 +384,7 @@ impl Crowd {
                         standing: true,
                         speed: 0.0,
                         slot: [0.0, 0.0],
+                        traits: None,
                     };
                     self.new_person(n, world);
                     break;
@@ -385,28 +442,59 @@ impl Crowd {
         slots: &[[f64; 2]],
         members: &[[f64; 2]],
         heading: [f64; 2],
-        waypoints: Vec<[f64; 2]>,
+        mut waypoints: Vec<[f64; 2]>,
+        spawned: bool,
         world: &mut World,
     ) {
         let id = self.next_group;
         self.next_group += 1;
-        for (s, m) in slots.iter().zip(members) {
+        let alone = slots.len() == 1;
+        let traits: Vec<bh::Traits> = (0..slots.len())
+            .map(|_| draw_traits(&self.cfg, &mut self.brng, alone))
+            .collect();
+        // A group with a child walks at the child's pace.
+        let pace = if traits.iter().any(|t| t.child) {
+            bh::CHILD_SPEED
+        } else {
+            1.0
+        };
+        for ((s, m), t) in slots.iter().zip(members).zip(traits) {
             let own = spec.speed * (1.0 + 0.03 * self.rng.sample::<f64, _>(StandardNormal));
             let n = NewPerson {
                 group: id,
                 pos: *m,
                 heading,
                 standing: false,
-                speed: own,
+                speed: own * pace,
                 slot: *s,
+                traits: Some(t),
             };
             self.new_person(n, world);
+        }
+        // A stop on the way: after the middle waypoint of a group that came in, at a point
+        // between its place and its exit for one placed at the start.
+        let mut plan = draw_stop(&self.cfg, &mut self.brng, slots.len());
+        let mut stop_wp = 1;
+        if plan.is_some() && !spawned {
+            let n = members.len().max(1) as f64;
+            let c = scale(members.iter().fold([0.0, 0.0], |a, m| add(a, *m)), 1.0 / n);
+            let (lo, hi) = (c[0] + spec.dir, waypoints[0][0] - spec.dir * STOP_END_CLEAR);
+            if (hi - lo) * spec.dir > 0.5 {
+                let u: f64 = self.brng.random_range(0.0..1.0);
+                waypoints.insert(0, [lo + u * (hi - lo), c[1]]);
+                stop_wp = 0;
+            } else {
+                plan = None;
+            }
         }
         self.groups.push(Group {
             id,
             dir: spec.dir,
             waypoints,
             wp: 0,
+            plan,
+            stop_wp,
+            stopped_s: None,
         });
     }
 
@@ -483,10 +571,34 @@ impl Crowd {
             let e = normalize(sub(group.waypoints[group.wp], c));
             heading[g] = if norm(e) > 0.0 { e } else { [group.dir, 0.0] };
         }
+        self.update_stops(&centroid, &heading, robot.0, scene, dt);
+        // Trolleys and cases: obstacles to everybody but their own person.
+        let carried: Vec<(usize, Shape2)> = self
+            .people
+            .iter()
+            .enumerate()
+            .filter_map(|(j, q)| {
+                q.carried.and_then(|c| {
+                    let z = bh::carried_geometry(c).1[0];
+                    carried_shape(c, q.pos, q.heading, z).map(|s| (j, s))
+                })
+            })
+            .collect();
 
         let mut new_vel = vec![[0.0; 2]; self.people.len()];
         for (i, p) in self.people.iter().enumerate() {
             if p.standing {
+                continue;
+            }
+            // Stopped on purpose: to one's place (in the ring), then still.
+            if p.stop.is_some() {
+                let d = sub(p.stop_place, p.pos);
+                let dist = norm(d);
+                new_vel[i] = if dist < 0.03 {
+                    [0.0, 0.0]
+                } else {
+                    scale(d, (dist / TO_PLACE_S).min(TO_PLACE_MPS) / dist)
+                };
                 continue;
             }
             let g = index_of(&self.groups, p.group);
@@ -562,8 +674,9 @@ impl Crowd {
                     }
                 }
             }
-            // Repulsion from walls, clutter and the robot.
-            for o in obstacles {
+            // Repulsion from walls, clutter, the robot and other people's trolleys and cases.
+            let others_carried = carried.iter().filter(|(j, _)| *j != i).map(|(_, s)| s);
+            for o in obstacles.iter().chain(others_carried) {
                 let (dist, nrm) = o.distance(p.pos);
                 if dist < 2.0 {
                     let mut f = A_OBST * ((BODY_RADIUS - dist) / B_OBST).exp();
@@ -607,12 +720,117 @@ impl Crowd {
             if p.standing {
                 continue;
             }
+            if p.stop.is_some() {
+                world.set_body_velocity(&p.handles, v);
+                let c = add(p.pos, scale(v, dt));
+                p.stand(c, v, dt);
+                p.place_legs(&self.heights, world, sync_legs);
+                continue;
+            }
             p.step_aside(dt);
             world.set_body_velocity(&p.handles, v);
             // Legs for the end of the step, at the body's predicted place.
             let c = add(p.pos, scale(v, dt));
             p.gait(c, v, dt);
             p.place_legs(&self.heights, world, sync_legs);
+        }
+    }
+
+    /// Starts the stops of groups that passed their stop waypoint (when the place is clear
+    /// of the robot's lane, the ends of the hall and the clutter), counts down those under
+    /// way, turns pausing walkers to their new direction and lets everybody walk on at the
+    /// end.
+    fn update_stops(
+        &mut self,
+        centroid: &[([f64; 2], [f64; 2], usize)],
+        heading: &[[f64; 2]],
+        robot: [f64; 2],
+        scene: &Scene,
+        dt: f64,
+    ) {
+        for g in 0..self.groups.len() {
+            let group = &mut self.groups[g];
+            let (id, c, n) = (group.id, centroid[g].0, centroid[g].2);
+            let Some(plan) = group.plan.clone() else {
+                continue;
+            };
+            let talking = plan.kind == bh::Stop::Talking;
+            if let Some(left) = group.stopped_s {
+                let after = left - dt;
+                if !talking && left > TURN_S && after <= TURN_S {
+                    if plan.turn_back {
+                        group.dir = -group.dir;
+                        let exit = if group.dir > 0.0 { scene.length_m } else { 0.0 };
+                        group.waypoints = vec![
+                            [exit - group.dir * 1.5, c[1]],
+                            [exit + group.dir * 3.0, c[1]],
+                        ];
+                        group.wp = 0;
+                    }
+                    let face = normalize(sub(group.waypoints[group.wp], c));
+                    for p in self.people.iter_mut().filter(|p| p.group == id) {
+                        p.face = face;
+                    }
+                }
+                if after <= 0.0 {
+                    group.stopped_s = None;
+                    group.plan = None;
+                    for p in self.people.iter_mut().filter(|p| p.group == id) {
+                        p.stop = None;
+                        p.still_s = 0.0;
+                    }
+                } else {
+                    group.stopped_s = Some(after);
+                }
+                continue;
+            }
+            if group.wp <= group.stop_wp {
+                continue;
+            }
+            let members: Vec<usize> = (0..self.people.len())
+                .filter(|&i| self.people[i].group == id && !self.people[i].standing)
+                .collect();
+            let positions: Vec<[f64; 2]> = members.iter().map(|&i| self.people[i].pos).collect();
+            let places = if talking {
+                ring_places(c, &positions)
+            } else {
+                positions.clone()
+            };
+            let r = if talking { bh::ring_radius(n) } else { 0.0 };
+            let clear = |q: [f64; 2]| {
+                q[0] > STOP_END_CLEAR
+                    && q[0] < scene.length_m - STOP_END_CLEAR
+                    && q[1] > BODY_RADIUS + 0.3
+                    && q[1] < scene.width_m - BODY_RADIUS - 0.3
+                    && scene
+                        .objects
+                        .iter()
+                        .all(|o| o.footprint.distance(q).0 > BODY_RADIUS + 0.1)
+            };
+            let ok = (c[1] - robot[1]).abs() > r + BODY_RADIUS + STOP_LANE_CLEAR
+                && places.iter().all(|q| clear(*q));
+            if !ok {
+                group.plan = None;
+                continue;
+            }
+            group.stopped_s = Some(plan.duration_s);
+            for (&i, place) in members.iter().zip(places) {
+                let look = if talking {
+                    0.0
+                } else {
+                    let a: f64 = self.brng.random_range(0.4..1.2);
+                    if self.brng.random_bool(0.5) { a } else { -a }
+                };
+                let p = &mut self.people[i];
+                p.stop = Some(plan.kind);
+                p.stop_place = place;
+                p.stop_t = 0.0;
+                p.face = if talking {
+                    normalize(sub(c, place))
+                } else {
+                    rotate(heading[g], look)
+                };
+            }
         }
     }
 
@@ -685,6 +903,7 @@ impl Crowd {
             &members,
             [angle.cos(), angle.sin()],
             waypoints,
+            true,
             world,
         );
     }
@@ -700,6 +919,11 @@ impl Crowd {
                 position: p.pos,
                 velocity: p.vel,
                 standing: p.standing,
+                stop: p.stop,
+                carried: p.carried.and_then(|kind| {
+                    let z = bh::carried_geometry(kind).1[0];
+                    carried_shape(kind, p.pos, p.heading, z).map(|shape| Carried { kind, shape })
+                }),
                 legs: p
                     .legs
                     .iter()
@@ -734,11 +958,40 @@ impl Person {
         }
     }
 
+    /// A step of a walker stopped on purpose, body at `c` moving at `v`: walking to its place
+    /// (the gait), or standing there: turning towards `face` and shifting its weight from
+    /// leg to leg (the unloaded foot eases forward a few centimetres and back).
+    fn stand(&mut self, c: [f64; 2], v: [f64; 2], dt: f64) {
+        self.stop_t += dt;
+        self.still_s = 0.0;
+        if norm(v) > 0.15 {
+            self.gait(c, v, dt);
+            return;
+        }
+        self.pos = c;
+        let cur = self.heading[1].atan2(self.heading[0]);
+        let want = self.face[1].atan2(self.face[0]);
+        let turn = crate::geom::wrap_pi(want - cur).clamp(-TURN_RATE * dt, TURN_RATE * dt);
+        if norm(self.face) > 0.0 {
+            self.heading = [(cur + turn).cos(), (cur + turn).sin()];
+        }
+        let period = 2.0 + 0.37 * f64::from(self.id % 7);
+        let (loaded_off, ahead) = weight_shift(self.stop_t, period, 0.06);
+        let ease = (dt * 6.0).min(1.0);
+        for leg in 0..2 {
+            let forward = if leg == loaded_off { ahead } else { 0.0 };
+            let target = add(self.neutral(leg), scale(self.heading, forward));
+            self.feet[leg] = add(self.feet[leg], scale(sub(target, self.feet[leg]), ease));
+        }
+        self.lift = self.feet;
+        self.phase = 0.0;
+    }
+
     /// The point under leg `leg`'s hip.
     fn neutral(&self, leg: usize) -> [f64; 2] {
         let left = [-self.heading[1], self.heading[0]];
         let side = if leg == 0 { 0.5 } else { -0.5 };
-        add(self.pos, scale(left, side * self.leg_spacing))
+        add(self.pos, scale(left, side * self.build.leg_spacing))
     }
 
     /// Advances the gait to the body at `c` moving at `v` after `dt`.
@@ -748,7 +1001,7 @@ impl Person {
         if s > 0.1 {
             self.heading = scale(v, 1.0 / s);
         }
-        let f = 0.87 + 0.74 * s;
+        let f = (0.87 + 0.74 * s) * self.build.freq_scale;
         let swing = 1 - self.stance;
         let idle = s < 0.1
             && norm(sub(self.feet[swing], self.neutral(swing))) < 0.03
@@ -794,18 +1047,29 @@ impl Person {
             let hip = self.neutral(leg);
             for (k, z) in heights.iter().enumerate() {
                 let i = leg * layers + k;
-                if *z >= self.hip_height {
+                let Some(r) = self.build.leg_radius(*z) else {
                     self.legs[i] = None;
                     continue;
-                }
-                let frac = (self.hip_height - z) / self.hip_height;
+                };
+                let hip_h = self.build.hip_height;
+                let frac = (hip_h - z) / hip_h;
                 let p = add(hip, scale(sub(self.feet[leg], hip), frac));
-                let r = (self.leg_radius_40 + 0.05 * (z - 0.4)).clamp(0.03, 0.1);
                 self.legs[i] = Some((p, r));
                 if sync {
                     world.set_leg(&self.handles, leg, k, p);
                 }
             }
+        }
+        for (k, z) in heights.iter().enumerate() {
+            self.blobs[k] = match (self.coat_hem, self.legs[k], self.legs[layers + k]) {
+                (Some(hem), Some((a, ra)), Some((b, rb))) if *z >= hem => {
+                    Some(coat_blob(a, b, ra.max(rb)))
+                }
+                _ => None,
+            };
+            self.carried_parts[k] = self
+                .carried
+                .and_then(|c| carried_shape(c, self.pos, self.heading, *z));
         }
     }
 }

@@ -13,11 +13,13 @@ pub enum BeamLabel {
     Wall,
     /// The static object of this id (see [`crate::Scene::objects`]).
     Static(u32),
-    /// A leg of a person (walking or standing).
+    /// A leg of a person (walking or standing), or what the person pushes or pulls.
     Leg {
         /// The person's id.
         person: u32,
-        /// Which leg: 0 left, 1 right.
+        /// Which leg: 0 left, 1 right (0 also for the blob of a long coat or skirt that
+        /// wraps both); 2 the trolley or case the person pushes or pulls (a moving object
+        /// with its person, paper Sec. I).
         leg: u8,
     },
 }
@@ -56,6 +58,21 @@ pub struct PersonTruth {
     pub standing: bool,
     /// Leg cross-sections, one per leg and laser layer.
     pub legs: Vec<LegTruth>,
+    /// Why a walker stands still on purpose (talking in a ring, pausing), if it does now.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop: Option<crate::behaviour::Stop>,
+    /// The trolley or case the person pushes or pulls.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub carried: Option<Carried>,
+}
+
+/// A trolley or case with its person.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Carried {
+    /// What it is.
+    pub kind: crate::behaviour::CarriedKind,
+    /// Its footprint, world frame (laser planes cut it over its height band).
+    pub shape: crate::geom::Shape2,
 }
 
 /// One leg's cross-section in one laser's scan plane.

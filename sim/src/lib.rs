@@ -31,6 +31,7 @@
 #![warn(missing_docs)]
 
 pub mod artefacts;
+pub mod behaviour;
 mod caster;
 pub mod config;
 mod crowd;
@@ -45,9 +46,10 @@ mod simulation;
 mod world;
 
 pub use artefacts::{ArtefactModel, ArtefactsConfig};
+pub use behaviour::{CarriedKind, Stop};
 pub use config::*;
 pub use error::SimError;
-pub use frame::{BeamLabel, Frame, LegTruth, PersonTruth};
+pub use frame::{BeamLabel, Carried, Frame, LegTruth, PersonTruth};
 pub use geom::Shape2;
 pub use scene::{Part, Scene, StaticKind, StaticObject};
 pub use simulation::{BeamHit, Caster, Simulation};

@@ -357,7 +357,20 @@ impl Simulation {
         let layers = self.lasers.len();
         let mut out = Vec::with_capacity(self.crowd.people.len() * 2);
         for p in &self.crowd.people {
+            // A long coat or skirt: the lasers see one blob instead of the legs; a trolley
+            // or case: the person's third "leg" (see `crate::behaviour`).
+            let blob = p.blobs[k].map(|s| (0, s));
+            let carried = p.carried_parts[k].map(|s| (2, s));
+            for (leg, shape) in blob.into_iter().chain(carried) {
+                out.push(Target {
+                    shape,
+                    label: BeamLabel::Leg { person: p.id, leg },
+                });
+            }
             for leg in 0..2 {
+                if p.blobs[k].is_some() {
+                    break;
+                }
                 if let Some((center, radius)) = p.legs[leg * layers + k] {
                     let radius = if divergence > 0.0 {
                         let d = crate::geom::norm(crate::geom::sub(center, origin));

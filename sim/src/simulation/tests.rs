@@ -108,6 +108,7 @@ fn a_leg_at_a_known_place_is_hit_by_the_expected_beams_and_labelled() {
         standing: true,
         speed: 0.0,
         slot: [0.0, 0.0],
+        traits: None,
     };
     sim.crowd.new_person(n, &mut sim.world);
     let person = sim.crowd.people[0].id;

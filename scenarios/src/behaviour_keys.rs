@@ -1,0 +1,61 @@
+//! The scenario keys of people's behaviour (`[crowd]` shares of children, coats, trolleys,
+//! talking groups and pauses; `qftr scenarios --keys`); the models are in
+//! `qftr_sim::behaviour`. Every share defaults to 0: the built-ins behave as before.
+
+use crate::keys::{KeyDoc, KeyKind};
+
+fn f(min: f64, max: f64) -> KeyKind {
+    KeyKind::Float {
+        min,
+        max,
+        min_open: false,
+    }
+}
+
+/// The behaviour keys, in `--keys` order.
+pub fn keys() -> Vec<KeyDoc> {
+    let k = |key: &str, kind: KeyKind, doc: &str| KeyDoc {
+        key: key.into(),
+        kind,
+        doc: doc.into(),
+    };
+    vec![
+        k(
+            "crowd.children_share",
+            f(0.0, 1.0),
+            "share of people who are children (hip 0.55-0.7 m, legs 12-18 cm apart and thinner, faster steps); a group with a child walks at 0.75 of its speed",
+        ),
+        k(
+            "crowd.coat_share",
+            f(0.0, 1.0),
+            "share of adults in long coats or skirts: from the hem (0.1-0.45 m) to the hip the lasers see both legs as one wide blob that moves with them",
+        ),
+        k(
+            "crowd.trolley_share",
+            f(0.0, 1.0),
+            "share of walkers alone who push a trolley (0.7 x 0.45 m, 0.1-1.0 m high) or pull a case (0.4 x 0.25 m, up to 0.65 m): a moving object labelled as its person's",
+        ),
+        k(
+            "crowd.talk_share",
+            f(0.0, 1.0),
+            "share of groups of 2 or more that stop once on their way and talk standing in a ring (members 0.75 m apart, facing its centre), clear of the robot's lane",
+        ),
+        k(
+            "crowd.talk_min_s",
+            f(0.0, 600.0),
+            "shortest talk, seconds (> 0, <= talk_max_s)",
+        ),
+        k("crowd.talk_max_s", f(0.0, 600.0), "longest talk, seconds"),
+        k(
+            "crowd.pause_share",
+            f(0.0, 1.0),
+            "share of walkers alone who stop once, stand shifting their weight from leg to leg, look round, turn (3 in 10 turn back) and walk on",
+        ),
+        k(
+            "crowd.pause_min_s",
+            f(0.0, 600.0),
+            "shortest pause, seconds (> 0, <= pause_max_s)",
+        ),
+        k("crowd.pause_max_s", f(0.0, 600.0), "longest pause, seconds"),
+    ]
+}
