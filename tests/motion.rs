@@ -2,11 +2,15 @@
 //! walked towards the robot stopped 0.68 m ahead of it at 46 s and stayed to the end, while the
 //! robot waited for them, so the paper's "moving" phase never moved. In every built-in scenario
 //! and seeds 1-10 the robot must now cover at least 90 % of the distance its phases ask for, and
-//! nobody labelled walking may stand still for more than 3 s.
+//! nobody labelled walking may stand still for more than 3 s. People who stop on purpose
+//! (issue 11: a group talking in a ring, a walker pausing) say so in their ground truth
+//! (`stop`) and are left out while stopped; `scenarios/files/busy-hall.toml`, whose people do
+//! both, is held to the same bars.
 
 use qftr_scenarios::builtins;
 use qftr_sim::{RobotMotion, Simulation};
 use std::collections::HashMap;
+use std::path::Path;
 
 /// Below this body speed a walker counts as still (the label's moving threshold).
 const STILL_MPS: f64 = 0.1;
@@ -37,6 +41,10 @@ fn run(sim_cfg: &qftr_sim::SimConfig, seed: u64) -> Motion {
         covered_m += (f.true_pose.x - last.x).hypot(f.true_pose.y - last.y);
         last = f.true_pose;
         for p in f.people.iter().filter(|p| !p.standing) {
+            if p.stop.is_some() {
+                still_since.remove(&p.id);
+                continue;
+            }
             let speed = p.velocity[0].hypot(p.velocity[1]);
             if speed < STILL_MPS {
                 let since = *still_since.entry(p.id).or_insert(f.time);
@@ -58,7 +66,13 @@ fn run(sim_cfg: &qftr_sim::SimConfig, seed: u64) -> Motion {
 #[test]
 fn robot_drives_and_walkers_walk_in_every_builtin() {
     let mut failures = Vec::new();
-    for s in builtins() {
+    let busy = qftr_scenarios::resolve(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios/files/busy-hall.toml")
+            .to_string_lossy(),
+    )
+    .expect("busy-hall.toml loads");
+    for s in builtins().into_iter().chain([busy]) {
         for seed in 1..=10 {
             let m = run(&s.sim, seed);
             if m.covered_m < 0.9 * m.planned_m {

@@ -1,6 +1,7 @@
 //! The scenario keys of people's behaviour (`[crowd]` shares of children, coats, trolleys,
-//! talking groups and pauses; `qftr scenarios --keys`); the models are in
-//! `qftr_sim::behaviour`. Every share defaults to 0: the built-ins behave as before.
+//! talking groups and pauses) and of the clutter of real places (`[hall] clutter`), for
+//! `qftr scenarios --keys`; the models are in `qftr_sim::behaviour` and `qftr_sim::clutter`.
+//! Every share defaults to 0 and the clutter style to none: the built-ins are as before.
 
 use crate::keys::{KeyDoc, KeyKind};
 
@@ -20,6 +21,11 @@ pub fn keys() -> Vec<KeyDoc> {
         doc: doc.into(),
     };
     vec![
+        k(
+            "hall.clutter",
+            KeyKind::Enum(&qftr_sim::clutter::ClutterStyle::NAMES),
+            "a room type's leg-scale clutter added to the hall, about 5-8 groups per 100 m^2 (office: desks with side chairs, bins, bags, coat stands; ward: IV poles, chairs, bins, railings, plants; atrium: plant pots, benches, poles, railings; station: rows of stanchions, bins, bags, railings, benches; cafe: tables with stools and chairs); chair and stool legs 1-2 cm radius, 0.4-0.5 m apart",
+        ),
         k(
             "crowd.children_share",
             f(0.0, 1.0),

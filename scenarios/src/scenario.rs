@@ -117,7 +117,7 @@ pub fn builtin(name: &str) -> Option<Scenario> {
             name: name.into(),
             description: "a 30 m x 3 m hospital corridor with door frames, pilasters, radiators, wall cabinets and fire extinguishers along its walls, 14 people in groups of up to 4; robot still 20 s, then 0.4 m/s for 30 s".into(),
             sim: SimConfig {
-                hall: HallConfig { length_m: 30.0, width_m: 3.0, opening_m: 2.5, clutter_per_100m2: 0.0, wall_features_per_10m: 3.0 },
+                hall: HallConfig { length_m: 30.0, width_m: 3.0, opening_m: 2.5, clutter_per_100m2: 0.0, wall_features_per_10m: 3.0, ..HallConfig::default() },
                 crowd: CrowdConfig { people: 14, max_group_size: 4, ..CrowdConfig::default() },
                 phase: vec![phase(20.0, 0.0), phase(30.0, 0.4)],
                 ..SimConfig::default()

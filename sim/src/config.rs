@@ -53,6 +53,9 @@ pub struct HallConfig {
     /// extinguishers, protruding 0.05-0.3 m) per 10 m of each long wall (default 0). Each feature is a static object
     /// like clutter; [`crate::Scene::placement`] tells how many fitted.
     pub wall_features_per_10m: f64,
+    /// A room type's leg-scale clutter added to the hall (chairs, stools, poles, plant pots,
+    /// bags, railings, coat stands; [`crate::clutter`]); default none.
+    pub clutter: crate::clutter::ClutterStyle,
 }
 
 /// The crowd.
@@ -249,6 +252,7 @@ impl Default for HallConfig {
             opening_m: 3.0,
             clutter_per_100m2: 3.0,
             wall_features_per_10m: 0.0,
+            clutter: crate::clutter::ClutterStyle::None,
         }
     }
 }

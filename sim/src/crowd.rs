@@ -791,12 +791,22 @@ impl Crowd {
                 .filter(|&i| self.people[i].group == id && !self.people[i].standing)
                 .collect();
             let positions: Vec<[f64; 2]> = members.iter().map(|&i| self.people[i].pos).collect();
-            let places = if talking {
-                ring_places(c, &positions)
-            } else {
-                positions.clone()
-            };
             let r = if talking { bh::ring_radius(n) } else { 0.0 };
+            // People step aside out of the robot's lane to stop (up to 3 m).
+            let clearance = r + BODY_RADIUS + STOP_LANE_CLEAR;
+            let dy = c[1] - robot[1];
+            let center = if dy.abs() > clearance {
+                c
+            } else {
+                let side = if dy >= 0.0 { 1.0 } else { -1.0 };
+                [c[0], robot[1] + side * (clearance + 0.1)]
+            };
+            let shift = norm(sub(center, c));
+            let places = if talking {
+                ring_places(center, &positions)
+            } else {
+                positions.iter().map(|q| add(*q, sub(center, c))).collect()
+            };
             let clear = |q: [f64; 2]| {
                 q[0] > STOP_END_CLEAR
                     && q[0] < scene.length_m - STOP_END_CLEAR
@@ -807,8 +817,7 @@ impl Crowd {
                         .iter()
                         .all(|o| o.footprint.distance(q).0 > BODY_RADIUS + 0.1)
             };
-            let ok = (c[1] - robot[1]).abs() > r + BODY_RADIUS + STOP_LANE_CLEAR
-                && places.iter().all(|q| clear(*q));
+            let ok = shift <= 3.0 && places.iter().all(|q| clear(*q));
             if !ok {
                 group.plan = None;
                 continue;
@@ -826,7 +835,7 @@ impl Crowd {
                 p.stop_place = place;
                 p.stop_t = 0.0;
                 p.face = if talking {
-                    normalize(sub(c, place))
+                    normalize(sub(center, place))
                 } else {
                     rotate(heading[g], look)
                 };

@@ -33,6 +33,7 @@
 pub mod artefacts;
 pub mod behaviour;
 mod caster;
+pub mod clutter;
 pub mod config;
 mod crowd;
 mod error;

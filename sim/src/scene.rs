@@ -44,6 +44,21 @@ pub enum StaticKind {
     /// A fire extinguisher on a low wall bracket: a cylinder 14-20 cm across standing 3-8 cm
     /// off the wall, from 10 to 70 cm (seen from the side, much like a leg).
     FireExtinguisher,
+    /// A side chair on legs of 1-2 cm radius 0.4-0.5 m apart (see [`crate::clutter`] for
+    /// these leg-scale kinds' geometry).
+    SideChair,
+    /// A stool: three or four legs of 1-2 cm on a circle 0.4-0.5 m across.
+    Stool,
+    /// A pole, stanchion or IV stand: 2-4 cm radius on a low base.
+    Pole,
+    /// A plant pot with a few thin stems above it.
+    PlantPot,
+    /// A bag, backpack or case on the floor.
+    Bag,
+    /// A railing: posts of 2-3 cm every 1-1.5 m and a handrail above the lasers.
+    Railing,
+    /// A coat stand: one pole, three low feet, coats hanging from its hooks.
+    CoatStand,
 }
 
 impl StaticKind {
@@ -191,6 +206,7 @@ impl Scene {
             }
         }
         scene.add_wall_features(cfg, robot_y, rng);
+        crate::clutter::add_to_hall(&mut scene, cfg.clutter, robot_y, rng);
         scene
     }
 
@@ -277,7 +293,7 @@ impl Scene {
         })
     }
 
-    fn placement_ok(&self, obj: &StaticObject, robot_y: f64) -> bool {
+    pub(crate) fn placement_ok(&self, obj: &StaticObject, robot_y: f64) -> bool {
         let c = obj.footprint.center();
         let r = obj.footprint.bounding_radius();
         let (l, w) = (self.length_m, self.width_m);
@@ -595,6 +611,7 @@ mod tests {
             opening_m: 2.5,
             clutter_per_100m2: 2.0,
             wall_features_per_10m: features,
+            ..HallConfig::default()
         }
     }
 
@@ -762,6 +779,7 @@ mod tests {
             opening_m: 1.0,
             clutter_per_100m2: 0.0,
             wall_features_per_10m: 4.0,
+            ..HallConfig::default()
         };
         // The robot's lane 0.78 m from the low wall leaves it 3 cm: less than the
         // shallowest feature, so they all go on the high wall.
@@ -920,6 +938,7 @@ mod tests {
                 opening_m: 1.5,
                 clutter_per_100m2: clutter,
                 wall_features_per_10m: features,
+                ..HallConfig::default()
             };
             let s = Scene::generate(&cfg, width / 2.0, &mut ChaCha8Rng::seed_from_u64(seed));
             let n = check_wall_features(&s, width / 2.0);
@@ -954,6 +973,7 @@ mod tests {
                     opening_m: 1.5,
                     clutter_per_100m2: 0.0,
                     wall_features_per_10m: features,
+                    ..HallConfig::default()
                 },
                 phase: vec![PhaseConfig {
                     duration_s: 2.0,

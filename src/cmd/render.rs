@@ -168,6 +168,14 @@ pub fn run(args: Args) -> CmdResult {
             .objects
             .iter()
             .map(|o| outline(&o.footprint))
+            // Trolleys and cases with their people.
+            .chain(
+                frame
+                    .people
+                    .iter()
+                    .filter_map(|p| p.carried)
+                    .map(|c| outline(&c.shape)),
+            )
             .collect(),
         people,
         robot: [frame.true_pose.x, frame.true_pose.y, frame.true_pose.theta],
