@@ -353,6 +353,15 @@ mod tests {
         assert!(!is_moving(&pattern(&[(1, 1)]), &labels, &moving));
         // Beams out of range are not legs.
         assert!(!is_moving(&pattern(&[(7, 0), (0, 99)]), &labels, &moving));
+        // A trolley or case (leg 2) moves with its person (paper Sec. I: baggage is a moving
+        // object), and stands with a person who stands.
+        let carried = vec![vec![
+            BeamLabel::Leg { person: 1, leg: 2 },
+            BeamLabel::Leg { person: 1, leg: 2 },
+            BeamLabel::Leg { person: 3, leg: 2 },
+        ]];
+        assert!(is_moving(&pattern(&[(0, 0), (0, 1)]), &carried, &moving));
+        assert!(!is_moving(&pattern(&[(0, 2)]), &carried, &moving));
     }
 
     #[test]

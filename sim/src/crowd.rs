@@ -436,6 +436,7 @@ impl Crowd {
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn add_group(
         &mut self,
         spec: Pending,
