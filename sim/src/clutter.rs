@@ -568,6 +568,33 @@ mod tests {
             .collect()
     }
 
+    /// `[hall] clutter` adds a style's clutter after the hall's own, out of the robot's lane,
+    /// and leaves the rest of the scene as it was.
+    #[test]
+    fn a_hall_with_a_clutter_style_keeps_its_own_scene_and_the_robot_lane() {
+        use crate::config::HallConfig;
+        let plain = HallConfig::default();
+        let styled = HallConfig {
+            clutter: ClutterStyle::Station,
+            ..plain.clone()
+        };
+        let a = Scene::generate(&plain, 5.0, &mut ChaCha8Rng::seed_from_u64(8));
+        let b = Scene::generate(&styled, 5.0, &mut ChaCha8Rng::seed_from_u64(8));
+        assert_eq!(b.objects[..a.objects.len()], a.objects[..]);
+        let added = &b.objects[a.objects.len()..];
+        assert!(added.len() >= 4, "{}", added.len());
+        for (i, o) in b.objects.iter().enumerate() {
+            assert_eq!(o.id as usize, i);
+        }
+        for o in added {
+            let c = o.footprint.center();
+            assert!(
+                (c[1] - 5.0).abs() >= crate::scene::ROBOT_LANE_HALF,
+                "in the robot's lane: {o:?}"
+            );
+        }
+    }
+
     #[test]
     fn chairs_and_stools_stand_on_thin_legs_half_a_metre_apart() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
