@@ -141,6 +141,38 @@ fn paper_and_train_learn_on_the_union_of_scenes() {
         "{out}"
     );
 
+    // The scenes are built in parallel: one thread or two, the same model.
+    let mut models = Vec::new();
+    for threads in ["1", "2"] {
+        let out = format!("kb-{threads}.json");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_qftr"))
+            .args([
+                "train",
+                "--scenario",
+                "quick",
+                "--scenario",
+                "quick-wide.toml",
+                "--seeds",
+                "1,2",
+                "--max-iterations",
+                "2",
+                "--out",
+                &out,
+                "--quiet",
+            ])
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(d)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        models.push(std::fs::read_to_string(d.join(&out)).unwrap());
+    }
+    assert_eq!(models[0], models[1], "the thread count changed the model");
+    assert_eq!(
+        models[0],
+        std::fs::read_to_string(d.join("kb.json")).unwrap()
+    );
+
     // Bad seed lists and repeated scenarios are input errors.
     for args in [
         &[
