@@ -781,6 +781,25 @@ pub fn run(mut args: Args) -> CmdResult {
         print!("{}", report.to_json());
     } else {
         print!("{}", summary(&report));
+        if report.scenes.len() > 1 {
+            println!(
+                "learned on {} scenes: {}",
+                report.scenes.len(),
+                super::scenes::describe(&report.scenes)
+            );
+        }
+        for s in &report.protocols.fresh_scenes_per_scenario {
+            let f = &s.figures;
+            println!(
+                "fresh scenes of `{}`: test % correct {:.2} ± {:.2}, F1 {:.3} ± {:.3}, person F1 {:.3}",
+                s.scenario,
+                f.percent_correct.mean,
+                f.percent_correct.sd,
+                f.f1.mean,
+                f.f1.sd,
+                f.person.map_or(0.0, |p| p.f1.mean)
+            );
+        }
         println!("wrote {}", args.out.join("report.json").display());
     }
     Ok(Outcome::Ok)
