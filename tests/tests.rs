@@ -9,6 +9,7 @@ mod disk_errors;
 mod exports;
 mod kill;
 mod learning;
+mod many_scenes;
 mod motion;
 mod real_data;
 mod realism;

@@ -24,6 +24,7 @@
 
 pub mod artefact_keys;
 pub mod bag;
+pub mod behaviour_keys;
 pub mod carmen;
 pub mod carmen_stream;
 pub mod dataset;

@@ -53,6 +53,9 @@ pub struct HallConfig {
     /// extinguishers, protruding 0.05-0.3 m) per 10 m of each long wall (default 0). Each feature is a static object
     /// like clutter; [`crate::Scene::placement`] tells how many fitted.
     pub wall_features_per_10m: f64,
+    /// A room type's leg-scale clutter added to the hall (chairs, stools, poles, plant pots,
+    /// bags, railings, coat stands; [`crate::clutter`]); default none.
+    pub clutter: crate::clutter::ClutterStyle,
 }
 
 /// The crowd.
@@ -69,6 +72,25 @@ pub struct CrowdConfig {
     pub speed_mean_mps: f64,
     /// Standard deviation of the desired walking speed, m/s.
     pub speed_sd_mps: f64,
+    /// Share of people who are children (smaller legs closer together; their group walks
+    /// slower). See [`crate::behaviour`] for these keys.
+    pub children_share: f64,
+    /// Share of adults in long coats or skirts (both legs one wide blob between hem and hip).
+    pub coat_share: f64,
+    /// Share of walkers alone who push a trolley or pull a case (moving objects).
+    pub trolley_share: f64,
+    /// Share of groups of 2 or more that stop once on their way to talk, standing in a ring.
+    pub talk_share: f64,
+    /// Shortest talk, seconds.
+    pub talk_min_s: f64,
+    /// Longest talk, seconds.
+    pub talk_max_s: f64,
+    /// Share of walkers alone who stop once, stand shifting their weight, turn and walk on.
+    pub pause_share: f64,
+    /// Shortest pause, seconds.
+    pub pause_min_s: f64,
+    /// Longest pause, seconds.
+    pub pause_max_s: f64,
 }
 
 /// How the robot moves during a phase.
@@ -235,6 +257,7 @@ impl Default for HallConfig {
             opening_m: 3.0,
             clutter_per_100m2: 3.0,
             wall_features_per_10m: 0.0,
+            clutter: crate::clutter::ClutterStyle::None,
         }
     }
 }
@@ -247,6 +270,15 @@ impl Default for CrowdConfig {
             standing: 0,
             speed_mean_mps: 1.3,
             speed_sd_mps: 0.2,
+            children_share: 0.0,
+            coat_share: 0.0,
+            trolley_share: 0.0,
+            talk_share: 0.0,
+            talk_min_s: 3.0,
+            talk_max_s: 30.0,
+            pause_share: 0.0,
+            pause_min_s: 2.0,
+            pause_max_s: 10.0,
         }
     }
 }
@@ -525,6 +557,7 @@ impl SimConfig {
             "crowd.speed_sd_mps",
             format!("must be at most 1 m/s, got {}", c.speed_sd_mps),
         )?;
+        crate::behaviour::check(c)?;
 
         need(!self.phase.is_empty(), "phase", "needs at least one phase")?;
         for (i, p) in self.phase.iter().enumerate() {

@@ -6,7 +6,8 @@
 //! `fresh_scenes`: learn on seed s, test on seeds s+1000 ..., on by default), any method
 //! behind `--method`, and optionally the *measure* table.
 
-use super::eval::{build, build_timed, resolve_scenario, scenario_error};
+use super::eval::{build, resolve_scenario, scenario_error};
+use super::scenes::{Seeds, build_union, resolve_scenes, seeds_arg, union_name};
 use super::{CmdResult, InputError, Outcome};
 use anyhow::Context;
 use qftr_bench::atomic::write_atomic;
@@ -23,7 +24,7 @@ use qftr_bench::protocol::{
 };
 use qftr_bench::report::{
     Examples, FreshSeed, MeasureRow, PersonStats, ProtocolFigures, Protocols, Report, ScanCounts,
-    Stat, Timing,
+    ScenarioFigures, Stat, Timing,
 };
 use qftr_bench::sweep::{PersonLevelError, PersonLevels, person_levels};
 use qftr_bench::table::summary;
@@ -40,12 +41,17 @@ use std::time::Instant;
 /// Arguments of `qftr paper`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scenario: a built-in name or a TOML file (default `paper-hall`; `quick` with --quick).
+    /// Scenario: a built-in name or a TOML file (default `paper-hall`; `quick` with --quick);
+    /// repeat it to learn on the union of several (scenario order, then seed order).
     #[arg(long, value_name = "S")]
-    pub scenario: Option<String>,
-    /// Seed of the run (default: the scenario's).
+    pub scenario: Vec<String>,
+    /// Seed of the run (default: the scenario's); with --seeds, of the folds, the GA and the
+    /// fresh scenes only (default: the first of --seeds).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+    /// Simulation seeds of every --scenario: `1..=5`, `1..6`, `1,3,7` (learn on the union).
+    #[arg(long, value_name = "LIST", value_parser = seeds_arg)]
+    pub seeds: Option<Seeds>,
     /// Folds of the cross-validation.
     #[arg(long, value_name = "K", default_value_t = 5)]
     pub folds: usize,
@@ -145,8 +151,9 @@ impl Args {
     /// The arguments of a bare `qftr`.
     pub fn default_args() -> Self {
         Self {
-            scenario: None,
+            scenario: Vec::new(),
             seed: None,
+            seeds: None,
             folds: 5,
             out: PathBuf::from("out/paper"),
             quick: false,
@@ -281,20 +288,22 @@ fn blocked_protocol(
     })
 }
 
-/// What the fresh-scenes protocol gives: its figures, the first scene as the fresh-seed test,
-/// and the model learned on all of the run's patterns.
+/// What the fresh-scenes protocol gives: its figures (pooled, and per scenario when there
+/// are several), the first scene as the fresh-seed test, and the model learned on all of the
+/// run's patterns.
 struct FreshScenes {
     figures: ProtocolFigures,
+    per_scenario: Vec<ScenarioFigures>,
     first: FreshSeed,
     kb: qftr_core::rule::KnowledgeBase,
 }
 
 /// The fresh-scenes protocol: learn `method` on all of `data`, test on new simulations of
-/// `scen` with seeds `s+1000 ... s+1000+scenes-1` (built in parallel; each scene depends on
-/// its seed only).
+/// each of `scens` with seeds `s+1000 ... s+1000+scenes-1` (built in parallel; each scene
+/// depends on its seed only).
 #[allow(clippy::too_many_arguments)]
 fn fresh_scenes_test(
-    scen: &Scenario,
+    scens: &[Scenario],
     data: &Dataset,
     method: MethodName,
     params: &ValidGaParams,
@@ -303,20 +312,29 @@ fn fresh_scenes_test(
     scenes: usize,
     quiet: bool,
 ) -> anyhow::Result<FreshScenes> {
+    let names = scens
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect::<Vec<_>>()
+        .join("+");
     let all: Vec<_> = data.patterns.iter().collect();
     let bar = progress::bar("learn all", params.max_iterations as u64, quiet);
     let kb = method
         .method()
         .fit(&all, params, fold_seed(seed, folds), &mut |_| bar.inc(1))
-        .map_err(|e| InputError(format!("scenario `{}`: {e}", scen.name)))?;
+        .map_err(|e| InputError(format!("scenario `{names}`: {e}")))?;
     bar.finish_and_clear();
     let seeds: Vec<u64> = (0..scenes as u64)
         .map(|i| fresh_seed_of(seed).wrapping_add(i))
         .collect();
-    let bar = progress::bar("fresh scenes", seeds.len() as u64, quiet);
-    let (built, persons): (Vec<_>, Vec<_>) = seeds
+    let jobs: Vec<(&Scenario, u64)> = scens
+        .iter()
+        .flat_map(|sc| seeds.iter().map(move |&s| (sc, s)))
+        .collect();
+    let bar = progress::bar("fresh scenes", jobs.len() as u64, quiet);
+    let (built, persons): (Vec<_>, Vec<_>) = jobs
         .par_iter()
-        .map(|&s| -> anyhow::Result<_> {
+        .map(|&(scen, s)| -> anyhow::Result<_> {
             let b = build(scen, s, true)?;
             let p = person_levels(scen, s, &kb).map_err(|e| match e {
                 PersonLevelError::Scenario(e) => scenario_error(e),
@@ -329,12 +347,15 @@ fn fresh_scenes_test(
         .into_iter()
         .unzip();
     bar.finish_and_clear();
-    let stat = |f: fn(&PersonLevels) -> f64| Stat::of(&persons.iter().map(f).collect::<Vec<_>>());
-    let person = PersonStats {
-        precision: stat(|p| p.all.precision),
-        recall_all: stat(|p| p.all.recall),
-        recall_visible: stat(|p| p.visible.recall),
-        f1: stat(|p| p.all.f1),
+    let person_stats = |persons: &[PersonLevels]| {
+        let stat =
+            |f: fn(&PersonLevels) -> f64| Stat::of(&persons.iter().map(f).collect::<Vec<_>>());
+        PersonStats {
+            precision: stat(|p| p.all.precision),
+            recall_all: stat(|p| p.all.recall),
+            recall_visible: stat(|p| p.visible.recall),
+            f1: stat(|p| p.all.f1),
+        }
     };
     let runs: Vec<_> = built
         .iter()
@@ -351,12 +372,30 @@ fn fresh_scenes_test(
         test: figures(&table_figures(&kb, &first_test)),
         detection: runs[0],
     };
+    let n = seeds.len();
+    let per_scenario = if scens.len() > 1 {
+        scens
+            .iter()
+            .enumerate()
+            .map(|(i, sc)| ScenarioFigures {
+                scenario: sc.name.clone(),
+                figures: ProtocolFigures {
+                    seeds: seeds.clone(),
+                    person: Some(person_stats(&persons[i * n..(i + 1) * n])),
+                    ..protocol_figures(&runs[i * n..(i + 1) * n])
+                },
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(FreshScenes {
         figures: ProtocolFigures {
             seeds,
-            person: Some(person),
+            person: Some(person_stats(&persons)),
             ..protocol_figures(&runs)
         },
+        per_scenario,
         first,
         kb,
     })
@@ -594,19 +633,30 @@ pub fn run(mut args: Args) -> CmdResult {
         return Err(InputError(format!("--folds must be at least 2, got {}", args.folds)).into());
     }
     let params = args.ga_params()?;
-    let name = args
-        .scenario
-        .clone()
-        .unwrap_or_else(|| if args.quick { "quick" } else { "paper-hall" }.to_owned());
-    let mut scen = resolve_scenario(&name)?;
+    let names = if args.scenario.is_empty() {
+        vec![if args.quick { "quick" } else { "paper-hall" }.to_owned()]
+    } else {
+        args.scenario.clone()
+    };
+    let candidates = candidates_of(&args.candidates)?;
+    let seeds = args.seeds.as_ref().map_or(&[][..], |s| &s.0[..]);
+    let list = resolve_scenes(&names, seeds, args.seed, Some(candidates))?;
+    // The distinct scenarios, in order: the fresh scenes test each.
+    let mut scens: Vec<Scenario> = Vec::new();
+    for (s, _) in &list {
+        if !scens.iter().any(|x| x.name == s.name) {
+            scens.push(s.clone());
+        }
+    }
+    let scen = scens[0].clone();
+    let run_name = union_name(&list);
+    let seed = args.seed.unwrap_or(list[0].1);
     // Every file goes to a hidden folder beside --out, put in place whole at the end.
     let staged =
         qftr_scenarios::StagedDir::new(&args.out, "report.json").map_err(scenario_error)?;
-    scen.perception.candidates = candidates_of(&args.candidates)?;
-    let seed = args.seed.unwrap_or(scen.seed);
 
-    let timed = build_timed(&scen, seed, args.quiet)?;
-    let built = &timed.built;
+    let union = build_union(&list, args.quiet)?;
+    let built = &union.built;
 
     let method = method_of(&args.method)?;
     let t = Instant::now();
@@ -618,7 +668,7 @@ pub fn run(mut args: Args) -> CmdResult {
         seed,
         "learn",
         args.quiet,
-        &scen.name,
+        &run_name,
     )?;
     let learn_s = t.elapsed().as_secs_f64();
 
@@ -633,7 +683,7 @@ pub fn run(mut args: Args) -> CmdResult {
             &params,
             seed,
             args.quiet,
-            &scen.name,
+            &run_name,
         )?)
     };
     let blocked_s = t.elapsed().as_secs_f64();
@@ -643,7 +693,7 @@ pub fn run(mut args: Args) -> CmdResult {
         None
     } else {
         Some(fresh_scenes_test(
-            &scen,
+            &scens,
             &built.dataset,
             method,
             &params,
@@ -671,12 +721,12 @@ pub fn run(mut args: Args) -> CmdResult {
         Vec::new()
     };
 
-    let (fresh_figures, first, kb_all) = match fresh {
-        Some(f) => (Some(f.figures), Some(f.first), Some(f.kb)),
-        None => (None, None, None),
+    let (fresh_figures, per_scenario, first, kb_all) = match fresh {
+        Some(f) => (Some(f.figures), f.per_scenario, Some(f.first), Some(f.kb)),
+        None => (None, Vec::new(), None, None),
     };
     let mut report = Report {
-        scenario: scen.name.clone(),
+        scenario: run_name.clone(),
         seed,
         folds: args.folds,
         examples: Examples {
@@ -700,7 +750,9 @@ pub fn run(mut args: Args) -> CmdResult {
             shuffled: Some(cv_protocol(&cv)),
             blocked,
             fresh_scenes: fresh_figures,
+            fresh_scenes_per_scenario: per_scenario,
         },
+        scenes: union.scenes.clone(),
         ..Default::default()
     };
     report.summarise_folds();
@@ -716,8 +768,8 @@ pub fn run(mut args: Args) -> CmdResult {
     // One total: the run up to its report (figures and models written), the same figure in
     // report.json and on the terminal.
     report.timing_s = Timing {
-        simulate: timed.simulate_s,
-        examples: timed.examples_s,
+        simulate: union.simulate_s,
+        examples: union.examples_s,
         learn: learn_s,
         fresh_seed: fresh_s,
         blocked: blocked_s,
@@ -736,6 +788,25 @@ pub fn run(mut args: Args) -> CmdResult {
         print!("{}", report.to_json());
     } else {
         print!("{}", summary(&report));
+        if report.scenes.len() > 1 {
+            println!(
+                "learned on {} scenes: {}",
+                report.scenes.len(),
+                super::scenes::describe(&report.scenes)
+            );
+        }
+        for s in &report.protocols.fresh_scenes_per_scenario {
+            let f = &s.figures;
+            println!(
+                "fresh scenes of `{}`: test % correct {:.2} ± {:.2}, F1 {:.3} ± {:.3}, person F1 {:.3}",
+                s.scenario,
+                f.percent_correct.mean,
+                f.percent_correct.sd,
+                f.f1.mean,
+                f.f1.sd,
+                f.person.map_or(0.0, |p| p.f1.mean)
+            );
+        }
         println!("wrote {}", args.out.join("report.json").display());
     }
     Ok(Outcome::Ok)
