@@ -112,20 +112,7 @@ fn a_log_without_odometry_is_read_with_scan_matching() {
     }
     let tmp = tempfile::tempdir().expect("tmp");
     std::fs::write(tmp.path().join("fixed.clf"), out).expect("write");
-    let o = qftr_in(
-        tmp.path(),
-        &[
-            "train",
-            "--scenario",
-            "wheelchair",
-            "--seed",
-            "1",
-            "--out",
-            "kb.json",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "train: {}", stderr(&o));
+    crate::util::wheelchair_kb(tmp.path());
     let count = |extra: &[&str]| {
         let mut args = vec!["detect", "--kb", "kb.json", "--log", "fixed.clf", "--json"];
         args.extend_from_slice(extra);

@@ -66,6 +66,11 @@ pub struct PerceptionParams {
     /// closer to the true pose than odometry; its effect on accuracy is the learner's to
     /// measure).
     pub scan_matching: bool,
+    /// With `scan_matching`, predict each pose by the motion scan matching found for the scan
+    /// before (a constant-velocity model) instead of by odometry (default false). For logs
+    /// without odometry, whose poses are all the same: the last motion is a far better guess
+    /// of where a driving robot is than standing still.
+    pub constant_velocity: bool,
     /// Consecutive ranges further apart than this start a new run of the histogram, metres
     /// (default 0.1).
     pub jump_m: f32,
@@ -143,6 +148,7 @@ impl Default for PerceptionParams {
             t_before: 10,
             n_max: 5,
             scan_matching: false,
+            constant_velocity: false,
             jump_m: seg.jump_m,
             min_gap_m: seg.min_gap_m,
             max_width_m: seg.max_width_m,
@@ -370,6 +376,8 @@ pub struct Perception {
     starts: Vec<Vec<f32>>,
     scratch: PnewScratch,
     last_odom: Option<Pose2>,
+    /// The motion from the pose before the last update to the last pose (robot frame).
+    last_step: Pose2,
     pose: Pose2,
     reference: Option<IcpReference>,
     /// The pose at which the reference (key scan) was taken.
@@ -400,6 +408,7 @@ impl Perception {
             starts: Vec::new(),
             scratch: PnewScratch::default(),
             last_odom: None,
+            last_step: Pose2::default(),
             pose: Pose2::default(),
             reference: None,
             reference_pose: Pose2::default(),
@@ -489,6 +498,7 @@ impl Perception {
         self.last_icp = None;
         let pose = if self.params.scan_matching {
             let predicted = match self.last_odom {
+                Some(_) if self.params.constant_velocity => self.pose.compose(&self.last_step),
                 Some(prev) => self.pose.compose(&prev.inverse().compose(&odom)),
                 None => odom,
             };
@@ -508,6 +518,9 @@ impl Perception {
         } else {
             odom
         };
+        if self.last_odom.is_some() {
+            self.last_step = self.pose.inverse().compose(&pose);
+        }
         self.pose = pose;
         self.last_odom = Some(odom);
 
@@ -1635,6 +1648,38 @@ mod tests {
         assert!(d_odom > 0.2 && a_odom > 10.0, "{d_odom} {a_odom}");
         // Matching each scan to the previous one leaves a small drift of its own.
         assert!(d_icp < 0.03 && a_icp < 0.5, "{d_icp} {a_icp}");
+    }
+
+    /// Without odometry (the pose never changes), a robot speeding up down the corridor is
+    /// followed by scan matching when each pose is predicted by the last matched motion (the
+    /// matcher finds only the change of speed); with the "still" prediction it must find the
+    /// whole motion every scan, and once a step exceeds the correction limit it loses the robot.
+    #[test]
+    fn constant_velocity_prediction_follows_a_robot_without_odometry() {
+        let scene = Scene::corridor();
+        let run = |constant_velocity: bool| {
+            let params = PerceptionParams {
+                scan_matching: true,
+                constant_velocity,
+                icp_prior_weight: 0.0,
+                icp_max_correction_m: 0.2,
+                ..Default::default()
+            };
+            let mut p = Perception::new(params, &paper_rig()).unwrap();
+            let mut truth = Pose2::default();
+            for k in 0..30 {
+                // 0.05 m per scan, 0.01 m faster every scan: 0.34 m at the end.
+                truth = truth.compose(&Pose2::new(0.05 + 0.01 * k as f64, 0.0, 0.005));
+                p.update(&paper_scans(&scene, truth), Pose2::default())
+                    .unwrap();
+            }
+            let e = p.pose();
+            (e.x - truth.x).hypot(e.y - truth.y)
+        };
+        let still = run(false);
+        let moving = run(true);
+        assert!(still > 1.0, "the still prediction kept up: {still} m");
+        assert!(moving < 0.1, "constant velocity fell behind: {moving} m");
     }
 
     #[test]

@@ -393,6 +393,9 @@ fn perception_doc(key: &str) -> &'static str {
         "perception.cell_size_m" => "side of an occupancy-grid cell, metres",
         "perception.t_before" => "T_BEFORE: scans of history kept for P_new (t_b in 1..=t_before)",
         "perception.n_max" => "N_MAX: largest n_neighbors window of P_new (Eq. 2)",
+        "perception.constant_velocity" => {
+            "with scan matching, predict each pose by the last matched motion, not by odometry"
+        }
         "perception.scan_matching" => {
             "correct odometry by scan matching (ICP) before updating the grid"
         }

@@ -52,9 +52,10 @@ pub fn apply_known(
     if mode == OdometryMode::ScanMatching {
         params.scan_matching = true;
         if !has {
-            // No odometry: the prediction is the last pose, so nothing should pull the
-            // match towards it.
+            // No odometry: the prediction is the last matched motion (constant velocity), and
+            // nothing should pull the match towards it.
             params.icp_prior_weight = 0.0;
+            params.constant_velocity = true;
         }
         if has {
             eprintln!(
