@@ -179,7 +179,7 @@ pub fn join(
             p.scan += offset;
             joined.dataset.patterns.push(p);
         }
-        offset += last.map_or(0, |l| l + 1) + gap + 1;
+        offset += last.map_or(0, |l| l + 1) + gap;
     }
     (joined, entries)
 }
