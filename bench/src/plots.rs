@@ -367,6 +367,8 @@ pub struct SceneFigure {
     pub title: String,
     /// Hall length (x) and width (y).
     pub size: [f64; 2],
+    /// Lower-left corner of the area drawn (a floor plan's may be negative; a hall's is 0).
+    pub origin: [f64; 2],
     /// Wall faces.
     pub walls: Vec<[[f64; 2]; 2]>,
     /// Static clutter: outlines (a circle as a polygon too).
@@ -388,7 +390,8 @@ pub fn scene_png(path: &Path, fig: &SceneFigure) -> Result<(), PlotError> {
     let [len, wid] = fig
         .size
         .map(|v| if v.is_finite() && v > 0.0 { v } else { 1.0 });
-    let (x0, x1, y0, y1) = (-1.0, len + 1.0, -1.0, wid + 1.0);
+    let [ox, oy] = fig.origin.map(|v| if v.is_finite() { v } else { 0.0 });
+    let (x0, x1, y0, y1) = (ox - 1.0, ox + len + 1.0, oy - 1.0, oy + wid + 1.0);
     let width = 1400u32;
     let height =
         ((width as f64 - 60.0) * (y1 - y0) / (x1 - x0) + 110.0).clamp(300.0, 2000.0) as u32;

@@ -44,6 +44,8 @@ pub enum KeyKind {
     },
     /// One of a few strings.
     Enum(&'static [&'static str]),
+    /// A list of `[x, y]` points (finite numbers).
+    Points,
 }
 
 impl KeyKind {
@@ -82,6 +84,7 @@ impl KeyKind {
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
+            KeyKind::Points => "list of [x, y] points".into(),
         }
     }
 
@@ -92,6 +95,7 @@ impl KeyKind {
             KeyKind::Int { .. } => "an integer",
             KeyKind::Bool => "a boolean",
             KeyKind::Str { .. } | KeyKind::Enum(_) => "a string",
+            KeyKind::Points => "a list of [x, y] points",
         }
     }
 }
@@ -515,6 +519,7 @@ fn extra_sim_keys(fixed: &[KeyDoc]) -> Vec<KeyDoc> {
 pub fn all_keys() -> Vec<KeyDoc> {
     let mut keys = fixed_keys();
     keys.extend(crate::artefact_keys::keys());
+    keys.extend(crate::plan_keys::keys());
     let extra = extra_sim_keys(&keys);
     keys.extend(extra);
     keys.extend(perception_keys());

@@ -24,6 +24,7 @@
 
 pub mod artefact_keys;
 pub mod bag;
+mod buildings;
 pub mod carmen;
 pub mod dataset;
 pub mod drow;
@@ -33,6 +34,8 @@ pub mod keys;
 pub mod log_input;
 pub mod mcap_in;
 pub mod output;
+pub mod plan_keys;
+pub mod ros_map;
 mod scenario;
 pub mod truth;
 

@@ -71,13 +71,17 @@ impl Default for DatasetConfig {
 pub const PAPER_HALL_SAMPLE_EVERY: usize = 6;
 
 /// The names of the built-in scenarios.
-pub const BUILTIN_NAMES: [&str; 6] = [
+pub const BUILTIN_NAMES: [&str; 10] = [
     "paper-hall",
     "empty-hall",
     "corridor",
     "dense-crowd",
     "quick",
     "wheelchair",
+    "office-floor",
+    "hospital-ward",
+    "atrium",
+    "station-concourse",
 ];
 
 /// The built-in `wheelchair` (the shared recording's robot, calibrated with `qftr realism`).
@@ -148,7 +152,7 @@ pub fn builtin(name: &str) -> Option<Scenario> {
             ..paper
         },
         "wheelchair" => return from_toml_str(WHEELCHAIR_TOML, "builtin wheelchair").ok(),
-        _ => return None,
+        _ => return crate::buildings::builtin(name),
     };
     Some(s)
 }
@@ -365,7 +369,10 @@ fn type_name(v: &toml::Value) -> &'static str {
 }
 
 /// The sections of a scenario file: tables, and lists of tables.
-const TABLES: [&str; 8] = [
+const TABLES: [&str; 11] = [
+    "map",
+    "route",
+    "building",
     "artefacts",
     "hall",
     "crowd",
@@ -375,7 +382,7 @@ const TABLES: [&str; 8] = [
     "perception",
     "dataset",
 ];
-const LISTS: [&str; 2] = ["phase", "rig"];
+const LISTS: [&str; 4] = ["phase", "rig", "wall", "waypoint"];
 
 fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
@@ -502,6 +509,7 @@ fn check_value(
         KeyKind::Int { .. } => matches!(v, toml::Value::Integer(_)),
         KeyKind::Bool => matches!(v, toml::Value::Boolean(_)),
         KeyKind::Str { .. } | KeyKind::Enum(_) => matches!(v, toml::Value::String(_)),
+        KeyKind::Points => crate::plan_keys::is_points(v),
     };
     if ok {
         Ok(())
@@ -947,7 +955,8 @@ fn from_toml_with(
         merged.insert("name".into(), toml::Value::String(stem.to_string()));
     }
     check_ranges(&merged, &src, &schema)?;
-    let scenario = table_to_scenario(merged, &src)?;
+    let mut scenario = table_to_scenario(merged, &src)?;
+    crate::buildings::read_map_of(&mut scenario, file, &src.at(&parse_path("map.file"), &[]))?;
     check_cross(&scenario, &src)?;
     Ok(scenario)
 }

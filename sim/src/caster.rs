@@ -15,6 +15,49 @@ pub(crate) struct Target {
     pub(crate) label: BeamLabel,
 }
 
+/// A laser layer's static targets with a uniform grid over them, so that a scan visits only
+/// the targets within its range: its cost does not grow with the size of the plan.
+pub(crate) struct StaticTargets {
+    targets: Vec<Target>,
+    /// `None` for a few targets (all are visited).
+    grid: Option<crate::spatial::Buckets>,
+}
+
+/// Below this many targets a scan visits them all.
+const GRID_FROM: usize = 64;
+/// Side of a grid cell, metres.
+const GRID_CELL: f64 = 2.0;
+
+impl StaticTargets {
+    pub(crate) fn new(targets: Vec<Target>) -> Self {
+        let grid = (targets.len() >= GRID_FROM).then(|| {
+            let boxes: Vec<[f64; 4]> = targets
+                .iter()
+                .map(|t| crate::spatial::bbox(&t.shape))
+                .collect();
+            crate::spatial::Buckets::new(&boxes, GRID_CELL, 0.0)
+        });
+        StaticTargets { targets, grid }
+    }
+
+    /// The targets that may be within `range` of `origin`, in their order (`scratch` holds
+    /// their indices).
+    pub(crate) fn near<'a>(
+        &'a self,
+        origin: [f64; 2],
+        range: f64,
+        scratch: &'a mut Vec<u32>,
+    ) -> Box<dyn Iterator<Item = &'a Target> + 'a> {
+        match &self.grid {
+            None => Box::new(self.targets.iter()),
+            Some(g) => {
+                g.within(origin, range, scratch);
+                Box::new(scratch.iter().map(|k| &self.targets[*k as usize]))
+            }
+        }
+    }
+}
+
 /// The beams of one scan: origin, unit directions (world frame) and range limit.
 pub(crate) struct Beams<'a> {
     pub(crate) origin: [f64; 2],

@@ -6,6 +6,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
+pub use crate::plan::{
+    BuildingConfig, BuildingKind, Cell, MapConfig, OccupancyGrid, RouteConfig, RouteEnd,
+    WallConfig, WaypointConfig,
+};
 use qftr_core::scan::LaserMount;
 
 /// Most free-standing clutter objects in one hall (placement is quadratic in their count).
@@ -33,6 +37,21 @@ pub struct SimConfig {
     pub physics: PhysicsConfig,
     /// Laser artefacts: materials, intermittent returns, invalid readings, timing.
     pub artefacts: crate::artefacts::ArtefactsConfig,
+    /// A ROS map as the static world (`[map]`; see [`crate::plan`]).
+    pub map: MapConfig,
+    /// Walls written by hand (`[[wall]]`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wall: Vec<WallConfig>,
+    /// The robot's route through a plan (`[[waypoint]]`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub waypoint: Vec<WaypointConfig>,
+    /// How the robot follows its route.
+    pub route: RouteConfig,
+    /// A generated building (`[building]`).
+    pub building: BuildingConfig,
+    /// The cells of `map.file`, read by `qftr-scenarios` (not part of the scenario's text).
+    #[serde(skip)]
+    pub occupancy: Option<crate::plan::SharedGrid>,
 }
 
 /// The hall: a rectangle with openings at both short ends.
@@ -218,6 +237,12 @@ impl Default for SimConfig {
             odometry: OdometryConfig::default(),
             physics: PhysicsConfig::default(),
             artefacts: crate::artefacts::ArtefactsConfig::default(),
+            map: MapConfig::default(),
+            wall: Vec::new(),
+            waypoint: Vec::new(),
+            route: RouteConfig::default(),
+            building: BuildingConfig::default(),
+            occupancy: None,
         }
     }
 }
@@ -588,6 +613,7 @@ impl SimConfig {
         self.artefacts
             .check()
             .map_err(|(f, reason)| SimError::config(f, reason))?;
+        crate::plan::check(self)?;
         Ok(())
     }
 

@@ -13,9 +13,11 @@ use rand_distr::StandardNormal;
 
 use crate::config::CrowdConfig;
 use crate::frame::{LegTruth, PersonTruth};
-use crate::geom::{Shape2, add, dot, norm, rotate, scale, sub};
+use crate::geom::{add, dot, norm, rotate, scale, sub};
 use crate::scene::Scene;
 use crate::world::{BODY_RADIUS, PersonHandles, ROBOT_HALF, World};
+
+mod plan_goals;
 
 /// Relaxation time of the driving force, seconds (pedsim).
 const TAU_RELAX: f64 = 0.5;
@@ -34,6 +36,8 @@ const LAMBDA: f64 = 0.5;
 /// Obstacle repulsion strength (m/s^2) and range (m).
 const A_OBST: f64 = 6.0;
 const B_OBST: f64 = 0.2;
+/// Obstacles farther than this from a walker exert no force, metres.
+pub(crate) const OBSTACLE_RANGE: f64 = 2.0;
 /// Group coherence gain (1/s^2) and cap (m/s^2): the pull towards one's place in the group.
 const K_GROUP: f64 = 1.5;
 const MAX_GROUP_ACC: f64 = 1.5;
@@ -135,6 +139,8 @@ pub(crate) struct Crowd {
     next_person: u32,
     next_group: u32,
     rng: ChaCha8Rng,
+    /// A floor plan's walkable region: people live in it and walk between its places.
+    walk: Option<std::sync::Arc<crate::walk::Walk>>,
 }
 
 /// The sideways acceleration that takes a walker heading `e` at velocity `vel` past something
@@ -207,6 +213,7 @@ impl Crowd {
             next_person: 0,
             next_group: 0,
             rng,
+            walk: None,
         }
     }
 
@@ -273,6 +280,9 @@ impl Crowd {
 
     /// Fills the hall at time 0: walking groups at random places and the standing people.
     pub(crate) fn populate(&mut self, scene: &Scene, robot: [f64; 2], world: &mut World) {
+        if self.walk.is_some() {
+            return self.populate_plan(robot, world);
+        }
         let target = self.cfg.people as usize;
         let mut attempts = 0;
         while self.walkers() < target && attempts < 200 {
@@ -442,7 +452,7 @@ impl Crowd {
         &mut self,
         sync_legs: bool,
         scene: &Scene,
-        obstacles: &[Shape2],
+        obstacles: &crate::spatial::Obstacles,
         robot: ([f64; 2], [f64; 2]),
         dt: f64,
         world: &mut World,
@@ -475,10 +485,13 @@ impl Crowd {
             centroid[g].1 = scale(centroid[g].1, 1.0 / n);
             let c = centroid[g].0;
             while group.wp + 1 < group.waypoints.len()
-                && ((c[0] - group.waypoints[group.wp][0]) * group.dir >= 0.0
+                && ((group.dir != 0.0 && (c[0] - group.waypoints[group.wp][0]) * group.dir >= 0.0)
                     || norm(sub(c, group.waypoints[group.wp])) < WAYPOINT_RADIUS)
             {
                 group.wp += 1;
+            }
+            if let Some(walk) = &self.walk {
+                plan_goals::next_trip(group, c, walk, &mut self.rng);
             }
             let e = normalize(sub(group.waypoints[group.wp], c));
             heading[g] = if norm(e) > 0.0 { e } else { [group.dir, 0.0] };
@@ -563,9 +576,9 @@ impl Crowd {
                 }
             }
             // Repulsion from walls, clutter and the robot.
-            for o in obstacles {
+            for o in obstacles.near(p.pos) {
                 let (dist, nrm) = o.distance(p.pos);
-                if dist < 2.0 {
+                if dist < OBSTACLE_RANGE {
                     let mut f = A_OBST * ((BODY_RADIUS - dist) / B_OBST).exp();
                     let contact = BODY_RADIUS + CONTACT_MARGIN - dist;
                     if contact > 0.0 {
@@ -640,7 +653,7 @@ impl Crowd {
     fn spawn(&mut self, scene: &Scene, robot: [f64; 2], world: &mut World) {
         let target = self.cfg.people as usize;
         let walkers = self.walkers();
-        if walkers >= target {
+        if walkers >= target || self.walk.is_some() {
             return;
         }
         let spec = match self.pending.take() {

@@ -31,6 +31,7 @@
 #![warn(missing_docs)]
 
 pub mod artefacts;
+mod building;
 mod caster;
 pub mod config;
 mod crowd;
@@ -39,9 +40,12 @@ mod frame;
 pub mod geom;
 pub mod material;
 mod odometry_errors;
+pub mod plan;
 mod robot;
 mod scene;
 mod simulation;
+mod spatial;
+mod walk;
 mod world;
 
 pub use artefacts::{ArtefactModel, ArtefactsConfig};

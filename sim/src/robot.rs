@@ -10,6 +10,9 @@ use crate::config::{OdometryConfig, PhaseConfig, RobotMotion};
 use crate::geom::Shape2;
 use crate::world::ROBOT_HALF;
 
+mod route;
+pub(crate) use route::Route;
+
 /// Turning rate of a back-and-forth robot at the end of its run, rad/s.
 const TURN_RATE: f64 = 0.8;
 /// A back-and-forth robot turns when the wall ahead is this close, metres.
@@ -27,6 +30,8 @@ pub(crate) struct Robot {
     width: f64,
     /// Rotation left in a turn, radians.
     turning: f64,
+    /// The route through a floor plan, if any (then the phases set only speed and time).
+    pub(crate) route: Option<Route>,
 }
 
 impl Robot {
@@ -50,6 +55,7 @@ impl Robot {
             length,
             width,
             turning: 0.0,
+            route: None,
         }
     }
 
@@ -101,6 +107,10 @@ impl Robot {
     /// (it may still turn).
     pub(crate) fn advance(&mut self, t: f64, dt: f64, blocked: bool) -> Pose2 {
         let phase = self.phase_at(t).clone();
+        if let Some(route) = self.route.as_mut() {
+            self.pose = route.advance(self.pose, phase.robot_speed_mps, dt, blocked);
+            return self.pose;
+        }
         let p = self.pose;
         let (s, c) = p.theta.sin_cos();
         let step = if blocked {

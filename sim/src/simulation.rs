@@ -41,6 +41,8 @@ const STREAM_ODOM: u64 = 4;
 const STREAM_ARTEFACTS: u64 = 5;
 const STREAM_ODOM_ERRORS: u64 = 6;
 const STREAM_ARTEFACT_SETUP: u64 = 7;
+// The floor plan: a generated building's layout, the goal places of its walkers.
+const STREAM_PLAN: u64 = 8;
 
 fn stream(seed: u64, k: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -65,12 +67,12 @@ pub struct Simulation {
     next_due: Vec<(u64, u64)>,
     frames: usize,
     /// Per laser layer: the walls and the clutter parts its plane cuts.
-    static_targets: Vec<Vec<Target>>,
+    static_targets: Vec<caster::StaticTargets>,
     /// Per laser: beam directions in the laser's own frame.
     local_dirs: Vec<Vec<[f64; 2]>>,
     /// Obstacles people steer around: walls and clutter footprints (the robot is added per
     /// step).
-    obstacles: Vec<Shape2>,
+    obstacles: crate::spatial::Obstacles,
     /// Per-beam draws of the artefacts.
     art_rng: ChaCha8Rng,
     /// The run's key for the hashed patch states and materials.
@@ -98,19 +100,40 @@ impl Simulation {
         cfg.check()?;
         let lasers = cfg.laser_specs();
         let heights: Vec<f64> = lasers.iter().map(|l| l.mount.height).collect();
-        let start = Robot::start_pose(&cfg.phase, cfg.hall.length_m, cfg.hall.width_m);
-        let mut hall_rng = stream(seed, STREAM_HALL);
-        let generated = Scene::generate(&cfg.hall, start.y, &mut hall_rng);
+        let mut plan_rng = stream(seed, STREAM_PLAN);
+        let plan = crate::plan::PlanGeometry::of(cfg, &mut plan_rng)?;
+        let start = match &plan {
+            Some(p) => p.start(),
+            None => Robot::start_pose(&cfg.phase, cfg.hall.length_m, cfg.hall.width_m),
+        };
+        let generated = match &plan {
+            Some(p) => p.scene(cfg.hall.opening_m),
+            None => Scene::generate(&cfg.hall, start.y, &mut stream(seed, STREAM_HALL)),
+        };
         let scene = scene.unwrap_or(generated);
         let dt = 1.0 / cfg.physics.rate_hz;
         let mut world = World::new(dt, &scene, &heights, start);
-        let robot = Robot::new(&cfg.phase, cfg.hall.length_m, cfg.hall.width_m);
+        let mut robot = Robot::new(&cfg.phase, cfg.hall.length_m, cfg.hall.width_m);
         let odom = Odometry::new(&cfg.odometry, start, stream(seed, STREAM_ODOM));
         let mut crowd = Crowd::new(&cfg.crowd, &heights, stream(seed, STREAM_CROWD));
+        let obstacles = crate::spatial::Obstacles::new(
+            scene
+                .wall_shapes()
+                .chain(scene.objects.iter().map(|o| o.footprint))
+                .chain(plan.iter().flat_map(|p| p.no_walk.iter().copied()))
+                .collect(),
+            crate::crowd::OBSTACLE_RANGE,
+        );
+        if let Some(p) = &plan {
+            robot.pose = start;
+            robot.route = Some(crate::robot::Route::new(p.route.clone(), &cfg.route));
+            let walk = crate::plan::walk_of(p, cfg, &obstacles, start, &mut plan_rng)?;
+            crowd.set_walk(std::sync::Arc::new(walk));
+        }
         crowd.populate(&scene, [start.x, start.y], &mut world);
         world.refresh();
 
-        let static_targets = heights
+        let static_targets: Vec<caster::StaticTargets> = heights
             .iter()
             .map(|h| {
                 let walls = scene.wall_shapes().map(|shape| Target {
@@ -123,7 +146,7 @@ impl Simulation {
                         label: BeamLabel::Static(o.id),
                     })
                 });
-                walls.chain(parts).collect()
+                caster::StaticTargets::new(walls.chain(parts).collect())
             })
             .collect();
         let local_dirs = lasers
@@ -136,10 +159,6 @@ impl Simulation {
                     })
                     .collect()
             })
-            .collect();
-        let obstacles = scene
-            .wall_shapes()
-            .chain(scene.objects.iter().map(|o| o.footprint))
             .collect();
         let total_steps = (cfg.duration_s() * cfg.physics.rate_hz).round() as u64;
         let mut setup = stream(seed, STREAM_ARTEFACT_SETUP);
@@ -282,7 +301,7 @@ impl Simulation {
             .iter()
             .any(|p| self.robot.blocked_by(p.pos, BODY_RADIUS));
         let after = self.robot.advance(t, self.dt, blocked);
-        self.obstacles.push(self.robot.keep_clear(t));
+        self.obstacles.extra.push(self.robot.keep_clear(t));
         let robot_vel = [
             (after.x - before.x) / self.dt,
             (after.y - before.y) / self.dt,
@@ -296,7 +315,7 @@ impl Simulation {
             self.dt,
             &mut self.world,
         );
-        self.obstacles.pop();
+        self.obstacles.extra.pop();
         self.world.set_robot_next(after);
         self.world.step();
         self.odom.update(before, after);
@@ -335,9 +354,12 @@ impl Simulation {
                     dirs: &dirs,
                     max_range: spec.max_range,
                 };
+                let mut near = Vec::new();
                 caster::cast(
                     &beams,
-                    self.static_targets[k].iter().chain(legs.iter()),
+                    self.static_targets[k]
+                        .near([pose.x, pose.y], spec.max_range, &mut near)
+                        .chain(legs.iter()),
                     &mut hits,
                 );
             }

@@ -102,6 +102,20 @@ pub fn run(args: Args) -> CmdResult {
     }
     let frame = last.ok_or_else(|| InputError(format!("`{}` has no laser sample", scen.name)))?;
     let scene = sim.scene();
+    // What to draw: the hall, or a floor plan's walls wherever they lie.
+    let bounds =
+        scene
+            .walls
+            .iter()
+            .flatten()
+            .fold([0.0f64, 0.0, scene.length_m, scene.width_m], |b, p| {
+                [
+                    b[0].min(p[0]),
+                    b[1].min(p[1]),
+                    b[2].max(p[0]),
+                    b[3].max(p[1]),
+                ]
+            });
     let mut beams = Vec::new();
     for scan in &frame.scans {
         let Some(mount) = rig.get(scan.laser) else {
@@ -162,7 +176,8 @@ pub fn run(args: Args) -> CmdResult {
                 String::new()
             }
         ),
-        size: [scene.length_m, scene.width_m],
+        size: [bounds[2] - bounds[0], bounds[3] - bounds[1]],
+        origin: [bounds[0], bounds[1]],
         walls: scene.walls.clone(),
         objects: scene
             .objects
