@@ -58,7 +58,11 @@ fn run(sim_cfg: &qftr_sim::SimConfig, seed: u64) -> Motion {
 #[test]
 fn robot_drives_and_walkers_walk_in_every_builtin() {
     let mut failures = Vec::new();
-    for s in builtins() {
+    // Built-in buildings follow routes: tests/buildings.rs checks them.
+    for s in builtins()
+        .into_iter()
+        .filter(|s| s.sim.building.kind == qftr_sim::BuildingKind::None)
+    {
         for seed in 1..=10 {
             let m = run(&s.sim, seed);
             if m.covered_m < 0.9 * m.planned_m {

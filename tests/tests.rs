@@ -2,6 +2,7 @@
 
 mod util;
 
+mod buildings;
 mod exports;
 mod learning;
 mod motion;

@@ -711,8 +711,9 @@ fn open_hall(kind: BuildingKind, l: f64, w: f64, rng: &mut ChaCha8Rng) -> PlanGe
     };
     // The route first (pillars are on a grid clear of it by construction: it runs 1.5 m from
     // the walls and through the middle of a gap between two columns).
-    let gx = if nx >= 2 {
-        ox + sx * (rng.random_range(0..nx - 1) as f64 + 0.5)
+    // Through the first or second gap between two columns (a corner soon after the start).
+    let gx = if nx >= 3 && !station {
+        ox + sx * (rng.random_range(0..2usize) as f64 + 0.5)
     } else {
         ox + sx / 2.0
     };
@@ -728,7 +729,9 @@ fn open_hall(kind: BuildingKind, l: f64, w: f64, rng: &mut ChaCha8Rng) -> PlanGe
             [m, w - m],
         ]
     } else {
-        vec![[m, m], [gx, m], [gx, w - m], [l - m, w - m], [l - m, m]]
+        // A loop around the corner block of pillars.
+        let gy = if ny >= 2 { oy + sy * 0.5 } else { w - m };
+        vec![[m, m], [gx, m], [gx, gy], [m, gy]]
     };
     b.route(&pts);
     for i in 0..nx {

@@ -231,6 +231,15 @@ impl Simulation {
         self.scene.clone()
     }
 
+    /// The robot's route through a floor plan, `[x, y]` (empty in a hall), and how many
+    /// waypoints it has reached so far (the start counts as one).
+    pub fn route(&self) -> (Vec<[f64; 2]>, usize) {
+        self.robot
+            .route
+            .as_ref()
+            .map_or((Vec::new(), 0), |r| (r.points(), r.reached.len()))
+    }
+
     /// The robot's true pose now.
     pub fn true_pose(&self) -> Pose2 {
         self.robot.pose

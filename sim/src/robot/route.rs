@@ -57,6 +57,11 @@ impl Route {
         }
     }
 
+    /// The waypoints, `[x, y]`.
+    pub(crate) fn points(&self) -> Vec<[f64; 2]> {
+        self.points.iter().map(|p| [p.x_m, p.y_m]).collect()
+    }
+
     /// The forward speed now, m/s.
     #[cfg(test)]
     pub(crate) fn speed(&self) -> f64 {

@@ -1,0 +1,159 @@
+//! Floor plans (issue 11): the built-in buildings drive their robot along its route and keep
+//! their walkers walking on a few seeds, a ROS map loads into a plan that simulates and
+//! renders, and a bad map is a clear input error (exit code 2).
+
+use crate::util::{qftr, qftr_in, text};
+use qftr_scenarios::builtin;
+use qftr_sim::Simulation;
+use std::collections::HashMap;
+
+/// Below this body speed a walker counts as still (the label's moving threshold).
+const STILL_MPS: f64 = 0.1;
+/// The longest a walker may stay still, seconds.
+const MAX_STILL_S: f64 = 3.0;
+
+/// Runs `sim` to the end: the robot's distance, the waypoints it reached, the longest any
+/// walker stood still, and the deepest a torso came into a wall (metres inside its face).
+fn run(mut sim: Simulation) -> (f64, usize, f64, f64) {
+    let walls: Vec<qftr_sim::Shape2> = sim.scene().wall_shapes().collect();
+    let mut covered = 0.0;
+    let mut last = sim.true_pose();
+    let mut still_since: HashMap<u32, f64> = HashMap::new();
+    let mut longest = 0.0f64;
+    let mut closest = f64::INFINITY;
+    while let Some(f) = sim.next_frame() {
+        covered += (f.true_pose.x - last.x).hypot(f.true_pose.y - last.y);
+        last = f.true_pose;
+        for p in f.people.iter().filter(|p| !p.standing) {
+            if p.velocity[0].hypot(p.velocity[1]) < STILL_MPS {
+                let since = *still_since.entry(p.id).or_insert(f.time);
+                longest = longest.max(f.time - since);
+            } else {
+                still_since.remove(&p.id);
+            }
+            for w in &walls {
+                closest = closest.min(w.distance(p.position).0);
+            }
+        }
+    }
+    (covered, sim.route().1, longest, closest)
+}
+
+#[test]
+fn every_building_drives_its_route_and_keeps_its_walkers_walking() {
+    let mut failures = Vec::new();
+    for name in [
+        "office-floor",
+        "hospital-ward",
+        "atrium",
+        "station-concourse",
+    ] {
+        let s = builtin(name).expect("built-in");
+        for seed in [1, 2, 3] {
+            let sim = Simulation::new(&s.sim, seed).expect("builds");
+            let (route, _) = sim.route();
+            assert!(route.len() >= 4, "{name} seed {seed}: {route:?}");
+            let (covered, reached, still, closest) = run(sim);
+            let moving: f64 = s
+                .sim
+                .phase
+                .iter()
+                .map(|p| p.duration_s * p.robot_speed_mps)
+                .sum();
+            // Turns in place and slowing for the corners cost some distance; the start counts
+            // as one waypoint, so 2 is a leg driven to its end (the halls' legs are 10-20 m).
+            if covered < 0.6 * moving || reached < 2 {
+                failures.push(format!(
+                    "{name} seed {seed}: the robot drove {covered:.1} m of {moving:.1} m and reached {reached} waypoints"
+                ));
+            }
+            if still > MAX_STILL_S {
+                failures.push(format!(
+                    "{name} seed {seed}: a walker stood still {still:.1} s"
+                ));
+            }
+            if closest < 0.15 {
+                failures.push(format!(
+                    "{name} seed {seed}: a torso came {closest:.2} m from a wall face"
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_ros_map_is_a_plan_that_simulates_and_renders() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = root.join("scenarios/files/lab-map.toml");
+    let s = qftr_scenarios::resolve(file.to_str().unwrap()).expect("loads");
+    let grid = s.sim.occupancy.as_ref().expect("the map is read");
+    assert_eq!((grid.width, grid.height), (240, 160));
+    let sim = Simulation::new(&s.sim, 1).expect("builds");
+    let scene = sim.scene();
+    // Few wall faces (rectangles from runs, specks gone), not one box per pixel.
+    let occupied = grid
+        .cells
+        .iter()
+        .filter(|c| **c == qftr_sim::Cell::Occupied)
+        .count();
+    assert!(
+        scene.walls.len() < 200 && scene.walls.len() * 10 < occupied,
+        "{} faces for {occupied} pixels",
+        scene.walls.len()
+    );
+    let (covered, reached, _, closest) = run(sim);
+    assert!(reached >= 5 && covered > 8.0, "{reached} {covered}");
+    assert!(closest > 0.15, "{closest}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = qftr_in(
+        dir.path(),
+        &[
+            "render",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--at",
+            "10",
+            "--out",
+            "lab.png",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(dir.path().join("lab.png").is_file());
+}
+
+#[test]
+fn a_bad_map_is_an_input_error_naming_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/files/maps");
+    std::fs::copy(maps.join("lab.pgm"), dir.path().join("lab.pgm")).unwrap();
+    let yaml = std::fs::read_to_string(maps.join("lab.yaml")).unwrap();
+    for (bad, field) in [
+        (
+            yaml.replace("free_thresh: 0.196", "free_thresh: 0.8"),
+            "free_thresh",
+        ),
+        (yaml.replace("image: lab.pgm", "image: gone.pgm"), "image"),
+        (yaml.replace("resolution: 0.05", "resolution: [1"), "line"),
+    ] {
+        std::fs::write(dir.path().join("floor.yaml"), bad).unwrap();
+        std::fs::write(
+            dir.path().join("s.toml"),
+            "[map]\nfile = \"floor.yaml\"\n[[waypoint]]\nx_m = -0.5\ny_m = 0.5\n",
+        )
+        .unwrap();
+        let out = qftr_in(
+            dir.path(),
+            &["simulate", "--scenario", "s.toml", "--out", "o"],
+        );
+        let t = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{t}");
+        assert!(
+            t.contains("s.toml:2") && t.contains("floor.yaml") && t.contains(field),
+            "{field}: {t}"
+        );
+    }
+    // A start in a wall is named too.
+    let (_d, out) = qftr(&["scenarios", "--keys"]);
+    assert!(text(&out).contains("waypoint[].x_m"), "{}", text(&out));
+}
