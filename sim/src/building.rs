@@ -802,7 +802,10 @@ mod tests {
             let g = |s| generate(kind, &hall(l, w), &mut ChaCha8Rng::seed_from_u64(s));
             let (a, again, other) = (g(1), g(1), g(2));
             assert_eq!(a, again, "{kind:?}");
-            assert_ne!(a.walls, other.walls, "{kind:?}: a new layout per seed");
+            assert_ne!(a.objects, other.objects, "{kind:?}: a new layout per seed");
+            if matches!(kind, BuildingKind::OfficeFloor | BuildingKind::HospitalWard) {
+                assert_ne!(a.walls, other.walls, "{kind:?}: new rooms per seed");
+            }
             assert!(a.route.len() >= 4, "{kind:?}: {:?}", a.route);
             assert!(
                 a.objects.len() >= 8,

@@ -40,6 +40,12 @@ impl StaticTargets {
         StaticTargets { targets, grid }
     }
 
+    /// Every target, in order.
+    #[cfg(test)]
+    pub(crate) fn iter(&self) -> impl Iterator<Item = &Target> {
+        self.targets.iter()
+    }
+
     /// The targets that may be within `range` of `origin`, in their order (`scratch` holds
     /// their indices).
     pub(crate) fn near<'a>(
@@ -185,6 +191,73 @@ mod tests {
                 .any(|h| h.1 == BeamLabel::Leg { person: 1, leg: 0 })
         );
         assert!(fast.iter().flatten().any(|h| h.1 == BeamLabel::Static(2)));
+    }
+
+    /// Over a plan of hundreds of targets the grid-culled scan is the scan of all targets,
+    /// beam for beam, wherever the laser stands.
+    #[test]
+    fn grid_culling_equals_casting_everything() {
+        let mut targets = Vec::new();
+        for i in 0..40 {
+            for j in 0..30 {
+                let c = [i as f64 * 1.5 + 0.3 * (j % 3) as f64, j as f64 * 2.0];
+                let shape = if (i + j) % 3 == 0 {
+                    Shape2::Box {
+                        center: c,
+                        half: [0.3, 0.1],
+                        yaw: 0.1 * i as f64,
+                    }
+                } else {
+                    Shape2::Circle {
+                        center: c,
+                        radius: 0.05 + 0.01 * (j % 5) as f64,
+                    }
+                };
+                targets.push(Target {
+                    shape,
+                    label: BeamLabel::Static((i * 30 + j) as u32),
+                });
+            }
+        }
+        // Long walls across the whole plan.
+        for y in [-1.0, 61.0] {
+            targets.push(Target {
+                shape: Shape2::Segment {
+                    a: [-1.0, y],
+                    b: [61.0, y],
+                },
+                label: BeamLabel::Wall,
+            });
+        }
+        let index = StaticTargets::new(targets.clone());
+        assert!(index.grid.is_some());
+        let inc = 0.5f64.to_radians();
+        for (k, origin) in [[0.7, 0.9], [30.1, 31.3], [58.9, 1.1], [10.0, 60.2]]
+            .into_iter()
+            .enumerate()
+        {
+            let first = -2.0 + k as f64;
+            let d = dirs(first, inc, 721);
+            let beams = Beams {
+                origin,
+                first,
+                increment: inc,
+                dirs: &d,
+                max_range: 8.0,
+            };
+            let (mut all, mut culled, mut scratch) = (Vec::new(), Vec::new(), Vec::new());
+            cast(&beams, &targets, &mut all);
+            let near: Vec<&Target> = index.near(origin, 8.0, &mut scratch).collect();
+            assert!(
+                near.len() < targets.len() / 4,
+                "{} of {}",
+                near.len(),
+                targets.len()
+            );
+            cast(&beams, near, &mut culled);
+            assert_eq!(all, culled, "at {origin:?}");
+            assert!(all.iter().flatten().count() > 300);
+        }
     }
 
     use proptest::prelude::*;
