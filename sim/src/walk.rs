@@ -2,7 +2,8 @@
 //! 0.2 m cells, walkable where a body fits (the cell's centre at least a body radius and a
 //! margin from every obstacle), kept to the region connected to the robot's start (a flood
 //! fill); goals are places spread over that region, and each place has a shortest-path field
-//! (Dijkstra with costs 10 / 14 per straight / diagonal step, computed once per run), so a
+//! (Dijkstra with costs 10 / 14 per straight / diagonal step, computed once, when a walker
+//! first heads there), so a
 //! walker's path to a goal is a descent of the goal's field, shortened to the corners that
 //! the straight lines between them need (line of sight over walkable cells).
 
@@ -40,8 +41,9 @@ pub(crate) struct Walk {
     cells: Vec<u32>,
     /// Goal places (cells).
     pub(crate) places: Vec<u32>,
-    /// Per place: the path cost from every cell (u32::MAX: unreachable).
-    fields: Vec<Vec<u32>>,
+    /// Per place: the path cost from every cell (u32::MAX: unreachable), computed when a
+    /// walker first heads there.
+    fields: Vec<std::sync::OnceLock<Vec<u32>>>,
     /// The robot's route (standing people keep off it).
     pub(crate) route: Vec<[f64; 2]>,
 }
@@ -140,7 +142,11 @@ impl Walk {
         if w.places.is_empty() {
             w.places.push(first as u32);
         }
-        w.fields = w.places.iter().map(|&p| w.field(p)).collect();
+        w.fields = w
+            .places
+            .iter()
+            .map(|_| std::sync::OnceLock::new())
+            .collect();
         Ok(w)
     }
 
@@ -261,7 +267,8 @@ impl Walk {
         let Some(mut c) = self.region_cell_near(from) else {
             return Vec::new();
         };
-        let field = &self.fields[k % self.fields.len()];
+        let k = k % self.fields.len();
+        let field = self.fields[k].get_or_init(|| self.field(self.places[k]));
         if field[c as usize] == u32::MAX {
             return Vec::new();
         }
