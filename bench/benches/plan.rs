@@ -1,0 +1,68 @@
+//! Floor plans (issue 11): the cost of a laser scan must not grow with the size of the plan
+//! (the caster visits only the static targets in a grid around the laser, within its range),
+//! and a 60 m x 50 m plan with 30 people must simulate at >= 100x real time on one core.
+//!
+//! - `plan_scan/<L>x<W>`: one front-laser scan (361 beams, 8 m) in a `station-concourse` of
+//!   L x W metres, nobody in it: 24 x 15, 48 x 30 and 96 x 60 (16 times the floor area and
+//!   about 16 times the static targets).
+//! - `plan_second/60x50`: one simulated second of the 60 m x 50 m concourse with 30 walking
+//!   people (physics at 50 Hz, both lasers at 10 Hz): under 10 ms is >= 100x real time.
+//!
+//! Run: `cargo bench -p qftr-bench --bench plan -- --warm-up-time 1 --measurement-time 3`.
+//!
+//! Measured on the 2-vCPU dev machine (shared, loaded): a scan 12.6 us / 5.6 us / 7.5 us in
+//! the 24 x 15, 48 x 30 and 96 x 60 plans (what the laser sees nearby sets the cost, not the
+//! plan); one simulated second of the 60 x 50 plan with 30 people 3.4 ms (about 300x real
+//! time).
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use qftr_sim::{Caster, Simulation};
+
+const SEED: u64 = 2026;
+
+fn concourse(l: f64, w: f64, people: u32) -> Simulation {
+    let mut s = qftr_scenarios::builtin("station-concourse").expect("built-in");
+    s.sim.hall.length_m = l;
+    s.sim.hall.width_m = w;
+    s.sim.crowd.people = people;
+    s.sim.crowd.standing = 0;
+    let mut sim = Simulation::new(&s.sim, SEED).expect("valid");
+    // Into the moving phase.
+    while sim.time() < 8.0 && sim.next_frame().is_some() {}
+    sim
+}
+
+fn plan_scan(c: &mut Criterion) {
+    let mut g = c.benchmark_group("plan_scan");
+    for (l, w) in [(24.0, 15.0), (48.0, 30.0), (96.0, 60.0)] {
+        let sim = concourse(l, w, 0);
+        g.bench_with_input(
+            BenchmarkId::from_parameter(format!("{l}x{w}")),
+            &sim,
+            |b, sim| b.iter(|| black_box(sim.cast(0, Caster::Analytic))),
+        );
+    }
+    g.finish();
+}
+
+fn plan_second(c: &mut Criterion) {
+    let mut g = c.benchmark_group("plan_second");
+    g.sample_size(10);
+    g.bench_function("60x50", |b| {
+        b.iter_batched(
+            || concourse(60.0, 50.0, 30),
+            |mut sim| {
+                let end = sim.time() + 1.0;
+                while sim.time() < end && sim.next_frame().is_some() {}
+                black_box(sim.time())
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, plan_scan, plan_second);
+criterion_main!(benches);
