@@ -157,3 +157,29 @@ fn a_bad_map_is_an_input_error_naming_file_and_field() {
     let (_d, out) = qftr(&["scenarios", "--keys"]);
     assert!(text(&out).contains("waypoint[].x_m"), "{}", text(&out));
 }
+
+#[test]
+fn mix_draws_a_world_per_seed_and_each_simulates() {
+    let s = builtin("mix").expect("built-in");
+    let mut kinds = std::collections::BTreeSet::new();
+    for seed in 1..=6 {
+        let mut sim = Simulation::new(&s.sim, seed).expect("builds");
+        let cfg = sim.config().clone();
+        assert_eq!(
+            cfg.building.kind == qftr_sim::BuildingKind::None,
+            sim.route().0.is_empty()
+        );
+        kinds.insert(format!("{:?}", cfg.building.kind));
+        // The same seed draws the same world; the rig's heights stay within 5 cm.
+        assert_eq!(Simulation::new(&s.sim, seed).unwrap().config(), &cfg);
+        for (a, b) in cfg.rig.iter().zip(&s.sim.rig) {
+            assert!((a.height_m - b.height_m).abs() <= 0.05 + 1e-12);
+        }
+        let mut frames = 0;
+        while sim.time() < 8.0 && sim.next_frame().is_some() {
+            frames += 1;
+        }
+        assert!(frames >= 79, "{seed}: {frames}");
+    }
+    assert!(kinds.len() >= 3, "{kinds:?}");
+}

@@ -12,6 +12,7 @@ const OFFICE_FLOOR: &str = include_str!("builtin/office-floor.toml");
 const HOSPITAL_WARD: &str = include_str!("builtin/hospital-ward.toml");
 const ATRIUM: &str = include_str!("builtin/atrium.toml");
 const STATION_CONCOURSE: &str = include_str!("builtin/station-concourse.toml");
+const MIX: &str = include_str!("builtin/mix.toml");
 
 /// A built-in building scenario by name.
 pub(crate) fn builtin(name: &str) -> Option<Scenario> {
@@ -20,6 +21,7 @@ pub(crate) fn builtin(name: &str) -> Option<Scenario> {
         "hospital-ward" => HOSPITAL_WARD,
         "atrium" => ATRIUM,
         "station-concourse" => STATION_CONCOURSE,
+        "mix" => MIX,
         _ => return None,
     };
     from_toml_str(text, &format!("builtin {name}")).ok()

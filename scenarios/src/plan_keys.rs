@@ -72,8 +72,9 @@ pub fn keys() -> Vec<KeyDoc> {
                 "hospital-ward",
                 "atrium",
                 "station-concourse",
+                "mix",
             ]),
-            "a generated building filling hall.length_m x hall.width_m, a new layout per seed, with its own route (none: the hall)",
+            "a generated building filling hall.length_m x hall.width_m, a new layout per seed, with its own route (none: the hall; mix: each seed draws its plan, size, crowd, robot speed and base, sensor noise and heights)",
         ),
         k(
             "waypoint[].x_m",

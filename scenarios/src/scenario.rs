@@ -71,7 +71,7 @@ impl Default for DatasetConfig {
 pub const PAPER_HALL_SAMPLE_EVERY: usize = 6;
 
 /// The names of the built-in scenarios.
-pub const BUILTIN_NAMES: [&str; 10] = [
+pub const BUILTIN_NAMES: [&str; 11] = [
     "paper-hall",
     "empty-hall",
     "corridor",
@@ -82,6 +82,7 @@ pub const BUILTIN_NAMES: [&str; 10] = [
     "hospital-ward",
     "atrium",
     "station-concourse",
+    "mix",
 ];
 
 /// The built-in `wheelchair` (the shared recording's robot, calibrated with `qftr realism`).

@@ -774,7 +774,7 @@ pub(crate) fn generate(
             corridor_building(kind, l, w, rng)
         }
         BuildingKind::Atrium | BuildingKind::StationConcourse => open_hall(kind, l, w, rng),
-        BuildingKind::None => Builder::new(l, w).plan,
+        BuildingKind::None | BuildingKind::Mix => Builder::new(l, w).plan,
     }
 }
 

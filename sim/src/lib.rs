@@ -39,6 +39,7 @@ mod error;
 mod frame;
 pub mod geom;
 pub mod material;
+mod mix;
 mod odometry_errors;
 pub mod plan;
 mod robot;

@@ -142,6 +142,9 @@ pub enum BuildingKind {
     Atrium,
     /// A station concourse: rows of pillars, benches, bins, kiosks and side exits.
     StationConcourse,
+    /// Domain randomisation: each seed draws its plan, crowd, robot and sensor settings
+    /// (the simulator's `mix` module).
+    Mix,
 }
 
 /// `[building]`: a generated building filling `hall.length_m` x `hall.width_m`, a new layout

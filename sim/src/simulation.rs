@@ -43,6 +43,8 @@ const STREAM_ODOM_ERRORS: u64 = 6;
 const STREAM_ARTEFACT_SETUP: u64 = 7;
 // The floor plan: a generated building's layout, the goal places of its walkers.
 const STREAM_PLAN: u64 = 8;
+// `[building] kind = "mix"`: the world drawn for the seed.
+const STREAM_MIX: u64 = 9;
 
 fn stream(seed: u64, k: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -98,6 +100,14 @@ impl Simulation {
         scene: Option<Scene>,
     ) -> Result<Self, SimError> {
         cfg.check()?;
+        let drawn;
+        let cfg = if cfg.building.kind == crate::config::BuildingKind::Mix {
+            drawn = crate::mix::draw(cfg, &mut stream(seed, STREAM_MIX));
+            drawn.check()?;
+            &drawn
+        } else {
+            cfg
+        };
         let lasers = cfg.laser_specs();
         let heights: Vec<f64> = lasers.iter().map(|l| l.mount.height).collect();
         let mut plan_rng = stream(seed, STREAM_PLAN);
@@ -229,6 +239,12 @@ impl Simulation {
     /// The static geometry: walls, clutter, hall size.
     pub fn scene(&self) -> Scene {
         self.scene.clone()
+    }
+
+    /// The configuration this run simulates: the one it was built from, or with
+    /// `[building] kind = "mix"` the world drawn for its seed.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
     }
 
     /// The robot's route through a floor plan, `[x, y]` (empty in a hall), and how many
