@@ -832,4 +832,29 @@ mod tests {
             }
         }
     }
+
+    /// Every generated route stays in the free space its start reaches (the simulation
+    /// refuses a route through a wall), over many seeds of each kind.
+    #[test]
+    fn generated_routes_stay_in_free_space() {
+        for (kind, l, w) in [
+            (BuildingKind::OfficeFloor, 36.0, 14.0),
+            (BuildingKind::HospitalWard, 40.0, 16.0),
+            (BuildingKind::Atrium, 30.0, 24.0),
+            (BuildingKind::StationConcourse, 48.0, 30.0),
+        ] {
+            let mut cfg = crate::SimConfig::default();
+            cfg.building.kind = kind;
+            cfg.hall.length_m = l;
+            cfg.hall.width_m = w;
+            cfg.crowd.people = 0;
+            cfg.phase.truncate(1);
+            cfg.phase[0].duration_s = 0.2;
+            for seed in 1..=25 {
+                if let Err(e) = crate::Simulation::new(&cfg, seed) {
+                    panic!("{kind:?} seed {seed}: {e}");
+                }
+            }
+        }
+    }
 }

@@ -506,6 +506,29 @@ pub(crate) fn walk_of(
     let route = p.route.iter().map(|w| [w.x_m, w.y_m]).collect();
     let walk = crate::walk::Walk::new(p.bounds, obstacles, [start.x, start.y], route, rng)
         .map_err(|e| SimError::config(field, e))?;
+    // The robot is kinematic: a leg through a wall would drive it through the wall.
+    for (i, leg) in p.route.windows(2).enumerate() {
+        let (a, b) = ([leg[0].x_m, leg[0].y_m], [leg[1].x_m, leg[1].y_m]);
+        if !walk.in_sight(a, b) {
+            let f = if cfg.waypoint.is_empty() {
+                "building.kind".to_string()
+            } else {
+                // The point that is off the free space: the leg's start, or its end.
+                format!("waypoint[{}].x_m", if walk.walkable(a) { i + 1 } else { i })
+            };
+            return Err(SimError::config(
+                f,
+                format!(
+                    "the route's leg from ({:.2}, {:.2}) to ({:.2}, {:.2}) leaves the free space the start reaches (it crosses a wall, furniture or unknown cells, or comes within {} m of them)",
+                    a[0],
+                    a[1],
+                    b[0],
+                    b[1],
+                    crate::walk::CLEARANCE
+                ),
+            ));
+        }
+    }
     let people = u64::from(cfg.crowd.people) + u64::from(cfg.crowd.standing);
     let room = (walk.area() / 1.5).floor() as u64;
     if people > room {
@@ -692,5 +715,53 @@ mod tests {
         assert_eq!(f.len(), 4);
         assert_eq!(f[0], [[0.0, 0.0], [2.0, 0.0]]);
         assert_eq!(f[3][1], [0.0, 0.0]);
+    }
+
+    /// A hand-written plan: a room of `[[wall]]`s with a route inside simulates; a route
+    /// through a wall, a start in a wall, a plan without waypoints are errors naming the key.
+    #[test]
+    fn hand_walls_make_a_plan_and_bad_routes_are_named() {
+        let mut cfg = crate::SimConfig::default();
+        cfg.wall = vec![
+            WallConfig {
+                points: vec![[0.0, 0.0], [10.0, 0.0], [10.0, 6.0], [0.0, 6.0], [0.0, 0.0]],
+                thickness_m: 0.2,
+            },
+            WallConfig {
+                points: vec![[5.0, 0.0], [5.0, 4.0]],
+                thickness_m: 0.1,
+            },
+        ];
+        cfg.crowd.people = 3;
+        cfg.crowd.max_group_size = 1;
+        cfg.phase = vec![crate::PhaseConfig {
+            duration_s: 3.0,
+            robot_speed_mps: 0.4,
+            ..crate::PhaseConfig::default()
+        }];
+        let wp = |x: f64, y: f64| WaypointConfig {
+            x_m: x,
+            y_m: y,
+            ..WaypointConfig::default()
+        };
+        let field = |cfg: &crate::SimConfig| match crate::Simulation::new(cfg, 1) {
+            Err(SimError::Config { field, .. }) => field,
+            Err(e) => format!("{e}"),
+            Ok(_) => "ok".into(),
+        };
+        assert_eq!(field(&cfg), "waypoint");
+        cfg.waypoint = vec![wp(2.0, 2.0), wp(2.0, 5.0), wp(8.0, 5.0), wp(8.0, 2.0)];
+        assert_eq!(field(&cfg), "ok");
+        let sim = crate::Simulation::new(&cfg, 1).unwrap();
+        // Each polyline piece is a box: 4 + 1 boxes, 4 faces each.
+        assert_eq!(sim.scene().walls.len(), 20);
+        assert!((sim.true_pose().theta - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        cfg.waypoint = vec![wp(2.0, 2.0), wp(8.0, 2.0)];
+        assert_eq!(field(&cfg), "waypoint[1].x_m");
+        cfg.waypoint = vec![wp(5.0, 2.0), wp(8.0, 2.0)];
+        assert_eq!(field(&cfg), "waypoint[0].x_m");
+        cfg.waypoint = vec![wp(2.0, 2.0), wp(2.0, 5.0)];
+        cfg.wall[0].points.truncate(1);
+        assert_eq!(field(&cfg), "wall[0].points");
     }
 }
