@@ -721,17 +721,19 @@ mod tests {
     /// through a wall, a start in a wall, a plan without waypoints are errors naming the key.
     #[test]
     fn hand_walls_make_a_plan_and_bad_routes_are_named() {
-        let mut cfg = crate::SimConfig::default();
-        cfg.wall = vec![
-            WallConfig {
-                points: vec![[0.0, 0.0], [10.0, 0.0], [10.0, 6.0], [0.0, 6.0], [0.0, 0.0]],
-                thickness_m: 0.2,
-            },
-            WallConfig {
-                points: vec![[5.0, 0.0], [5.0, 4.0]],
-                thickness_m: 0.1,
-            },
-        ];
+        let mut cfg = crate::SimConfig {
+            wall: vec![
+                WallConfig {
+                    points: vec![[0.0, 0.0], [10.0, 0.0], [10.0, 6.0], [0.0, 6.0], [0.0, 0.0]],
+                    thickness_m: 0.2,
+                },
+                WallConfig {
+                    points: vec![[5.0, 0.0], [5.0, 4.0]],
+                    thickness_m: 0.1,
+                },
+            ],
+            ..crate::SimConfig::default()
+        };
         cfg.crowd.people = 3;
         cfg.crowd.max_group_size = 1;
         cfg.phase = vec![crate::PhaseConfig {
