@@ -519,7 +519,7 @@ pub(crate) fn walk_of(
             return Err(SimError::config(
                 f,
                 format!(
-                    "the route's leg from ({:.2}, {:.2}) to ({:.2}, {:.2}) leaves the free space the start reaches (it crosses a wall, furniture or unknown cells, or comes within {} m of them)",
+                    "the route's leg from ({:.2}, {:.2}) to ({:.2}, {:.2}) leaves the free space the start reaches (it crosses a wall, furniture or unknown cells, or comes within {:.2} m of them)",
                     a[0],
                     a[1],
                     b[0],
