@@ -72,7 +72,12 @@ fn robot_drives_and_walkers_walk_in_every_builtin() {
             .to_string_lossy(),
     )
     .expect("busy-hall.toml loads");
-    for s in builtins().into_iter().chain([busy]) {
+    // Built-in buildings follow routes: tests/buildings.rs checks them.
+    for s in builtins()
+        .into_iter()
+        .filter(|s| s.sim.building.kind == qftr_sim::BuildingKind::None)
+        .chain([busy])
+    {
         for seed in 1..=10 {
             let m = run(&s.sim, seed);
             if m.covered_m < 0.9 * m.planned_m {

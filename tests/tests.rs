@@ -3,6 +3,7 @@
 mod outputs;
 mod util;
 
+mod buildings;
 mod cluster;
 mod determinism;
 mod disk_errors;

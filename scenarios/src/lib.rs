@@ -25,6 +25,7 @@
 pub mod artefact_keys;
 pub mod bag;
 pub mod behaviour_keys;
+mod buildings;
 pub mod carmen;
 pub mod carmen_stream;
 pub mod dataset;
@@ -35,6 +36,8 @@ pub mod keys;
 pub mod log_input;
 pub mod mcap_in;
 pub mod output;
+pub mod plan_keys;
+pub mod ros_map;
 mod scenario;
 pub mod staged;
 pub mod track_mcap;

@@ -32,6 +32,7 @@
 
 pub mod artefacts;
 pub mod behaviour;
+mod building;
 mod caster;
 pub mod clutter;
 pub mod config;
@@ -40,10 +41,14 @@ mod error;
 mod frame;
 pub mod geom;
 pub mod material;
+mod mix;
 mod odometry_errors;
+pub mod plan;
 mod robot;
 mod scene;
 mod simulation;
+mod spatial;
+mod walk;
 mod world;
 
 pub use artefacts::{ArtefactModel, ArtefactsConfig};
