@@ -18,6 +18,7 @@
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
+use crate::clutter::ClutterStyle;
 use crate::config::HallConfig;
 use crate::geom::{Shape2, add, norm, rotate, sub};
 use crate::plan::{BuildingKind, PlanGeometry, WaypointConfig, rect};
@@ -344,24 +345,13 @@ fn random_in(rng: &mut ChaCha8Rng, f: [f64; 4]) -> [f64; 2] {
 /// Adds the leg-scale clutter of a room type (`crate::clutter`: chair and stool legs, poles,
 /// pots, bags, railings, coat stands) to `floor`, each object kept only where
 /// [`Builder::place`] allows it (clear of the route, the doorways and the furniture).
-fn add_clutter(
-    b: &mut Builder,
-    floor: [f64; 4],
-    rng: &mut ChaCha8Rng,
-    clutter: fn(
-        crate::clutter::Rect,
-        &[StaticObject],
-        &dyn Fn([f64; 2], f64) -> bool,
-        u32,
-        &mut ChaCha8Rng,
-    ) -> Vec<StaticObject>,
-) {
+fn add_clutter(b: &mut Builder, floor: [f64; 4], rng: &mut ChaCha8Rng, style: ClutterStyle) {
     let area = crate::clutter::Rect {
         min: [floor[0], floor[1]],
         max: [floor[2], floor[3]],
     };
     let first = b.plan.objects.len() as u32;
-    let objs = clutter(area, &b.plan.objects, &|_, _| true, first, rng);
+    let objs = crate::clutter::place(style, area, &b.plan.objects, &|_, _| true, first, rng);
     for o in objs {
         b.place(o, floor);
     }
@@ -414,7 +404,7 @@ fn furnish_office(b: &mut Builder, room: Room, rng: &mut ChaCha8Rng) {
             }
         }
     }
-    add_clutter(b, room.floor, rng, crate::clutter::office_clutter);
+    add_clutter(b, room.floor, rng, ClutterStyle::Office);
 }
 
 /// A ward: beds against the outer wall (their heads to it), a chair beside each, a bin.
@@ -444,7 +434,7 @@ fn furnish_ward(b: &mut Builder, room: Room, rng: &mut ChaCha8Rng) {
             break;
         }
     }
-    add_clutter(b, room.floor, rng, crate::clutter::ward_clutter);
+    add_clutter(b, room.floor, rng, ClutterStyle::Ward);
 }
 
 /// A corridor: benches against its walls between the doorways, and bins.
@@ -533,7 +523,7 @@ fn furnish_atrium(b: &mut Builder, floor: [f64; 4], rng: &mut ChaCha8Rng) {
             }
         }
     }
-    add_clutter(b, floor, rng, crate::clutter::atrium_clutter);
+    add_clutter(b, floor, rng, ClutterStyle::Atrium);
 }
 
 /// A concourse floor: back-to-back benches, bins, kiosks against the walls.
@@ -585,7 +575,7 @@ fn furnish_concourse(b: &mut Builder, floor: [f64; 4], rng: &mut ChaCha8Rng) {
             }
         }
     }
-    add_clutter(b, floor, rng, crate::clutter::station_clutter);
+    add_clutter(b, floor, rng, ClutterStyle::Station);
 }
 
 // --- Layouts. ---

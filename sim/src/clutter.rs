@@ -5,9 +5,9 @@
 //! leg detectors in offices and stations, Leigh et al. 2015, and of DROW's "static clutter"
 //! class, Beyer et al. 2016).
 //!
-//! The part geometry of each [`StaticKind`] added here lives in [`make`]; the room-type
-//! functions ([`office_clutter`], [`ward_clutter`], [`atrium_clutter`], [`station_clutter`],
-//! [`cafe_clutter`]) place a room's worth in a rectangle, and [`add_to_hall`] gives an existing
+//! The part geometry of each [`StaticKind`] added here lives in [`make`]; [`place`] puts a
+//! room type's worth ([`ClutterStyle`]: office, ward, atrium, station, cafe) in a rectangle
+//! (the generated buildings furnish their rooms with it), and [`add_to_hall`] gives an existing
 //! hall the clutter of a style (`[hall] clutter = "office"`), after everything else the hall
 //! draws, so the rest of the scene is the one it was without the key.
 
@@ -456,69 +456,6 @@ pub fn place(
     out
 }
 
-/// The clutter of an office (desks with chairs, bins, bags, coat stands) in `area`.
-pub fn office_clutter(
-    area: Rect,
-    existing: &[StaticObject],
-    allowed: &dyn Fn([f64; 2], f64) -> bool,
-    first_id: u32,
-    rng: &mut ChaCha8Rng,
-) -> Vec<StaticObject> {
-    place(ClutterStyle::Office, area, existing, allowed, first_id, rng)
-}
-
-/// The clutter of a hospital ward (IV poles, visitor chairs, bins, railings, plants).
-pub fn ward_clutter(
-    area: Rect,
-    existing: &[StaticObject],
-    allowed: &dyn Fn([f64; 2], f64) -> bool,
-    first_id: u32,
-    rng: &mut ChaCha8Rng,
-) -> Vec<StaticObject> {
-    place(ClutterStyle::Ward, area, existing, allowed, first_id, rng)
-}
-
-/// The clutter of an atrium (plant pots, benches, poles, railings, bins).
-pub fn atrium_clutter(
-    area: Rect,
-    existing: &[StaticObject],
-    allowed: &dyn Fn([f64; 2], f64) -> bool,
-    first_id: u32,
-    rng: &mut ChaCha8Rng,
-) -> Vec<StaticObject> {
-    place(ClutterStyle::Atrium, area, existing, allowed, first_id, rng)
-}
-
-/// The clutter of a station concourse (rows of queue stanchions, bins, bags, railings,
-/// benches).
-pub fn station_clutter(
-    area: Rect,
-    existing: &[StaticObject],
-    allowed: &dyn Fn([f64; 2], f64) -> bool,
-    first_id: u32,
-    rng: &mut ChaCha8Rng,
-) -> Vec<StaticObject> {
-    place(
-        ClutterStyle::Station,
-        area,
-        existing,
-        allowed,
-        first_id,
-        rng,
-    )
-}
-
-/// The clutter of a cafe (small tables with stools and chairs, bags, plants).
-pub fn cafe_clutter(
-    area: Rect,
-    existing: &[StaticObject],
-    allowed: &dyn Fn([f64; 2], f64) -> bool,
-    first_id: u32,
-    rng: &mut ChaCha8Rng,
-) -> Vec<StaticObject> {
-    place(ClutterStyle::Cafe, area, existing, allowed, first_id, rng)
-}
-
 /// Adds the clutter of `style` to a hall whose robot drives along `robot_y`: the hall's
 /// floor inside the wall margin, the robot's lane and the entrances kept clear as for the
 /// hall's own clutter.
@@ -675,9 +612,9 @@ mod tests {
             assert!(left.iter().all(|o| o.footprint.center()[0] < 11.0));
         }
         let mut rng = ChaCha8Rng::seed_from_u64(4);
-        let office = office_clutter(area, &[], &|_, _| true, 0, &mut rng);
+        let office = place(ClutterStyle::Office, area, &[], &|_, _| true, 0, &mut rng);
         assert!(office.iter().any(|o| o.kind == StaticKind::SideChair));
-        let station = station_clutter(area, &[], &|_, _| true, 0, &mut rng);
+        let station = place(ClutterStyle::Station, area, &[], &|_, _| true, 0, &mut rng);
         assert!(
             station
                 .iter()
