@@ -3,6 +3,7 @@
 mod util;
 
 mod exports;
+mod fuzz_corpora;
 mod learning;
 mod motion;
 mod real_data;

@@ -14,6 +14,7 @@
 //! - [`progress`]: stderr progress bars, hidden when stderr is not a terminal.
 //! - [`visible`]: which people a scan can see (a leg hit by at least 3 beams).
 //! - [`sweep`]: density and group-size sweeps (`qftr sweep`, `qftr merge`).
+//! - [`gate`]: the bars of `qftr gate` and the report field it reads; [`junit`]: its JUnit XML.
 //! - [`tracking`]: the tracker in simulation, scored with CLEAR-MOT on true identities.
 //!
 //! ```
@@ -39,6 +40,8 @@ pub mod atomic;
 pub mod clear_mot;
 pub mod cv;
 pub mod folds;
+pub mod gate;
+pub mod junit;
 pub mod markdown;
 pub mod person;
 pub mod plots;

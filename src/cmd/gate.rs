@@ -1,5 +1,6 @@
 //! `qftr gate`: exit 0 if test % correct reaches a bar, else 1 with a sentence saying by how
 //! much. Works from a `report.json` alone, or evaluates a knowledge base on a scenario.
+//! `--junit FILE` also writes the verdict as a JUnit XML report for CI systems.
 
 use super::{CmdResult, InputError, Outcome};
 use std::path::PathBuf;
@@ -24,6 +25,10 @@ pub struct Args {
     /// Seed of the simulation (default: the scenario's).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+    /// Also write the verdict as a JUnit XML report (one test case per bar), which CI
+    /// systems display; written even when the gate fails.
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -33,49 +38,14 @@ pub struct Args {
 pub fn accuracy_from_report(path: &std::path::Path) -> anyhow::Result<f64> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-        InputError(format!(
-            "{}: line {}, column {}: not JSON: {e}",
-            path.display(),
-            e.line(),
-            e.column()
-        ))
-    })?;
-    v.pointer("/test/percent_correct/mean")
-        .and_then(serde_json::Value::as_f64)
-        .ok_or_else(|| {
-            InputError(format!(
-                "{}: field `test.percent_correct.mean` is missing or not a number",
-                path.display()
-            ))
-            .into()
-        })
-}
-
-/// The gate's verdict: `Ok(sentence)` when `accuracy >= bar`, else `Err(sentence)`.
-pub fn verdict(what: &str, accuracy: f64, bar: f64) -> Result<String, String> {
-    if accuracy >= bar {
-        Ok(format!(
-            "gate passed: {what} test % correct {accuracy:.2} meets the bar {bar:.2} (by {:.2} points)",
-            accuracy - bar
-        ))
-    } else {
-        Err(format!(
-            "gate failed: {what} test % correct {accuracy:.2} is {:.2} points below the bar {bar:.2}",
-            bar - accuracy
-        ))
-    }
+    qftr_bench::gate::accuracy_from_report(&text, &path.display().to_string())
+        .map_err(|e| InputError(e.to_string()).into())
 }
 
 /// Runs `qftr gate`.
 pub fn run(args: Args) -> CmdResult {
-    if !args.min_accuracy.is_finite() {
-        return Err(InputError(format!(
-            "--min-accuracy must be a number, got {}",
-            args.min_accuracy
-        ))
-        .into());
-    }
+    let bar = qftr_bench::gate::check_bar("--min-accuracy", args.min_accuracy)
+        .map_err(|e| InputError(e.to_string()))?;
     let (what, accuracy) = match (&args.report, &args.kb, &args.scenario) {
         (Some(report), _, _) => (
             format!("{}:", report.display()),
@@ -115,11 +85,15 @@ pub fn run(args: Args) -> CmdResult {
             .into());
         }
     };
-    match verdict(&what, accuracy, args.min_accuracy) {
-        Ok(msg) => {
-            println!("{msg}");
-            Ok(Outcome::Ok)
-        }
-        Err(msg) => Ok(Outcome::GateFailed(msg)),
+    let bars = [qftr_bench::gate::Bar::min_accuracy(&what, accuracy, bar)];
+    if let Some(path) = &args.junit {
+        qftr_bench::junit::write(path, "qftr gate", &bars)?;
+    }
+    let verdicts: Vec<String> = bars.iter().map(|b| b.sentence()).collect();
+    if bars.iter().all(|b| b.passed()) {
+        println!("{}", verdicts.join("\n"));
+        Ok(Outcome::Ok)
+    } else {
+        Ok(Outcome::GateFailed(verdicts.join("\n")))
     }
 }
