@@ -4,6 +4,7 @@ mod util;
 
 mod exports;
 mod fuzz_corpora;
+mod gate_junit;
 mod learning;
 mod motion;
 mod real_data;

@@ -9,8 +9,9 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug)]
 #[command(group(clap::ArgGroup::new("source").required(true).args(["report", "kb"])))]
 pub struct Args {
-    /// The bar: test % correct (paper's arithmetic) must be at least this.
-    #[arg(long, value_name = "X")]
+    /// The bar: test % correct (paper's arithmetic) must be at least this (0-100).
+    // Negative numbers are values, so that `--min-accuracy -1` gets the range message.
+    #[arg(long, value_name = "X", allow_negative_numbers = true)]
     pub min_accuracy: f64,
     /// A `report.json` written by `qftr paper` or `qftr eval --json`: its
     /// `test.percent_correct.mean` is compared with the bar.
