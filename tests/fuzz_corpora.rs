@@ -205,3 +205,36 @@ mod round_trips {
         }
     }
 }
+
+mod regressions {
+    //! What the fuzzers (and their properties) found, one test per bug, named after it.
+    use qftr_scenarios::carmen::{ReadOptions, parse_log};
+
+    fn regression(target: &str, name: &str) -> Vec<u8> {
+        std::fs::read(
+            super::fuzz_dir()
+                .join("regressions")
+                .join(target)
+                .join(name),
+        )
+        .expect("regression input")
+    }
+
+    /// A `ROBOTLASER` line of one beam whose fov is one increment (the `n * increment`
+    /// convention) read, but the writer wrote it with fov 0, which does not read back.
+    #[test]
+    fn carmen_one_beam_scan_written_reads_back() {
+        let data = regression("carmen", "one-beam-scan.clf");
+        let log = parse_log(
+            &String::from_utf8_lossy(&data),
+            "r.clf",
+            &ReadOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(log.lasers[0].scan.ranges, [2.0]);
+        let text = super::props::write_log(&log);
+        let back = parse_log(&text, "w.clf", &ReadOptions::default()).unwrap();
+        assert_eq!(back.lasers[0].scan, log.lasers[0].scan);
+        super::props::carmen(&data);
+    }
+}

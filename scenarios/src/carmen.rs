@@ -502,7 +502,9 @@ impl<W: Write> CarmenWriter<W> {
         rv: f64,
     ) -> std::io::Result<()> {
         let n = scan.ranges.len();
-        let fov = scan.angle_increment * n.saturating_sub(1) as f64;
+        // fov is first to last beam; a single beam has none, and a fov of 0 reads back as
+        // nothing, so it is written in the drivers' `n * increment` form the reader also takes.
+        let fov = scan.angle_increment * (n.max(2) - 1) as f64;
         let mut line = format!(
             "ROBOTLASER{} 0 {} {fov} {} {} {accuracy} 0 {n}",
             scan.laser + 1,
