@@ -238,3 +238,82 @@ mod regressions {
         super::props::carmen(&data);
     }
 }
+
+mod kb_regressions {
+    //! Knowledge bases of the `geometric-rf` methods whose forest smartcore cannot score
+    //! (the `kb` fuzzer's crash: a mutated tree whose node points back at earlier nodes made
+    //! smartcore's `predict` unwrap a missing child; the others are the other ways the same
+    //! walk panics or loops for ever, written by hand from one tree of a trained model).
+    //! Each must be an error naming the tree and node, never a panic or a hang.
+    use qftr_core::rule::KnowledgeBase;
+
+    fn rejected(name: &str, says: &str) {
+        let path = super::fuzz_dir().join("regressions/kb").join(name);
+        let text = std::fs::read_to_string(&path).expect("regression input");
+        let e = KnowledgeBase::from_json(&text).expect_err(name).to_string();
+        assert!(
+            e.contains("forest tree ") && e.contains(says),
+            "{name}: {e}"
+        );
+        super::props::kb(text.as_bytes());
+    }
+
+    #[test]
+    fn kb_forest_children_before_their_parent_are_an_error() {
+        // Tree 44's node 2 points back at nodes 1 and 2: smartcore unwrapped a child of a
+        // node it reached by going round.
+        rejected(
+            "forest-fuzzer-crash-children-before-parent.json",
+            "tree 44: decision tree 0 node 2: children 1 and 2 must come after it",
+        );
+    }
+
+    #[test]
+    fn kb_forest_node_with_one_child_is_an_error() {
+        rejected(
+            "forest-node-with-one-child.json",
+            "one child without the other",
+        );
+    }
+
+    #[test]
+    fn kb_forest_child_out_of_range_is_an_error() {
+        rejected(
+            "forest-child-out-of-range.json",
+            "must come after it among 3 nodes",
+        );
+    }
+
+    #[test]
+    fn kb_forest_node_that_is_its_own_child_is_an_error_not_a_hang() {
+        rejected("forest-node-is-its-own-child.json", "must come after it");
+    }
+
+    #[test]
+    fn kb_forest_split_feature_out_of_range_is_an_error() {
+        rejected("forest-split-feature-out-of-range.json", "split_feature");
+    }
+
+    #[test]
+    fn kb_forest_leaf_output_that_is_not_a_class_is_an_error() {
+        rejected(
+            "forest-leaf-output-not-a-class.json",
+            "not one of 2 classes",
+        );
+    }
+
+    #[test]
+    fn kb_forest_tree_without_nodes_is_an_error() {
+        rejected("forest-tree-without-nodes.json", "has no nodes");
+    }
+
+    #[test]
+    fn kb_forest_without_trees_is_an_error() {
+        rejected("forest-without-trees.json", "no trees");
+    }
+
+    #[test]
+    fn kb_forest_without_classes_is_an_error() {
+        rejected("forest-without-classes.json", "no classes");
+    }
+}

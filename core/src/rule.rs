@@ -256,7 +256,8 @@ impl KnowledgeBase {
 
     /// Parses JSON of [`KnowledgeBase::to_json`]'s shape (a missing `threshold` is 0.5, a
     /// missing `perception` None). Trapezoids are validated; unknown trapezoid and perception
-    /// fields are errors, and so are perception settings out of range.
+    /// fields are errors, and so are perception settings out of range and forests that
+    /// cannot score a pattern ([`Forest::check`](crate::method::geometric_rf::Forest::check)).
     /// The threshold must be in (0, 1]: at 0 a pattern that no rule fires on would count as
     /// detected.
     pub fn from_json(s: &str) -> Result<Self, serde_json::Error> {
@@ -269,6 +270,9 @@ impl KnowledgeBase {
         }
         if let Some(p) = &kb.perception {
             p.check().map_err(serde::de::Error::custom)?;
+        }
+        if let Some(f) = &kb.forest {
+            f.check().map_err(serde::de::Error::custom)?;
         }
         Ok(kb)
     }

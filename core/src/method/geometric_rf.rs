@@ -81,6 +81,71 @@ impl Forest {
     }
 }
 
+impl Forest {
+    /// Checks that every tree can score a pattern: smartcore's prediction indexes nodes,
+    /// features and classes without bounds checks and follows children without end, so a
+    /// forest read from a file is walked first (from its JSON, smartcore's fields being
+    /// private). Each tree needs classes, at least one node, both children or none, children
+    /// after their parent (no cycles) and inside the tree, split features among the
+    /// [`features`] the forest reads, and leaf outputs among its classes.
+    pub fn check(&self) -> Result<(), String> {
+        let n_features = N_GEOMETRIC + if self.pnew { N_PNEW } else { 0 };
+        for (t, tree) in self.trees.iter().enumerate() {
+            let v = serde_json::to_value(&*tree.0).map_err(|e| format!("tree {t}: {e}"))?;
+            check_tree(&v, n_features).map_err(|e| format!("forest tree {t}: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+fn check_tree(v: &serde_json::Value, n_features: usize) -> Result<(), String> {
+    let n_classes = v["classes"]
+        .as_array()
+        .map(Vec::len)
+        .filter(|&n| n > 0)
+        .ok_or("no classes")?;
+    let trees = v["trees"].as_array().ok_or("no trees")?;
+    for (d, dt) in trees.iter().enumerate() {
+        let nodes = dt["nodes"]
+            .as_array()
+            .filter(|n| !n.is_empty())
+            .ok_or_else(|| format!("decision tree {d} has no nodes"))?;
+        for (i, node) in nodes.iter().enumerate() {
+            let at = || format!("decision tree {d} node {i}");
+            let child = |k: &str| node[k].as_u64().map(|c| c as usize);
+            match (child("true_child"), child("false_child")) {
+                (None, None) => {
+                    let out = node["output"].as_u64().map(|o| o as usize);
+                    if !out.is_some_and(|o| o < n_classes) {
+                        return Err(format!(
+                            "{}: output is not one of {n_classes} classes",
+                            at()
+                        ));
+                    }
+                }
+                (Some(a), Some(b)) => {
+                    if !(a > i && b > i && a < nodes.len() && b < nodes.len()) {
+                        return Err(format!(
+                            "{}: children {a} and {b} must come after it among {} nodes",
+                            at(),
+                            nodes.len()
+                        ));
+                    }
+                    let f = node["split_feature"].as_u64().map(|f| f as usize);
+                    if !f.is_some_and(|f| f < n_features) {
+                        return Err(format!(
+                            "{}: split_feature is not one of {n_features}",
+                            at()
+                        ));
+                    }
+                }
+                _ => return Err(format!("{}: one child without the other", at())),
+            }
+        }
+    }
+    Ok(())
+}
+
 /// `P_new` statistics of the pattern's cells at `n_neighbors = 0`: the mean over the cells in
 /// the current scan (`t_b = 1`, Eq. 10's `average_pnew`), the mean over every cell and
 /// `t_b = 1..=instants`, and the largest of those values. Zeros without history.
