@@ -317,3 +317,22 @@ mod kb_regressions {
         rejected("forest-without-classes.json", "no classes");
     }
 }
+
+mod mcap_regressions {
+    /// The `mcap` fuzzer's crash: a record inside a compressed chunk of our Foxglove export
+    /// whose length decompressed to ~1.5 * 10^19 made the mcap crate panic (capacity overflow)
+    /// allocating it; it is an error naming the record and its length.
+    #[test]
+    fn mcap_record_in_a_chunk_with_a_huge_length_is_an_error() {
+        let path = super::fuzz_dir().join("regressions/mcap/chunk-record-with-huge-length.mcap");
+        let bytes = std::fs::read(path).expect("regression input");
+        let e = qftr_scenarios::mcap_in::read_mcap_bytes(&bytes, "r.mcap")
+            .expect_err("a corrupt record")
+            .to_string();
+        assert!(
+            e.starts_with("r.mcap: a record: ") && e.contains("length exceeds limit"),
+            "{e}"
+        );
+        super::props::mcap(&bytes);
+    }
+}

@@ -600,6 +600,77 @@ pub fn read_mcap(path: &Path) -> Result<Recording, LogError> {
     read_mcap_bytes(&bytes, &file)
 }
 
+/// Largest uncompressed chunk a file may declare (bytes): writers use a few MB.
+pub const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
+/// A chunk record whose declared uncompressed size cannot be right: `(byte offset, why)`.
+/// The mcap crate allocates the declared size before decompressing, and panics (capacity
+/// overflow) or exhausts memory on a corrupt one, so the top-level records are walked first.
+/// An uncompressed chunk must declare its records' length; a compressed one at most
+/// [`MAX_CHUNK_BYTES`] and 1024 times its compressed length (plus 1 MiB).
+fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
+    let u64_at = |o: usize| -> Option<u64> {
+        Some(u64::from_le_bytes(bytes.get(o..o + 8)?.try_into().ok()?))
+    };
+    let u32_at = |o: usize| -> Option<u32> {
+        Some(u32::from_le_bytes(bytes.get(o..o + 4)?.try_into().ok()?))
+    };
+    let mut off = crate::log_input::MCAP_MAGIC.len();
+    while off + 9 <= bytes.len() {
+        let op = bytes[off];
+        let len = u64_at(off + 1)?;
+        let body = off + 9;
+        if op == 0x06 {
+            // Chunk: start time, end time, uncompressed size, crc, compression, records.
+            let size = u64_at(body + 16)?;
+            let clen = u32_at(body + 28)? as usize;
+            let compression = bytes.get(body + 32..body.checked_add(32 + clen)?)?;
+            let records = u64_at(body + 32 + clen)?;
+            let bound = records.saturating_mul(1024).saturating_add(1 << 20);
+            let bad = if compression.is_empty() {
+                size != records
+            } else {
+                size > MAX_CHUNK_BYTES || size > bound
+            };
+            if bad {
+                return Some((
+                    off,
+                    format!(
+                        "declares {size} uncompressed bytes for {records} bytes of records \
+                         (corrupted?)"
+                    ),
+                ));
+            }
+        }
+        off = body.checked_add(usize::try_from(len).ok()?)?;
+    }
+    None
+}
+
+/// Walks every record, chunks decompressed, with the mcap crate's sans-io reader and a record
+/// length limit of [`MAX_CHUNK_BYTES`]: `MessageStream` has no such limit and allocates a
+/// corrupted record length inside a chunk before reading it (a capacity-overflow panic).
+fn prevalidate(bytes: &[u8]) -> Result<(), mcap::McapError> {
+    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    let limit = usize::try_from(MAX_CHUNK_BYTES).unwrap_or(usize::MAX);
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default().with_record_length_limit(limit),
+    );
+    let mut buf = bytes;
+    while let Some(event) = reader.next_event() {
+        match event? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(buf.len());
+                reader.insert(n).copy_from_slice(&buf[..n]);
+                reader.notify_read(n);
+                buf = &buf[n..];
+            }
+            LinearReadEvent::Record { .. } => {}
+        }
+    }
+    Ok(())
+}
+
 /// Reads MCAP bytes (`file` names them in errors).
 pub fn read_mcap_bytes(bytes: &[u8], file: &str) -> Result<Recording, LogError> {
     let rec_err = |record: String, reason: String| LogError::Record {
@@ -611,6 +682,11 @@ pub fn read_mcap_bytes(bytes: &[u8], file: &str) -> Result<Recording, LogError> 
         file: file.into(),
         ..Recording::default()
     };
+    if let Some((at, reason)) = bad_chunk(bytes) {
+        return Err(rec_err(format!("chunk record at byte {at}"), reason));
+    }
+    prevalidate(bytes)
+        .map_err(|e| rec_err("a record".into(), format!("{e} (truncated or corrupted?)")))?;
     let stream = mcap::MessageStream::new(bytes).map_err(|e| {
         rec_err(
             "file header".into(),

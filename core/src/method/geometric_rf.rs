@@ -116,7 +116,7 @@ fn check_tree(v: &serde_json::Value, n_features: usize) -> Result<(), String> {
             match (child("true_child"), child("false_child")) {
                 (None, None) => {
                     let out = node["output"].as_u64().map(|o| o as usize);
-                    if !out.is_some_and(|o| o < n_classes) {
+                    if out.is_none_or(|o| o >= n_classes) {
                         return Err(format!(
                             "{}: output is not one of {n_classes} classes",
                             at()
@@ -132,7 +132,7 @@ fn check_tree(v: &serde_json::Value, n_features: usize) -> Result<(), String> {
                         ));
                     }
                     let f = node["split_feature"].as_u64().map(|f| f as usize);
-                    if !f.is_some_and(|f| f < n_features) {
+                    if f.is_none_or(|f| f >= n_features) {
                         return Err(format!(
                             "{}: split_feature is not one of {n_features}",
                             at()
