@@ -330,7 +330,8 @@ mod mcap_regressions {
             .expect_err("a corrupt record")
             .to_string();
         assert!(
-            e.starts_with("r.mcap: a record: ") && e.contains("length exceeds limit"),
+            e.starts_with("r.mcap: the record after message ")
+                && e.contains("length exceeds limit"),
             "{e}"
         );
         super::props::mcap(&bytes);

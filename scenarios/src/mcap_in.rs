@@ -650,22 +650,25 @@ fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
 /// Walks every record, chunks decompressed, with the mcap crate's sans-io reader and a record
 /// length limit of [`MAX_CHUNK_BYTES`]: `MessageStream` has no such limit and allocates a
 /// corrupted record length inside a chunk before reading it (a capacity-overflow panic).
-fn prevalidate(bytes: &[u8]) -> Result<(), mcap::McapError> {
+/// The error comes with the number of messages read before it.
+fn prevalidate(bytes: &[u8]) -> Result<(), (usize, mcap::McapError)> {
     use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
     let limit = usize::try_from(MAX_CHUNK_BYTES).unwrap_or(usize::MAX);
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default().with_record_length_limit(limit),
     );
     let mut buf = bytes;
+    let mut messages = 0;
     while let Some(event) = reader.next_event() {
-        match event? {
+        match event.map_err(|e| (messages, e))? {
             LinearReadEvent::ReadRequest(need) => {
                 let n = need.min(buf.len());
                 reader.insert(n).copy_from_slice(&buf[..n]);
                 reader.notify_read(n);
                 buf = &buf[n..];
             }
-            LinearReadEvent::Record { .. } => {}
+            // Opcode 0x05: a Message record.
+            LinearReadEvent::Record { opcode, .. } => messages += usize::from(opcode == 0x05),
         }
     }
     Ok(())
@@ -685,8 +688,12 @@ pub fn read_mcap_bytes(bytes: &[u8], file: &str) -> Result<Recording, LogError> 
     if let Some((at, reason)) = bad_chunk(bytes) {
         return Err(rec_err(format!("chunk record at byte {at}"), reason));
     }
-    prevalidate(bytes)
-        .map_err(|e| rec_err("a record".into(), format!("{e} (truncated or corrupted?)")))?;
+    prevalidate(bytes).map_err(|(number, e)| {
+        rec_err(
+            format!("the record after message {number}"),
+            format!("{e} (truncated or corrupted?)"),
+        )
+    })?;
     let stream = mcap::MessageStream::new(bytes).map_err(|e| {
         rec_err(
             "file header".into(),
