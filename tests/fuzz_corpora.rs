@@ -337,3 +337,17 @@ mod mcap_regressions {
         super::props::mcap(&bytes);
     }
 }
+
+/// The `mcap` fuzzer's second crash: a top-level record length of nearly 2^64 made the
+/// chunk-size walk's next offset overflow (a panic with overflow checks, a wrapped offset
+/// without); the file is an error naming the record.
+#[test]
+fn mcap_record_length_overflowing_the_offset_is_an_error() {
+    let path = fuzz_dir().join("regressions/mcap/record-length-overflowing-the-offset.mcap");
+    let bytes = std::fs::read(path).expect("regression input");
+    let e = qftr_scenarios::mcap_in::read_mcap_bytes(&bytes, "r.mcap")
+        .expect_err("a corrupt record length")
+        .to_string();
+    assert!(e.starts_with("r.mcap: "), "{e}");
+    props::mcap(&bytes);
+}

@@ -616,7 +616,8 @@ fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
         Some(u32::from_le_bytes(bytes.get(o..o + 4)?.try_into().ok()?))
     };
     let mut off = crate::log_input::MCAP_MAGIC.len();
-    while off + 9 <= bytes.len() {
+    // `off` may come from a corrupt length: checked, so it cannot overflow.
+    while off.checked_add(9).is_some_and(|end| end <= bytes.len()) {
         let op = bytes[off];
         let len = u64_at(off + 1)?;
         let body = off + 9;
