@@ -649,12 +649,17 @@ fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
 }
 
 /// Walks every record, chunks decompressed, with the mcap crate's sans-io reader and a record
-/// length limit of [`MAX_CHUNK_BYTES`]: `MessageStream` has no such limit and allocates a
+/// length limit (1024 times the file's length plus 1 MiB, at most [`MAX_CHUNK_BYTES`]): `MessageStream` has no such limit and allocates a
 /// corrupted record length inside a chunk before reading it (a capacity-overflow panic).
 /// The error comes with the number of messages read before it.
 fn prevalidate(bytes: &[u8]) -> Result<(), (usize, mcap::McapError)> {
     use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-    let limit = usize::try_from(MAX_CHUNK_BYTES).unwrap_or(usize::MAX);
+    // No record can be longer than the chunk bound of `bad_chunk` allows for the whole file.
+    let bound = (bytes.len() as u64)
+        .saturating_mul(1024)
+        .saturating_add(1 << 20)
+        .min(MAX_CHUNK_BYTES);
+    let limit = usize::try_from(bound).unwrap_or(usize::MAX);
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default().with_record_length_limit(limit),
     );
