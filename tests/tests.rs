@@ -1,17 +1,17 @@
 //! End-to-end tests of the whole pipeline, one test binary with a module per area.
 
-mod outputs;
-mod util;
-
 mod buildings;
 mod cluster;
 mod determinism;
 mod disk_errors;
 mod exports;
+mod fuzz_corpora;
+mod gate_junit;
 mod kill;
 mod learning;
 mod many_scenes;
 mod motion;
+mod outputs;
 mod real_data;
 mod realism;
 mod recordings;
@@ -20,3 +20,4 @@ mod scenarios;
 mod streaming;
 mod sweep;
 mod tracking;
+mod util;
