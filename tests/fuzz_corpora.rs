@@ -91,6 +91,11 @@ fn bag_corpus_replays() {
 }
 
 #[test]
+fn ros_map_corpus_replays() {
+    replay("ros_map", props::ros_map);
+}
+
+#[test]
 fn mcap_corpus_replays() {
     replay("mcap", props::mcap);
 }
@@ -350,4 +355,36 @@ fn mcap_record_length_overflowing_the_offset_is_an_error() {
         .to_string();
     assert!(e.starts_with("r.mcap: "), "{e}");
     props::mcap(&bytes);
+}
+
+mod ros_map_seeds {
+    //! The `ros_map` seeds are maps `map_server` reads: the tiny PNG one (written by
+    //! `fuzz/seeds/ros_map.py`, every PNG row filter) reads to the pixels it was written with.
+    use qftr_sim::Cell;
+
+    fn read_seed(name: &str) -> qftr_sim::OccupancyGrid {
+        let data = std::fs::read(super::fuzz_dir().join("corpus/ros_map").join(name)).unwrap();
+        let nul = data.iter().position(|&b| b == 0).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("map.yaml"), &data[..nul]).unwrap();
+        std::fs::write(dir.path().join("tiny.png"), &data[nul + 1..]).unwrap();
+        qftr_scenarios::ros_map::read_map(&dir.path().join("map.yaml")).unwrap()
+    }
+
+    #[test]
+    fn ros_map_png_seeds_read_to_their_pixels() {
+        for name in ["seed-tiny-png", "seed-tiny-png-negate"] {
+            let g = read_seed(name);
+            assert_eq!((g.width, g.height), (8, 6), "{name}");
+            // Rows bottom first: the image's top row (a wall) is row 5; pixel (0, 4) of the
+            // image is row 1; pixel (3, 2), grey 205, is unknown.
+            let at = |i: usize, j: usize| g.cells[j * 8 + i];
+            assert!((0..8).all(|i| at(i, 5) == Cell::Occupied), "{name}");
+            assert_eq!(at(0, 1), Cell::Occupied, "{name}");
+            assert_eq!(at(3, 3), Cell::Unknown, "{name}");
+            let occupied = g.cells.iter().filter(|c| **c == Cell::Occupied).count();
+            let unknown = g.cells.iter().filter(|c| **c == Cell::Unknown).count();
+            assert_eq!((occupied, unknown), (9, 1), "{name}");
+        }
+    }
 }

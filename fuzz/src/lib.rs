@@ -396,3 +396,79 @@ pub fn mcap(data: &[u8]) {
         "fuzz.mcap",
     );
 }
+
+/// The image file name a ROS map YAML names, when it is a plain file name in the YAML's own
+/// folder (not a path, not the YAML itself); `None` otherwise.
+fn plain_image_name(yaml: &[u8]) -> Option<String> {
+    let text = std::str::from_utf8(yaml).ok()?;
+    let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(text).ok()?;
+    let name = value.get("image")?.as_str()?;
+    let plain = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && name != "map.yaml"
+        && name.len() <= 64
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c));
+    plain.then(|| name.to_string())
+}
+
+/// A ROS `map_server` map (`[map] file = "x.yaml"`): the input is the YAML text, a NUL byte,
+/// then the image's bytes, written as `map.yaml` and the image file the YAML names (when it
+/// names a plain file name; `map.pgm` otherwise). An error names the YAML or the image file
+/// and a field; a map read has one cell per pixel of the image, its size, and the YAML's
+/// resolution and origin within their bounds.
+pub fn ros_map(data: &[u8]) {
+    let dir = scratch("ros_map");
+    // Each input starts from an empty folder: no image of an earlier input is read.
+    std::fs::remove_dir_all(&dir).expect("scratch subfolder removed");
+    std::fs::create_dir_all(&dir).expect("a scratch subfolder");
+    let (yaml, image) = match data.iter().position(|&b| b == 0) {
+        Some(i) => (&data[..i], &data[i + 1..]),
+        None => (data, &[][..]),
+    };
+    let yaml_path = dir.join("map.yaml");
+    let image_path = dir.join(plain_image_name(yaml).unwrap_or_else(|| "map.pgm".into()));
+    write(&yaml_path, yaml);
+    write(&image_path, image);
+    let grid = match qftr_scenarios::ros_map::read_map(&yaml_path) {
+        Ok(g) => g,
+        Err(e) => {
+            assert!(
+                e.file == yaml_path || e.file == image_path,
+                "error names neither the YAML nor the image: {e}"
+            );
+            assert!(!e.field.trim().is_empty(), "error names no field: {e}");
+            let msg = e.to_string();
+            assert!(
+                msg.contains("map.yaml") || msg.contains(&*image_path.to_string_lossy()),
+                "error message names no file: {msg}"
+            );
+            return;
+        }
+    };
+    let (w, h) = image::image_dimensions(&image_path)
+        .unwrap_or_else(|e| panic!("a map was read from an image whose size is unknown: {e}"));
+    assert_eq!(
+        (grid.width, grid.height),
+        (w as usize, h as usize),
+        "the grid's size is not the image's"
+    );
+    assert!(grid.width >= 1 && grid.height >= 1, "an empty grid");
+    assert_eq!(
+        grid.cells.len(),
+        grid.width * grid.height,
+        "not one cell per pixel"
+    );
+    assert!(
+        grid.resolution.is_finite() && grid.resolution > 0.0,
+        "resolution {}",
+        grid.resolution
+    );
+    assert!(
+        grid.origin.iter().all(|v| v.is_finite()),
+        "origin {:?}",
+        grid.origin
+    );
+}
