@@ -38,7 +38,7 @@ struct MapYaml {
     mode: Option<String>,
 }
 
-/// Most pixels a map may have (10 km^2 at 5 cm).
+/// Most pixels a map may have (4 million: 100 m x 100 m at 5 cm, 2 km x 2 km at 1 m).
 const MAX_PIXELS: u64 = 4_000_000_000 / 1000;
 
 /// Reads the ROS map whose YAML is `yaml`.
@@ -118,9 +118,15 @@ pub fn read_map(yaml: &Path) -> Result<OccupancyGrid, MapError> {
         ));
     }
     let image = yaml.parent().unwrap_or(Path::new("")).join(&m.image);
-    let img = image::open(&image)
-        .map_err(|e| err(yaml, "image", format!("{}: {e}", image.display())))?
-        .to_luma8();
+    let bad = |e: &dyn std::fmt::Display| err(yaml, "image", format!("{}: {e}", image.display()));
+    let mut reader = image::io::Reader::open(&image).map_err(|e| bad(&e))?;
+    // The decoder may allocate no more than a map of MAX_PIXELS needs (4 bytes a pixel for
+    // the widest colour type decoded, and some slack): a header claiming a huge image is an
+    // error before any buffer is made.
+    let mut limits = image::io::Limits::default();
+    limits.max_alloc = Some(MAX_PIXELS * 4 + (1 << 20));
+    reader.limits(limits);
+    let img = reader.decode().map_err(|e| bad(&e))?.to_luma8();
     let (w, h) = (img.width() as usize, img.height() as usize);
     if w == 0 || h == 0 || (w as u64) * (h as u64) > MAX_PIXELS {
         return Err(err(
@@ -196,6 +202,20 @@ mod tests {
         let g = read_map(&write_map(dir.path(), &neg, &pgm())).unwrap();
         assert_eq!(g.cells[4], Cell::Free);
         assert_eq!(g.cells[5], Cell::Occupied);
+    }
+
+    /// A 20-byte PGM whose header claims 16000 x 16000 pixels is refused by the decoder's
+    /// allocation limit, before a 256 MB buffer is made, with the `image` field named.
+    #[test]
+    fn an_image_claiming_a_huge_size_is_an_error_before_any_buffer() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut huge = b"P5\n16000 16000\n255\n".to_vec();
+        huge.extend([0u8; 64]);
+        let e = read_map(&write_map(dir.path(), YAML, &huge)).unwrap_err();
+        assert_eq!(e.field, "image", "{e}");
+        assert!(e.to_string().contains("m.pgm"), "{e}");
+        // Refused for its size, not for the missing pixels a full decode would find.
+        assert!(e.reason.to_lowercase().contains("limit"), "{e}");
     }
 
     #[test]
