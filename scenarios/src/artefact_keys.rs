@@ -2,23 +2,10 @@
 //! slip errors and the rig's blocked sectors (`qftr scenarios --keys`); the models are in
 //! `qftr_sim::artefacts`, `qftr_sim::material` and the simulator's odometry errors.
 
-use crate::keys::{KeyDoc, KeyKind};
-
-fn f(min: f64, max: f64) -> KeyKind {
-    KeyKind::Float {
-        min,
-        max,
-        min_open: false,
-    }
-}
+use crate::keys::{KeyDoc, KeyKind, f, k};
 
 /// The artefact, odometry-error and blocked-sector keys, in `--keys` order.
 pub fn keys() -> Vec<KeyDoc> {
-    let k = |key: &str, kind: KeyKind, doc: &str| KeyDoc {
-        key: key.into(),
-        kind,
-        doc: doc.into(),
-    };
     vec![
         k(
             "rig[].blocked_from_deg",

@@ -3,23 +3,10 @@
 //! `qftr scenarios --keys`; the models are in `qftr_sim::behaviour` and `qftr_sim::clutter`.
 //! Every share defaults to 0 and the clutter style to none: the built-ins are as before.
 
-use crate::keys::{KeyDoc, KeyKind};
-
-fn f(min: f64, max: f64) -> KeyKind {
-    KeyKind::Float {
-        min,
-        max,
-        min_open: false,
-    }
-}
+use crate::keys::{KeyDoc, KeyKind, f, k};
 
 /// The behaviour keys, in `--keys` order.
 pub fn keys() -> Vec<KeyDoc> {
-    let k = |key: &str, kind: KeyKind, doc: &str| KeyDoc {
-        key: key.into(),
-        kind,
-        doc: doc.into(),
-    };
     vec![
         k(
             "hall.clutter",

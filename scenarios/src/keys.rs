@@ -111,11 +111,21 @@ pub struct KeyDoc {
     pub doc: String,
 }
 
-const fn f(min: f64, max: f64) -> KeyKind {
+/// A closed float range `[min, max]` (shared by the key tables of the other modules).
+pub(crate) const fn f(min: f64, max: f64) -> KeyKind {
     KeyKind::Float {
         min,
         max,
         min_open: false,
+    }
+}
+
+/// One key's entry.
+pub(crate) fn k(key: &str, kind: KeyKind, doc: &str) -> KeyDoc {
+    KeyDoc {
+        key: key.into(),
+        kind,
+        doc: doc.into(),
     }
 }
 const fn fpos(max: f64) -> KeyKind {
@@ -156,11 +166,6 @@ pub const FLOOR_PER_PERSON_M2: f64 = 1.5;
 
 /// The fixed keys (everything but `[perception]`), in `--keys` order.
 pub fn fixed_keys() -> Vec<KeyDoc> {
-    let k = |key: &str, kind: KeyKind, doc: &str| KeyDoc {
-        key: key.into(),
-        kind,
-        doc: doc.into(),
-    };
     vec![
         k(
             "extends",

@@ -2,15 +2,7 @@
 //! (`[[waypoint]]`, `[route]`) (`qftr scenarios --keys`); the models are in `qftr_sim::plan`,
 //! the generator's buildings in the simulator, ROS maps are read by [`crate::ros_map`].
 
-use crate::keys::{KeyDoc, KeyKind};
-
-fn f(min: f64, max: f64) -> KeyKind {
-    KeyKind::Float {
-        min,
-        max,
-        min_open: false,
-    }
-}
+use crate::keys::{KeyDoc, KeyKind, f, k};
 
 /// Whether `v` is a list of `[x, y]` points of finite numbers.
 pub fn is_points(v: &toml::Value) -> bool {
@@ -29,11 +21,6 @@ pub fn is_points(v: &toml::Value) -> bool {
 
 /// The plan and route keys, in `--keys` order.
 pub fn keys() -> Vec<KeyDoc> {
-    let k = |key: &str, kind: KeyKind, doc: &str| KeyDoc {
-        key: key.into(),
-        kind,
-        doc: doc.into(),
-    };
     vec![
         k(
             "map.file",
