@@ -43,6 +43,7 @@ pub mod folds;
 pub mod gate;
 pub mod junit;
 pub mod markdown;
+pub mod moving_people;
 pub mod person;
 pub mod plots;
 pub mod progress;

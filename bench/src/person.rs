@@ -172,10 +172,17 @@ fn hungarian(cost: &[Vec<f64>], cols: usize) -> Vec<usize> {
 /// The most one-to-one matches between `a` and `b` within `radius` (ties broken by the
 /// smallest total distance).
 pub fn matches(a: &[[f64; 2]], b: &[[f64; 2]], radius: f64) -> usize {
+    match_pairs(a, b, radius).len()
+}
+
+/// The pairs `(index in a, index in b)` of [`matches`]: the most one-to-one matches within
+/// `radius`, ties broken by the smallest total distance.
+pub fn match_pairs(a: &[[f64; 2]], b: &[[f64; 2]], radius: f64) -> Vec<(usize, usize)> {
     if a.is_empty() || b.is_empty() {
-        return 0;
+        return Vec::new();
     }
-    let (rows, cols) = if a.len() <= b.len() { (a, b) } else { (b, a) };
+    let swap = a.len() > b.len();
+    let (rows, cols) = if swap { (b, a) } else { (a, b) };
     // A pair out of range costs more than any set of pairs in range, so the assignment
     // maximises the number of matches first.
     let big = 1.0 + radius * (rows.len() as f64);
@@ -191,10 +198,11 @@ pub fn matches(a: &[[f64; 2]], b: &[[f64; 2]], radius: f64) -> usize {
         })
         .collect();
     hungarian(&cost, cols.len())
-        .iter()
+        .into_iter()
         .enumerate()
-        .filter(|&(i, &j)| dist(rows[i], cols[j]) <= radius)
-        .count()
+        .filter(|&(i, j)| dist(rows[i], cols[j]) <= radius)
+        .map(|(i, j)| if swap { (j, i) } else { (i, j) })
+        .collect()
 }
 
 /// Person-level figures over a log.

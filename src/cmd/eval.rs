@@ -3,7 +3,9 @@
 //! (reading a knowledge base, resolving a scenario, building a data set with a progress bar).
 
 use super::{CmdResult, InputError, Outcome};
+use qftr_bench::clear_mot::parse_truth_ids;
 use qftr_bench::cv::{detection_figures, dofs, figures, pr_curve, pr_thresholds};
+use qftr_bench::moving_people::{MovingLevel, classify, score_moving};
 use qftr_bench::person::{PersonLevel, Window, parse_truth, score};
 use qftr_bench::progress;
 use qftr_bench::report::{Examples, Report, ScanCounts, Stat, TableStats, Timing};
@@ -327,6 +329,9 @@ struct PersonReport<'a> {
     window_deg: [f64; 2],
     laser_messages: usize,
     person_level: &'a PersonLevel,
+    /// The same on the people who walk (the paper's moving objects); those standing are
+    /// not scored.
+    moving_people: &'a MovingLevel,
 }
 
 /// `--window-deg` checked: `(min, max)` degrees, finite, min < max.
@@ -375,6 +380,11 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
         max: hi.to_radians(),
     };
     let pl = score(&dets, &truth, window);
+    let ids = parse_truth_ids(&text, &truth_path.display().to_string())
+        .map_err(|e| InputError(e.to_string()))?;
+    let times: Vec<f64> = log.lasers.iter().map(|m| m.scan.timestamp).collect();
+    let poses: Vec<_> = log.lasers.iter().map(|m| m.laser_pose).collect();
+    let moving = score_moving(&dets, &classify(&ids, &times, &poses), window);
     if args.json {
         let r = PersonReport {
             kb: args.kb.display().to_string(),
@@ -383,6 +393,7 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
             window_deg: [lo, hi],
             laser_messages: log.lasers.len(),
             person_level: &pl,
+            moving_people: &moving,
         };
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
@@ -405,6 +416,22 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
             pl.annotated.precision,
             pl.annotated.recall,
             pl.annotated.f1
+        );
+        let m = &moving.all;
+        println!(
+            "people walking (> {} m/s; {} of {} annotations, detections on the {} standing \
+             ignored: {}): tp {} fp {} fn {}  precision {:.4} recall {:.4} F1 {:.4}",
+            moving.moving_mps,
+            moving.moving,
+            moving.moving + moving.standing,
+            moving.standing,
+            moving.ignored,
+            m.tp,
+            m.fp,
+            m.fn_,
+            m.precision,
+            m.recall,
+            m.f1
         );
     }
     Ok(Outcome::Ok)
