@@ -27,23 +27,31 @@ struct PersonLevel {
 }
 
 #[derive(serde::Deserialize)]
+struct MovingPeople {
+    all: Figures,
+    moving: usize,
+    standing: usize,
+}
+
+#[derive(serde::Deserialize)]
 struct PersonReport {
     person_level: PersonLevel,
+    moving_people: MovingPeople,
 }
 
 fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Trains on the built-in `wheelchair` with seed 1 (160 simulated seconds, the paper's GA)
-/// and scores `leigh-moving-1` with the perception settings the knowledge base records (the
-/// scenario's: no `--perception` needed). Measured (seed 1): all scans precision 0.449,
-/// recall 0.361, F1 0.400 (tp 48, fp 59, fn 85); annotated scans precision 0.649, F1 0.464.
-/// (The clean-laser `wheelchair.toml` of before issue 10 gave 0.295 / 0.571 / 0.389 and
-/// 0.580 / 0.576.) The knowledge base of `paper-hall` with the default perception scored F1
-/// 0.167 / 0.419.
-/// The thresholds sit a few points below the measured figures. Asking for other settings
-/// (`--perception paper-hall`) warns that the rules were learned on other patterns.
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// The real recording scored with knowledge bases learned on the built-in `wheelchair` only
+/// (GA seeds 1-3, means). Measured: precision 0.533, recall 0.293, F1 0.378 over all scans,
+/// F1 0.410 over the annotated scans; on the people walking (54 of the 133 annotations in the
+/// window; the other 79 are of people standing, whom a moving-object detector leaves alone by
+/// definition) precision 0.426, recall 0.469, F1 0.446. The thresholds sit slightly below.
 #[test]
 fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     let real = shared_dir().join("data/real/leigh-moving-1");
@@ -54,66 +62,103 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
         real.display()
     );
     let tmp = tempfile::tempdir().expect("tmp");
-    crate::util::wheelchair_kb(tmp.path());
-    let o = qftr_in(
-        tmp.path(),
-        &[
-            "eval",
-            "--kb",
-            "kb.json",
-            "--log",
-            log.to_str().expect("utf-8 path"),
-            "--truth",
-            truth.to_str().expect("utf-8 path"),
-            "--json",
-        ],
-    );
-    assert!(o.status.success(), "eval: {}", stderr(&o));
-    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let kbs = crate::util::wheelchair_kbs(tmp.path());
     let kb = std::fs::read_to_string(tmp.path().join("kb.json")).expect("kb.json");
     assert!(
         kb.contains("\"perception\"") && kb.contains("\"unseen_not_free\": true"),
         "{kb}"
     );
-    let r: PersonReport = serde_json::from_slice(&o.stdout).expect("eval --json");
-    let p = &r.person_level;
-    let (a, n) = (&p.all, &p.annotated);
-    let msg = format!(
-        "all: tp {} fp {} fn {} P {:.3} R {:.3} F1 {:.3}; annotated: tp {} fp {} fn {} P {:.3} R {:.3} F1 {:.3}",
-        a.tp,
-        a.fp,
-        a.fn_,
-        a.precision,
-        a.recall,
-        a.f1,
-        n.tp,
-        n.fp,
-        n.fn_,
-        n.precision,
-        n.recall,
-        n.f1
-    );
-    assert_eq!((p.scans, p.annotated_scans), (873, 109), "{msg}");
-    // The same people are matched on both sets; the annotated scans only drop false positives.
-    assert_eq!((a.tp, a.fn_), (n.tp, n.fn_), "{msg}");
-    assert!(a.tp + a.fn_ > 100, "{msg}");
+    let mut f = [(); 7].map(|_| Vec::new());
+    let mut msgs = Vec::new();
+    for name in &kbs {
+        let o = qftr_in(
+            tmp.path(),
+            &[
+                "eval",
+                "--kb",
+                name,
+                "--log",
+                log.to_str().expect("utf-8 path"),
+                "--truth",
+                truth.to_str().expect("utf-8 path"),
+                "--json",
+            ],
+        );
+        assert!(o.status.success(), "eval: {}", stderr(&o));
+        assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+        let r: PersonReport = serde_json::from_slice(&o.stdout).expect("eval --json");
+        let p = &r.person_level;
+        let (a, n, w) = (&p.all, &p.annotated, &r.moving_people.all);
+        let msg = format!(
+            "{name}: all: tp {} fp {} fn {} P {:.3} R {:.3} F1 {:.3}; annotated: tp {} fp {} fn {} F1 {:.3}; walking: tp {} fp {} fn {} P {:.3} R {:.3} F1 {:.3}",
+            a.tp,
+            a.fp,
+            a.fn_,
+            a.precision,
+            a.recall,
+            a.f1,
+            n.tp,
+            n.fp,
+            n.fn_,
+            n.f1,
+            w.tp,
+            w.fp,
+            w.fn_,
+            w.precision,
+            w.recall,
+            w.f1
+        );
+        assert_eq!((p.scans, p.annotated_scans), (873, 109), "{msg}");
+        assert_eq!((a.tp, a.fn_), (n.tp, n.fn_), "{msg}");
+        assert_eq!(a.tp + a.fn_, 133, "{msg}");
+        // The annotations' motion classes are the recording's, whatever the detector.
+        assert_eq!(
+            (r.moving_people.moving, r.moving_people.standing),
+            (54, 79),
+            "{msg}"
+        );
+        assert_eq!(w.tp + w.fn_, 54, "{msg}");
+        assert!(w.tp <= a.tp && w.fp == a.fp, "{msg}");
+        for (v, x) in f.iter_mut().zip([
+            a.precision,
+            a.recall,
+            a.f1,
+            n.f1,
+            w.precision,
+            w.recall,
+            w.f1,
+        ]) {
+            v.push(x);
+        }
+        msgs.push(msg);
+    }
+    let m: Vec<f64> = f.iter().map(|v| mean(v)).collect();
+    let msg = msgs.join("\n");
     assert!(
-        a.f1 >= 0.37,
-        "F1 over all scans fell below 0.37 (measured 0.400): {msg}"
+        m[2] >= 0.36,
+        "mean F1 over all scans fell below 0.36 (measured 0.378):\n{msg}"
     );
     assert!(
-        n.f1 >= 0.43,
-        "F1 over annotated scans fell below 0.43 (measured 0.464): {msg}"
+        m[3] >= 0.39,
+        "mean F1 over annotated scans fell below 0.39 (measured 0.410):\n{msg}"
     );
     assert!(
-        a.recall >= 0.33,
-        "recall fell below 0.33 (measured 0.361): {msg}"
+        m[1] >= 0.27,
+        "mean recall fell below 0.27 (measured 0.293):\n{msg}"
     );
     assert!(
-        a.precision >= 0.42,
-        "precision over all scans fell below 0.42 (measured 0.449): {msg}"
+        m[0] >= 0.50,
+        "mean precision fell below 0.50 (measured 0.533):\n{msg}"
     );
-    // Other perception settings than the knowledge base's: a warning naming what differs.
+    assert!(
+        m[6] >= 0.42,
+        "mean F1 on people walking fell below 0.42 (measured 0.446):\n{msg}"
+    );
+    assert!(
+        m[5] >= 0.44,
+        "mean recall of people walking fell below 0.44 (measured 0.469):\n{msg}"
+    );
+
     let o = qftr_in(
         tmp.path(),
         &[
@@ -135,8 +180,6 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     );
 }
 
-/// A truth file with annotations past the end of the log (here: the log cut after its first
-/// 300 laser scans) is scored on the scans there are, with a warning counting the others.
 #[test]
 fn annotations_past_the_end_of_the_log_are_counted_in_a_warning() {
     let real = shared_dir().join("data/real/leigh-moving-1");

@@ -17,6 +17,7 @@ struct Row {
 #[derive(serde::Deserialize)]
 struct Report {
     summary: f64,
+    inputs: f64,
     stats: Vec<Row>,
 }
 
@@ -44,7 +45,7 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
     let r: Report = serde_json::from_slice(&o.stdout).expect("--json");
     assert!(tmp.path().join("r/realism.json").is_file());
     assert!(tmp.path().join("r/realism.png").is_file());
-    assert_eq!(r.stats.len(), 15);
+    assert_eq!(r.stats.len(), 16);
     let get = |n: &str| r.stats.iter().find(|s| s.name == n).expect(n);
     let nr = get("no_return");
     assert!((nr.real - 0.460).abs() < 0.005, "{}", nr.real);
@@ -67,9 +68,14 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
         "the simulated chair hardly turns: {}",
         turn.sim
     );
-    // Calibrated: measured 0.176 (the clean-laser wheelchair.toml of before issue 10 measures
-    // 0.410 with the same 15 statistics).
-    assert!(r.summary < 0.205, "summary distance {}", r.summary);
+    // The walkers' speeds (measured: real 1.16 m/s, simulated 1.11, KS 0.119).
+    let walk = get("mover_speed_mps");
+    assert!((walk.real - 1.158).abs() < 0.01, "{}", walk.real);
+    assert!(walk.distance < 0.16, "mover speeds KS {}", walk.distance);
+    // Calibrated: measured 0.164, the detector's inputs 0.119 (the clean-laser
+    // wheelchair.toml of before issue 10 measures 0.403 and 0.239 with the same 16 statistics).
+    assert!(r.summary < 0.19, "summary distance {}", r.summary);
+    assert!(r.inputs < 0.15, "inputs distance {}", r.inputs);
 }
 
 /// A log whose poses are all the same (no odometry) is read with scan matching, which says

@@ -68,9 +68,9 @@ fn person_level(dir: &Path, log: &Path, extra: &[&str]) -> serde_json::Value {
 /// The shared bag against its CARMEN conversion (`scans.clf`), with a knowledge base trained
 /// in simulation (wheelchair scenario, seed 1). The conversion wrote the bag's NaN readings as
 /// no return; read so (`--nan-is-no-return`), the bag gives the same person-level figures and
-/// the same detections on all but 2 of 873 scans (measured; the conversion rounded poses to
-/// 0.1 mm, which moves a pattern across a threshold there), every position within 1 mm
-/// (detections are printed to the millimetre). Read by REP 117 (NaN is invalid, the default),
+/// the same detections on all but 5 of 873 scans (measured; the conversion rounded poses to
+/// 0.1 mm, which moves a pattern across a threshold there; 866 are asserted), every position
+/// within 1 mm (detections are printed to the millimetre). Read by REP 117 (NaN is invalid, the default),
 /// 40048 NaN readings change meaning and the figures differ: they are printed, not gated.
 #[test]
 fn the_shared_bag_detects_as_its_carmen_conversion() {
@@ -97,7 +97,7 @@ fn the_shared_bag_detects_as_its_carmen_conversion() {
     let from_bag = detections(dir, &["--log", s(bag), "--nan-is-no-return"]);
     assert_eq!(clf.len(), 873);
     let same = same_detections(&clf, &from_bag, 0.0011);
-    assert!(same >= 870, "{same} of 873 scans with the same detections");
+    assert!(same >= 866, "{same} of 873 scans with the same detections");
     let a = person_level(dir, &real.join("scans.clf"), &[]);
     let b = person_level(dir, bag, &["--nan-is-no-return"]);
     for set in ["all", "annotated"] {

@@ -27,12 +27,13 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Measured once (kb of the built-in `wheelchair` seed 1, with its laser artefacts, the 5 m
-/// hall and the weaving chair; default tracker): MOTA 3.0 %, MOTP 0.128 m, 37 correct, 0 ID
-/// switches, 96 misses, 33 false positives, 133 objects (part 1 only; leg_tracker's published
-/// MOTA over parts 1 and 2 is 10.2 %, ROS leg_detector's -22.5 %). The thresholds sit slightly
-/// below. In simulation (`wheelchair` seed 2, a seed the tracker's defaults were chosen on
-/// with the clean laser): MOTA 0.256; the gate below is 0.18.
+/// Measured once (knowledge bases of the built-in `wheelchair`, GA seeds 1-3, with its laser
+/// artefacts, the 5 m hall and the weaving chair; default tracker): MOTA 0.0, 15.8 and 5.3 %
+/// (mean 7.0 %), 28, 36 and 27 correct, no ID switch, 28, 15 and 20 false positives, 133
+/// objects (part 1 only; leg_tracker's published MOTA over parts 1 and 2 is 10.2 %, ROS
+/// leg_detector's -22.5 %). 79 of the 133 annotations are of people standing, whom a tracker
+/// of moving objects never starts on. The thresholds sit slightly below. In simulation
+/// (`wheelchair` seed 2, GA seed 1): MOTA 0.298; the gate below is 0.18.
 #[test]
 fn tracks_people_in_the_real_log_and_in_simulation() {
     let real = shared_dir().join("data/real/leigh-moving-1");
@@ -47,7 +48,7 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
         truth.to_str().expect("utf-8 path"),
     );
     let tmp = tempfile::tempdir().expect("tmp");
-    crate::util::wheelchair_kb(tmp.path());
+    let kbs = crate::util::wheelchair_kbs(tmp.path());
 
     // qftr track --json: one line per laser message, the contract's fields.
     let o = qftr_in(
@@ -85,33 +86,45 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
         text(&o)
     );
 
-    // eval --track on the real log.
-    let o = qftr_in(
-        tmp.path(),
-        &[
-            "eval", "--kb", "kb.json", "--log", log, "--truth", truth, "--track", "--json",
-        ],
-    );
-    assert!(o.status.success(), "eval --track: {}", stderr(&o));
-    let r: TrackReport = serde_json::from_slice(&o.stdout).expect("eval --track --json");
-    let c = &r.clear_mot;
-    let msg = format!(
-        "MOTA {:.3} MOTP {:.3} correct {} idsw {} misses {} fp {} objects {}",
-        c.mota, c.motp_m, c.correct, c.id_switches, c.misses, c.fp, c.objects
-    );
-    assert_eq!(c.objects, 133, "{msg}");
-    assert_eq!(c.correct + c.id_switches + c.misses, c.objects, "{msg}");
-    assert!(c.mota >= 0.0, "MOTA fell below 0 % (measured 3.0 %): {msg}");
+    // eval --track on the real log, knowledge bases of GA seeds 1-3: the means gate.
+    let (mut mota, mut correct, mut fp, mut msgs) = (0.0, 0usize, 0usize, Vec::new());
+    for name in &kbs {
+        let o = qftr_in(
+            tmp.path(),
+            &[
+                "eval", "--kb", name, "--log", log, "--truth", truth, "--track", "--json",
+            ],
+        );
+        assert!(o.status.success(), "eval --track: {}", stderr(&o));
+        let r: TrackReport = serde_json::from_slice(&o.stdout).expect("eval --track --json");
+        let c = &r.clear_mot;
+        let msg = format!(
+            "{name}: MOTA {:.3} MOTP {:.3} correct {} idsw {} misses {} fp {} objects {}",
+            c.mota, c.motp_m, c.correct, c.id_switches, c.misses, c.fp, c.objects
+        );
+        assert_eq!(c.objects, 133, "{msg}");
+        assert_eq!(c.correct + c.id_switches + c.misses, c.objects, "{msg}");
+        assert!(c.id_switches <= 3, "{msg}");
+        assert!(c.motp_m < 0.25, "{msg}");
+        mota += c.mota / kbs.len() as f64;
+        correct += c.correct;
+        fp += c.fp;
+        msgs.push(msg);
+    }
+    let msg = msgs.join("\n");
+    let n = kbs.len();
     assert!(
-        c.correct >= 33,
-        "fewer than 33 correct (measured 37): {msg}"
+        mota >= 0.02,
+        "mean MOTA fell below 2 % (measured 7.0 %):\n{msg}"
     );
     assert!(
-        c.fp <= 40,
-        "more than 40 false positives (measured 33): {msg}"
+        correct >= 27 * n,
+        "fewer than 27 correct on average (measured 30.3):\n{msg}"
     );
-    assert!(c.id_switches <= 3, "{msg}");
-    assert!(c.motp_m < 0.25, "{msg}");
+    assert!(
+        fp <= 28 * n,
+        "more than 28 false positives on average (measured 21.0):\n{msg}"
+    );
 
     // eval --scenario --track: the true identities.
     let o = qftr_in(

@@ -54,29 +54,46 @@ pub fn shared_bag() -> &'static Path {
     p
 }
 
-/// The knowledge base of the built-in `wheelchair` scenario, GA seed 1 (the real-log gates'),
-/// trained once per test run and copied to `dir/kb.json`.
-pub fn wheelchair_kb(dir: &Path) {
-    static KB: std::sync::OnceLock<(tempfile::TempDir, std::path::PathBuf)> =
-        std::sync::OnceLock::new();
-    let (_keep, kb) = KB.get_or_init(|| {
+/// GA seeds of the real-log gates: their figures are means over these knowledge bases of the
+/// built-in `wheelchair` (one seed alone swings by 0.03 in F1 and 15 points of MOTA).
+pub const GATE_SEEDS: [u64; 3] = [1, 2, 3];
+
+/// The knowledge bases of the built-in `wheelchair` scenario for [`GATE_SEEDS`], trained once
+/// per test run and copied to `dir/kb1.json`, `dir/kb2.json`, ...; GA seed 1's also to
+/// `dir/kb.json`. Returns the file names, in seed order.
+pub fn wheelchair_kbs(dir: &Path) -> Vec<String> {
+    static KBS: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    let keep = KBS.get_or_init(|| {
         let tmp = tempfile::tempdir().expect("temp dir");
-        let o = qftr_in(
-            tmp.path(),
-            &[
-                "train",
-                "--scenario",
-                "wheelchair",
-                "--seed",
-                "1",
-                "--out",
-                "kb.json",
-                "--quiet",
-            ],
-        );
-        assert!(o.status.success(), "train: {}", text(&o));
-        let kb = tmp.path().join("kb.json");
-        (tmp, kb)
+        for seed in GATE_SEEDS {
+            let out = format!("kb{seed}.json");
+            let o = qftr_in(
+                tmp.path(),
+                &[
+                    "train",
+                    "--scenario",
+                    "wheelchair",
+                    "--seed",
+                    &seed.to_string(),
+                    "--out",
+                    &out,
+                    "--quiet",
+                ],
+            );
+            assert!(o.status.success(), "train: {}", text(&o));
+        }
+        tmp
     });
-    std::fs::copy(kb, dir.join("kb.json")).expect("copy kb.json");
+    let names: Vec<String> = GATE_SEEDS.iter().map(|s| format!("kb{s}.json")).collect();
+    for n in &names {
+        std::fs::copy(keep.path().join(n), dir.join(n)).expect("copy a knowledge base");
+    }
+    std::fs::copy(keep.path().join(&names[0]), dir.join("kb.json")).expect("copy kb.json");
+    names
+}
+
+/// The knowledge base of the built-in `wheelchair` scenario, GA seed 1, trained once per test
+/// run (with [`wheelchair_kbs`]) and copied to `dir/kb.json`.
+pub fn wheelchair_kb(dir: &Path) {
+    wheelchair_kbs(dir);
 }

@@ -5,6 +5,10 @@
 //! pair) computed the same way on the recording and on the simulation; the distance of the
 //! two samples is the two-sample Kolmogorov-Smirnov statistic (largest gap between the
 //! empirical CDFs, in [0, 1]), and the summary is the mean distance over the statistics.
+//! `inputs` is the same mean over [`INPUT_STATS`], what the detector itself reads (the
+//! minima's gap and newness): a perception setting for which it is large makes the
+//! simulation's verdict on that setting untrustworthy for this robot, however well the scans
+//! themselves match.
 //!
 //! - `no_return`, `invalid`: per scan, the share of beams with no return (at or beyond
 //!   `range_max`) and of invalid readings (below `range_min`, REP 117).
@@ -25,6 +29,12 @@
 //!   degrees per second.
 //! - `odom_error_k5_m`, `icp_heading_k5_deg`: per scan pair 5 apart, how far and how much
 //!   scan matching (ICP, `qftr_core::icp`) moves the odometry's relative pose.
+//! - `mover_speed_mps`: how fast the things that move walk. A *mover* is a cluster of new
+//!   blobs (at least 80 % of a blob's points new, as in `blob_new_1s`; blobs whose centres are
+//!   within 0.5 m are one mover, at their mean, in the odometry frame). Each mover of a moving
+//!   scan is paired with its mutual nearest mover 0.5 s later within 1.5 m; the sample is the
+//!   pair's distance over the time, when at least [`MOVER_MIN_MPS`]. People dominate it (a
+//!   leg pair's centre moves with the walker); mismatched pairs add the rest.
 
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
@@ -44,6 +54,9 @@ use crate::plots::{FONT, PlotError};
 pub const NEAR_M: f64 = 5.5;
 /// Cell side of the re-hit and newness tests, metres.
 pub const CELL_M: f64 = 0.1;
+/// Slowest mover that `mover_speed_mps` counts, m/s: slower pairs are mostly faint structure
+/// read new twice at the same place (its share is `structure_pnew`'s business), not walkers.
+pub const MOVER_MIN_MPS: f64 = 0.3;
 
 /// A sequence of laser instants with odometry: a recording or a simulation of one.
 pub struct Recording {
@@ -80,6 +93,8 @@ pub struct StatRow {
 pub struct RealismReport {
     /// Mean distance over the statistics.
     pub summary: f64,
+    /// Mean distance over [`INPUT_STATS`], the detector's own inputs.
+    pub inputs: f64,
     /// One row per statistic.
     pub stats: Vec<StatRow>,
 }
@@ -152,6 +167,81 @@ fn blobs(pts: &Points) -> Vec<Vec<usize>> {
     out
 }
 
+/// The movers of a scan (see `mover_speed_mps`): its blobs with at least 80 % of their points
+/// in cells not hit by the scan of 1 s earlier (`before`), clustered within 0.5 m (single
+/// linkage on the blob centres), each at the mean of its blobs' centres, odometry frame.
+fn movers_of(pts: &Points, before: &HashSet<(i64, i64)>) -> Vec<[f64; 2]> {
+    let centres: Vec<[f64; 2]> = blobs(pts)
+        .iter()
+        .filter(|b| {
+            let new = b
+                .iter()
+                .filter(|&&i| !near_cell(before, cell(pts.world[i])))
+                .count();
+            5 * new >= 4 * b.len()
+        })
+        .map(|b| {
+            let (x, y) = b.iter().fold((0.0, 0.0), |(x, y), &i| {
+                (x + pts.world[i][0], y + pts.world[i][1])
+            });
+            [x / b.len() as f64, y / b.len() as f64]
+        })
+        .collect();
+    let mut cluster: Vec<usize> = (0..centres.len()).collect();
+    for i in 0..centres.len() {
+        for j in 0..i {
+            if dist(centres[i], centres[j]) < 0.5 {
+                let (a, b) = (cluster[i], cluster[j]);
+                for c in &mut cluster {
+                    if *c == a {
+                        *c = b;
+                    }
+                }
+            }
+        }
+    }
+    let mut ids: Vec<usize> = cluster.clone();
+    ids.sort_unstable();
+    ids.dedup();
+    ids.iter()
+        .map(|&id| {
+            let m: Vec<&[f64; 2]> = centres
+                .iter()
+                .zip(&cluster)
+                .filter(|(_, c)| **c == id)
+                .map(|(p, _)| p)
+                .collect();
+            let k = m.len() as f64;
+            [
+                m.iter().map(|p| p[0]).sum::<f64>() / k,
+                m.iter().map(|p| p[1]).sum::<f64>() / k,
+            ]
+        })
+        .collect()
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// The distances of the mutual nearest neighbours of `a` in `b` within `gate` metres.
+fn mover_speeds(a: &[[f64; 2]], b: &[[f64; 2]], gate: f64) -> Vec<f64> {
+    let nearest = |p: [f64; 2], set: &[[f64; 2]]| {
+        set.iter()
+            .enumerate()
+            .map(|(i, q)| (i, dist(p, *q)))
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+    };
+    a.iter()
+        .enumerate()
+        .filter_map(|(i, p)| {
+            let (j, d) = nearest(*p, b)?;
+            let (back, _) = nearest(b[j], a)?;
+            (back == i && d <= gate).then_some(d)
+        })
+        .collect()
+}
+
 /// Computes every statistic of `rec`; perception (for the minima's gaps and `P_new`) runs
 /// with `params`.
 pub fn statistics(rec: &Recording, params: &PerceptionParams) -> Samples {
@@ -199,6 +289,26 @@ pub fn statistics(rec: &Recording, params: &PerceptionParams) -> Samples {
                 .map_or_else(HashSet::new, |p| p.world.iter().map(|w| cell(*w)).collect())
         })
         .collect();
+
+    let movers: Vec<Vec<[f64; 2]>> = (0..n)
+        .map(|k| {
+            pts[k]
+                .as_ref()
+                .filter(|_| k >= one_s)
+                .map_or_else(Vec::new, |p| movers_of(p, &cells[k - one_s]))
+        })
+        .collect();
+    let half_s = ((0.5 / period).round() as usize).max(1);
+    for k in 0..n {
+        if counts(k) && k + half_s < n {
+            let dt = half_s as f64 * period;
+            for v in mover_speeds(&movers[k], &movers[k + half_s], 1.5) {
+                if v / dt >= MOVER_MIN_MPS {
+                    s.entry("mover_speed_mps").or_default().push(v / dt);
+                }
+            }
+        }
+    }
 
     for k in 0..n {
         if !counts(k) {
@@ -380,7 +490,7 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 }
 
 /// The names of the statistics, in report order.
-pub const STATS: [&str; 16] = [
+pub const STATS: [&str; 17] = [
     "no_return",
     "invalid",
     "rehit_k1",
@@ -396,8 +506,12 @@ pub const STATS: [&str; 16] = [
     "odom_error_k5_m",
     "icp_heading_k5_deg",
     "turn_rate_dps",
+    "mover_speed_mps",
     "moving_scans",
 ];
+
+/// The statistics of the detector's own inputs under the scenario's perception settings.
+pub const INPUT_STATS: [&str; 3] = ["minimum_gap_m", "pattern_pnew", "structure_pnew"];
 
 /// Compares the samples of a recording and a simulation.
 pub fn compare(real: &Samples, sim: &Samples) -> RealismReport {
@@ -420,7 +534,18 @@ pub fn compare(real: &Samples, sim: &Samples) -> RealismReport {
         })
         .collect();
     let summary = mean(&stats.iter().map(|s| s.distance).collect::<Vec<_>>());
-    RealismReport { summary, stats }
+    let inputs = mean(
+        &stats
+            .iter()
+            .filter(|s| INPUT_STATS.contains(&s.name.as_str()))
+            .map(|s| s.distance)
+            .collect::<Vec<_>>(),
+    );
+    RealismReport {
+        summary,
+        inputs,
+        stats,
+    }
 }
 
 fn font() -> Result<(), PlotError> {
@@ -556,5 +681,47 @@ mod tests {
         assert_eq!(quantile(&v, 0.9), 9.0);
         assert_eq!(quantile(&v, 0.5), 5.0);
         assert_eq!(quantile(&[], 0.5), 0.0);
+    }
+
+    #[test]
+    fn movers_pair_by_mutual_nearest_neighbour_within_the_gate() {
+        // a0 and b0 are each other's nearest (0.3 m); a1's nearest is b0 too (0.4 m), which prefers
+        // a0, so a1 has no pair; a2 is 2 m from b1, outside a 1.5 m gate.
+        let a = [[0.0, 0.0], [0.7, 0.0], [10.0, 0.0]];
+        let b = [[0.3, 0.0], [12.0, 0.0]];
+        let d = mover_speeds(&a, &b, 1.5);
+        assert_eq!(d.len(), 1);
+        assert!((d[0] - 0.3).abs() < 1e-12);
+        assert!(mover_speeds(&a, &[], 1.5).is_empty());
+        assert!(mover_speeds(&[], &b, 1.5).is_empty());
+    }
+
+    /// Two leg-sized runs 0.3 m apart (one mover at their mean) and a third run 2 m away;
+    /// the third one's cells were hit a second before, so it is no mover.
+    #[test]
+    fn movers_are_new_blobs_clustered_within_half_a_metre() {
+        // Points along y = 0 in the laser frame, laser at the origin: runs of 4 points 2 cm
+        // apart, separated by beams with no point (a jump in the beam index).
+        let mut local = Vec::new();
+        let mut beam = 0;
+        for start in [1.0, 1.3, 3.3] {
+            for i in 0..4 {
+                local.push((beam, [3.0, start + 0.02 * f64::from(i)]));
+                beam += 1;
+            }
+            beam += 5;
+        }
+        let world: Vec<[f64; 2]> = local.iter().map(|(_, p)| *p).collect();
+        let pts = Points { local, world };
+        let before: HashSet<(i64, i64)> = pts.world[8..].iter().map(|w| cell(*w)).collect();
+        let m = movers_of(&pts, &before);
+        assert_eq!(m.len(), 1, "{m:?}");
+        // Centres of the two runs: y = 1.03 and 1.33; the mover at their mean.
+        assert!(
+            (m[0][0] - 3.0).abs() < 1e-12 && (m[0][1] - 1.18).abs() < 1e-9,
+            "{m:?}"
+        );
+        // Nothing hit before: two movers (the third run is 2 m from the others).
+        assert_eq!(movers_of(&pts, &HashSet::new()).len(), 2);
     }
 }

@@ -162,6 +162,12 @@ pub fn run(args: Args) -> CmdResult {
         }
         println!("{:<20} {:>31.3}", "summary", report.summary);
         println!(
+            "{:<20} {:>31.3}   (the detector's inputs: {})",
+            "inputs",
+            report.inputs,
+            realism::INPUT_STATS.join(", ")
+        );
+        println!(
             "wrote {} and {} in {:.1} s",
             args.out.join("realism.json").display(),
             args.out.join("realism.png").display(),
