@@ -21,6 +21,7 @@ struct ClearMot {
 struct TrackReport {
     clear_mot: ClearMot,
     track_recall: Option<f64>,
+    clear_mot_moving: Option<ClearMot>,
 }
 
 fn stderr(o: &std::process::Output) -> String {
@@ -32,7 +33,9 @@ fn stderr(o: &std::process::Output) -> String {
 /// (mean 7.0 %), 28, 36 and 27 correct, no ID switch, 28, 15 and 20 false positives, 133
 /// objects (part 1 only; leg_tracker's published MOTA over parts 1 and 2 is 10.2 %, ROS
 /// leg_detector's -22.5 %). 79 of the 133 annotations are of people standing, whom a tracker
-/// of moving objects never starts on. The thresholds sit slightly below. In simulation
+/// of moving objects never starts on; on the 54 of people walking (those standing "don't
+/// care"): 14, 16 and 12 correct, MOTA -25.9, 1.9 and -14.8 %. The thresholds sit slightly
+/// below. In simulation
 /// (`wheelchair` seed 2, GA seed 1): MOTA 0.298; the gate below is 0.18.
 #[test]
 fn tracks_people_in_the_real_log_and_in_simulation() {
@@ -88,6 +91,7 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
 
     // eval --track on the real log, knowledge bases of GA seeds 1-3: the means gate.
     let (mut mota, mut correct, mut fp, mut msgs) = (0.0, 0usize, 0usize, Vec::new());
+    let mut walking = 0usize;
     for name in &kbs {
         let o = qftr_in(
             tmp.path(),
@@ -109,7 +113,20 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
         mota += c.mota / kbs.len() as f64;
         correct += c.correct;
         fp += c.fp;
-        msgs.push(msg);
+        let w = r
+            .clear_mot_moving
+            .expect("clear_mot_moving with --log --truth");
+        assert_eq!(w.objects, 54, "{msg}");
+        assert_eq!(
+            w.fp, c.fp,
+            "the same tracks, the same false positives: {msg}"
+        );
+        assert!(w.correct <= c.correct, "{msg}");
+        walking += w.correct;
+        msgs.push(format!(
+            "{msg}; walking: correct {} misses {}",
+            w.correct, w.misses
+        ));
     }
     let msg = msgs.join("\n");
     let n = kbs.len();
@@ -124,6 +141,10 @@ fn tracks_people_in_the_real_log_and_in_simulation() {
     assert!(
         fp <= 28 * n,
         "more than 28 false positives on average (measured 21.0):\n{msg}"
+    );
+    assert!(
+        walking >= 12 * n,
+        "fewer than 12 people walking tracked correctly on average (measured 14.0):\n{msg}"
     );
 
     // eval --scenario --track: the true identities.

@@ -79,11 +79,31 @@ impl ClearMotScorer {
     /// Scores one scan: the tracks reported and the people annotated there, both in the
     /// laser frame; `window` drops both outside its bearings (None keeps all).
     pub fn scan(&mut self, tracks: &[Labelled], truth: &[Labelled], window: Option<Window>) {
-        let keep = |l: &&Labelled| window.is_none_or(|w| w.contains(l.xy));
-        let est: Vec<Labelled> = tracks.iter().filter(keep).copied().collect();
-        let gt: Vec<Labelled> = truth.iter().filter(keep).copied().collect();
+        self.scan_ignoring(tracks, truth, &[], window);
+    }
+
+    /// [`Self::scan`] with "don't care" people: `ignored[j]` marks `truth[j]` (missing
+    /// entries are false). A track matched with an ignored person is neither a false
+    /// positive nor a match that counts; an ignored person unmatched is no miss, and ignored
+    /// people are not objects. Matching (and the identities remembered) is as if none were
+    /// ignored.
+    pub fn scan_ignoring(
+        &mut self,
+        tracks: &[Labelled],
+        truth: &[Labelled],
+        ignored: &[bool],
+        window: Option<Window>,
+    ) {
+        let keep = |l: &Labelled| window.is_none_or(|w| w.contains(l.xy));
+        let est: Vec<Labelled> = tracks.iter().filter(|l| keep(l)).copied().collect();
+        let (gt, skip): (Vec<Labelled>, Vec<bool>) = truth
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| keep(l))
+            .map(|(j, l)| (*l, ignored.get(j).copied().unwrap_or(false)))
+            .unzip();
         self.out.scans += 1;
-        self.out.objects += gt.len();
+        self.out.objects += skip.iter().filter(|s| !**s).count();
         // matches[i] = Some(j): track i with person j.
         let mut matches: Vec<Option<usize>> = vec![None; est.len()];
         let mut gt_taken = vec![false; gt.len()];
@@ -114,10 +134,17 @@ impl ClearMotScorer {
             }
         }
         self.out.fp += matches.iter().filter(|m| m.is_none()).count();
-        self.out.misses += gt_taken.iter().filter(|t| !**t).count();
+        self.out.misses += gt_taken
+            .iter()
+            .zip(&skip)
+            .filter(|(t, s)| !**t && !**s)
+            .count();
         let prev_gt: Vec<u64> = self.prev.values().copied().collect();
         for (i, m) in matches.iter().enumerate() {
             let Some(j) = *m else { continue };
+            if skip[j] {
+                continue;
+            }
             let (e, g) = (est[i].id, gt[j].id);
             match self.prev.get(&e) {
                 Some(&pg) if pg == g => self.out.correct += 1,
@@ -252,6 +279,37 @@ mod tests {
         s.scan(&[l(1, 3.0, 0.0)], &[l(8, 3.0, 0.0)], None);
         let f = s.figures();
         assert_eq!((f.correct, f.id_switches, f.misses, f.fp), (1, 1, 0, 0));
+    }
+
+    /// Person 8 stands ("don't care"), person 9 walks. Scan 1: track 1 on the stander, track
+    /// 2 on the walker, track 3 on nobody; scan 2: the walker missed, the stander alone.
+    #[test]
+    fn ignored_people_are_neither_objects_nor_misses_and_tracks_on_them_no_fp() {
+        let mut s = ClearMotScorer::new();
+        s.scan_ignoring(
+            &[l(1, 2.0, 0.0), l(2, 4.0, 0.0), l(3, 6.0, 0.0)],
+            &[l(8, 2.1, 0.0), l(9, 4.1, 0.0)],
+            &[true, false],
+            None,
+        );
+        s.scan_ignoring(&[], &[l(8, 2.1, 0.0), l(9, 4.5, 0.0)], &[true, false], None);
+        let f = s.figures();
+        assert_eq!(
+            (f.objects, f.correct, f.misses, f.fp, f.id_switches),
+            (2, 1, 1, 1, 0)
+        );
+        assert!((f.mota - (1.0 - 2.0 / 2.0)).abs() < 1e-12);
+        assert!((f.motp_m - 0.1).abs() < 1e-9);
+        // Without the flags the stander counts: 4 objects, 2 correct, 2 misses.
+        let mut all = ClearMotScorer::new();
+        all.scan(
+            &[l(1, 2.0, 0.0), l(2, 4.0, 0.0), l(3, 6.0, 0.0)],
+            &[l(8, 2.1, 0.0), l(9, 4.1, 0.0)],
+            None,
+        );
+        all.scan(&[], &[l(8, 2.1, 0.0), l(9, 4.5, 0.0)], None);
+        let a = all.figures();
+        assert_eq!((a.objects, a.correct, a.misses, a.fp), (4, 2, 2, 1));
     }
 
     #[test]

@@ -8,6 +8,7 @@ use super::detect::{ScanOut, detect_log_with};
 use super::eval::{perception_for, read_kb, resolve_scenario, warn_if_other_perception};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::clear_mot::{ClearMot, ClearMotScorer, Labelled, parse_truth_ids};
+use qftr_bench::moving_people::{MOVING_MPS, classify};
 use qftr_bench::person::Window;
 use qftr_core::perception::PerceptionParams;
 use qftr_core::rule::KnowledgeBase;
@@ -309,10 +310,21 @@ struct TrackReport<'a> {
     track_recall: Option<f64>,
     tracker: &'a TrackerParams,
     clear_mot: &'a ClearMot,
+    /// With `--log --truth`: CLEAR-MOT on the people who walk, those standing "don't care"
+    /// (`qftr_bench::moving_people`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    clear_mot_moving: Option<&'a ClearMot>,
 }
 
 fn print_clear_mot(what: &str, c: &ClearMot) {
     println!("{what}");
+    print_clear_mot_row(c);
+    println!(
+        "published (Leigh et al. 2015, moving robot, parts 1 and 2, 645 objects): leg_tracker MOTA 10.2 % (163 correct, 2 ID switches, 480 misses, 97 fp); ROS leg_detector MOTA -22.5 % (149, 15, 481, 294)"
+    );
+}
+
+fn print_clear_mot_row(c: &ClearMot) {
     println!(
         "CLEAR-MOT: MOTA {:.1} %  MOTP {:.3} m  correct {}  ID switches {}  misses {}  false positives {}  objects {}",
         100.0 * c.mota,
@@ -322,9 +334,6 @@ fn print_clear_mot(what: &str, c: &ClearMot) {
         c.misses,
         c.fp,
         c.objects
-    );
-    println!(
-        "published (Leigh et al. 2015, moving robot, parts 1 and 2, 645 objects): leg_tracker MOTA 10.2 % (163 correct, 2 ID switches, 480 misses, 97 fp); ROS leg_detector MOTA -22.5 % (149, 15, 481, 294)"
     );
 }
 
@@ -353,7 +362,11 @@ pub fn eval_track(args: &super::eval::Args, kb: &KnowledgeBase) -> CmdResult {
             );
         }
         let run = track_log(kb, &log, log_path, params, &tp)?;
+        let times: Vec<f64> = log.lasers.iter().map(|m| m.scan.timestamp).collect();
+        let poses: Vec<_> = log.lasers.iter().map(|m| m.laser_pose).collect();
+        let classed = classify(&truth, &times, &poses);
         let mut scorer = ClearMotScorer::new();
+        let mut walking = ClearMotScorer::new();
         for s in &run.scans {
             let tracks: Vec<Labelled> = s
                 .tracks
@@ -365,8 +378,13 @@ pub fn eval_track(args: &super::eval::Args, kb: &KnowledgeBase) -> CmdResult {
                 .collect();
             let people = truth.get(&s.scan).map_or(&[][..], Vec::as_slice);
             scorer.scan(&tracks, people, Some(window));
+            let standing: Vec<bool> = classed
+                .get(&s.scan)
+                .map_or_else(Vec::new, |v| v.iter().map(|c| !c.moving()).collect());
+            walking.scan_ignoring(&tracks, people, &standing, Some(window));
         }
         let c = scorer.figures();
+        let w = walking.figures();
         if args.json {
             let r = TrackReport {
                 kb: args.kb.display().to_string(),
@@ -378,6 +396,7 @@ pub fn eval_track(args: &super::eval::Args, kb: &KnowledgeBase) -> CmdResult {
                 track_recall: None,
                 tracker: &tp,
                 clear_mot: &c,
+                clear_mot_moving: Some(&w),
             };
             println!("{}", serde_json::to_string_pretty(&r)?);
         } else {
@@ -390,6 +409,8 @@ pub fn eval_track(args: &super::eval::Args, kb: &KnowledgeBase) -> CmdResult {
                 ),
                 &c,
             );
+            println!("on the people walking (> {MOVING_MPS} m/s; those standing do not count):");
+            print_clear_mot_row(&w);
         }
         return Ok(Outcome::Ok);
     }
@@ -414,6 +435,7 @@ pub fn eval_track(args: &super::eval::Args, kb: &KnowledgeBase) -> CmdResult {
             track_recall: Some(t.track_recall),
             tracker: &tp,
             clear_mot: &t.clear_mot,
+            clear_mot_moving: None,
         };
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
