@@ -72,7 +72,7 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
     let walk = get("mover_speed_mps");
     assert!((walk.real - 1.158).abs() < 0.01, "{}", walk.real);
     assert!(walk.distance < 0.16, "mover speeds KS {}", walk.distance);
-    // Calibrated: measured 0.164, the detector's inputs 0.119 (the clean-laser
+    // Calibrated: measured 0.167, the detector's inputs 0.119 (the clean-laser
     // wheelchair.toml of before issue 10 measures 0.403 and 0.239 with the same 16 statistics).
     assert!(r.summary < 0.19, "summary distance {}", r.summary);
     assert!(r.inputs < 0.15, "inputs distance {}", r.inputs);
