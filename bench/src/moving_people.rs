@@ -47,8 +47,9 @@ impl Classed {
 }
 
 /// Classes every annotation of `truth` (per scan, laser frame, with ids) by its speed;
-/// `times[k]` and `laser_poses[k]` are scan `k`'s time and laser pose in the odometry frame.
-/// Annotations of scans past `times` keep no speed.
+/// `times[k]` and `laser_poses[k]` are scan `k`'s time and laser pose in the odometry frame
+/// (a log's own poses: with no odometry they are all equal, and the laser is taken as still,
+/// right for a still scanner). Annotations of scans past `times` keep no speed.
 pub fn classify(
     truth: &BTreeMap<usize, Vec<Labelled>>,
     times: &[f64],

@@ -685,8 +685,8 @@ mod tests {
 
     #[test]
     fn movers_pair_by_mutual_nearest_neighbour_within_the_gate() {
-        // a0 and b0 are each other's nearest (0.3 m); a1's nearest is b0 too (0.4 m), which prefers
-        // a0, so a1 has no pair; a2 is 2 m from b1, outside a 1.5 m gate.
+        // a0 and b0 are each other's nearest (0.3 m); a1's nearest is b0 too (0.4 m), which
+        // prefers a0, so a1 has no pair; a2 is 2 m from b1, outside a 1.5 m gate.
         let a = [[0.0, 0.0], [0.7, 0.0], [10.0, 0.0]];
         let b = [[0.3, 0.0], [12.0, 0.0]];
         let d = mover_speeds(&a, &b, 1.5);
@@ -700,8 +700,9 @@ mod tests {
     /// the third one's cells were hit a second before, so it is no mover.
     #[test]
     fn movers_are_new_blobs_clustered_within_half_a_metre() {
-        // Points along y = 0 in the laser frame, laser at the origin: runs of 4 points 2 cm
-        // apart, separated by beams with no point (a jump in the beam index).
+        // Points at x = 3 m in the laser frame (the laser at the origin, laser and world frames
+        // alike): runs of 4 points 2 cm apart along y, separated by beams with no point (a jump
+        // in the beam index).
         let mut local = Vec::new();
         let mut beam = 0;
         for start in [1.0, 1.3, 3.3] {

@@ -6,7 +6,7 @@ use super::{CmdResult, InputError, Outcome};
 use qftr_bench::clear_mot::parse_truth_ids;
 use qftr_bench::cv::{detection_figures, dofs, figures, pr_curve, pr_thresholds};
 use qftr_bench::moving_people::{MovingLevel, classify, score_moving};
-use qftr_bench::person::{PersonLevel, Window, parse_truth, score};
+use qftr_bench::person::{PersonLevel, Window, score};
 use qftr_bench::progress;
 use qftr_bench::report::{Examples, Report, ScanCounts, Stat, TableStats, Timing};
 use qftr_core::metrics::{detection, table_figures};
@@ -349,8 +349,12 @@ pub fn window_deg(args: &Args) -> Result<(f64, f64), InputError> {
 fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path) -> CmdResult {
     let text = std::fs::read_to_string(truth_path)
         .map_err(|e| InputError(format!("cannot read {}: {e}", truth_path.display())))?;
-    let truth = parse_truth(&text, &truth_path.display().to_string())
+    let ids = parse_truth_ids(&text, &truth_path.display().to_string())
         .map_err(|e| InputError(e.to_string()))?;
+    let truth: std::collections::BTreeMap<usize, Vec<[f64; 2]>> = ids
+        .iter()
+        .map(|(k, people)| (*k, people.iter().map(|p| p.xy).collect()))
+        .collect();
     let (lo, hi) = window_deg(args)?;
     let mut params = perception_for(kb, args.perception.as_deref())?;
     let log = super::recording::read_log(log_path, &args.input)?;
@@ -380,8 +384,6 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
         max: hi.to_radians(),
     };
     let pl = score(&dets, &truth, window);
-    let ids = parse_truth_ids(&text, &truth_path.display().to_string())
-        .map_err(|e| InputError(e.to_string()))?;
     let times: Vec<f64> = log.lasers.iter().map(|m| m.scan.timestamp).collect();
     let poses: Vec<_> = log.lasers.iter().map(|m| m.laser_pose).collect();
     let moving = score_moving(&dets, &classify(&ids, &times, &poses), window);
