@@ -183,3 +183,50 @@ fn mix_draws_a_world_per_seed_and_each_simulates() {
     }
     assert!(kinds.len() >= 3, "{kinds:?}");
 }
+
+/// `simulate` of a `mix` seed writes the sensors that seed drew (heights, noise) into the
+/// CARMEN header and the manifest alike, not the file's.
+#[test]
+fn mix_datasets_record_the_drawn_sensors() {
+    let s = builtin("mix").expect("built-in");
+    let seed = 2;
+    let drawn = Simulation::new(&s.sim, seed)
+        .expect("builds")
+        .config()
+        .clone();
+    assert!(
+        drawn
+            .rig
+            .iter()
+            .zip(&s.sim.rig)
+            .any(|(a, b)| a.height_m != b.height_m),
+        "seed {seed} draws no other height"
+    );
+    let (dir, out) = qftr(&[
+        "simulate",
+        "--scenario",
+        "mix",
+        "--seed",
+        "2",
+        "--out",
+        "d",
+        "--quiet",
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let clf = std::fs::read_to_string(dir.path().join("d/scans.clf")).expect("scans.clf");
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("d/manifest.json")).expect("manifest"),
+    )
+    .expect("manifest.json");
+    for (k, r) in drawn.rig.iter().enumerate() {
+        let line = clf
+            .lines()
+            .find(|l| l.starts_with(&format!("# ROBOTLASER{}:", k + 1)))
+            .expect("a header line per laser");
+        assert!(line.contains(&format!(" height {} ", r.height_m)), "{line}");
+        let h = manifest["rig"][k]["mount"]["height"]
+            .as_f64()
+            .expect("height");
+        assert_eq!(h, r.height_m);
+    }
+}

@@ -220,11 +220,13 @@ fn write_into(
             range_max: l.max_range,
         })
         .collect();
-    let accuracy: Vec<f64> = s
-        .sim
+    // The configuration simulated: a `mix` scenario draws its sensors per seed, so the rig's
+    // heights and noise are the drawn ones, not the file's.
+    let drawn = sim.config().clone();
+    let accuracy: Vec<f64> = drawn
         .rig
         .iter()
-        .map(|r| effective_laser(&s.sim, r).range_noise_sd_m)
+        .map(|r| effective_laser(&drawn, r).range_noise_sd_m)
         .collect();
     let mut files = Vec::new();
 
@@ -242,8 +244,8 @@ fn write_into(
             s.name,
             env!("CARGO_PKG_VERSION")
         );
-        for (e, r) in rig.iter().zip(&s.sim.rig) {
-            let l = effective_laser(&s.sim, r);
+        for (e, r) in rig.iter().zip(&drawn.rig) {
+            let l = effective_laser(&drawn, r);
             header.push_str(&format!(
                 "\n{}: {} x {} y {} yaw_deg {} height {} fov_deg {} resolution_deg {} rate_hz {} min_range {} max_range {}",
                 e.message, e.name, r.x_m, r.y_m, r.yaw_deg, r.height_m, r.fov_deg, l.resolution_deg, l.rate_hz, l.min_range_m, l.max_range_m
