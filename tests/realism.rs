@@ -76,6 +76,38 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
     // wheelchair.toml of before issue 10 measures 0.403 and 0.239 with the same 16 statistics).
     assert!(r.summary < 0.19, "summary distance {}", r.summary);
     assert!(r.inputs < 0.15, "inputs distance {}", r.inputs);
+
+    // With the paper's perception (`--perception paper-hall`) the same scans feed a front end
+    // whose inputs look much less alike (measured 0.202 against 0.119); the raw-scan rows,
+    // which no perception setting touches, stay the same.
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "realism",
+            "--log",
+            log.to_str().expect("utf-8 path"),
+            "--scenario",
+            "wheelchair",
+            "--perception",
+            "paper-hall",
+            "--out",
+            "p",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "realism --perception: {}", stderr(&o));
+    let p: Report = serde_json::from_slice(&o.stdout).expect("--json");
+    assert!(
+        p.inputs > r.inputs + 0.05,
+        "inputs {} with the paper's perception, {} with the scenario's",
+        p.inputs,
+        r.inputs
+    );
+    for (a, b) in r.stats.iter().zip(&p.stats) {
+        if !["minimum_gap_m", "pattern_pnew", "structure_pnew"].contains(&a.name.as_str()) {
+            assert_eq!((a.real, a.sim), (b.real, b.sim), "{}", a.name);
+        }
+    }
 }
 
 /// A log whose poses are all the same (no odometry) is read with scan matching, which says

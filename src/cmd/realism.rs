@@ -30,9 +30,14 @@ pub struct Args {
     /// Folder for `realism.json` and `realism.png` (default `out/realism`).
     #[arg(long, value_name = "DIR", default_value = "out/realism")]
     pub out: PathBuf,
-    /// Print `{"summary": D, "stats": [...]}` instead of the table.
+    /// Print `{"summary": D, "inputs": D, "stats": [...]}` instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Run the detector's front end (grid, `P_new`, segmentation) with the perception
+    /// settings of this scenario (built-in name or TOML file) instead of `--scenario`'s, on
+    /// both logs: how real the detector's inputs look under a setting you consider (`inputs`).
+    #[arg(long, value_name = "S")]
+    pub perception: Option<String>,
     /// The recording's ego-motion from its odometry or by scan matching (default: the log's,
     /// scan matching when the log has none).
     #[arg(long, value_enum)]
@@ -76,6 +81,11 @@ pub fn run(args: Args) -> CmdResult {
     let log = super::recording::read_log(&args.log, &args.input)?;
     let mut real = log_recording(&log);
     let mut s = qftr_scenarios::resolve(&args.scenario).map_err(scenario_error)?;
+    if let Some(p) = &args.perception {
+        s.perception = qftr_scenarios::resolve(p)
+            .map_err(scenario_error)?
+            .perception;
+    }
     let mut matching = s.perception.clone();
     matching.scan_matching = false;
     super::odometry::apply(args.odometry, &log, &args.log, &mut matching);
