@@ -21,28 +21,31 @@ struct Report {
     stats: Vec<Row>,
 }
 
+/// `qftr realism --log <the shared recording> --scenario wheelchair --json` with `extra`
+/// arguments, run in `dir`: the report (the command must succeed).
+fn realism_json(dir: &std::path::Path, extra: &[&str]) -> Report {
+    let log = shared_dir().join("data/real/leigh-moving-1/scans.clf");
+    let mut args = vec![
+        "realism",
+        "--log",
+        log.to_str().expect("utf-8 path"),
+        "--scenario",
+        "wheelchair",
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    let o = qftr_in(dir, &args);
+    assert!(o.status.success(), "realism {extra:?}: {}", stderr(&o));
+    serde_json::from_slice(&o.stdout).expect("--json")
+}
+
 /// The recording's raw-scan statistics against the built-in `wheelchair`: the contract's
 /// JSON, the files, and real values that are the recording's (measured: no-returns 0.460,
 /// invalid readings 0.047, the first 36 beams blocked by the wheelchair).
 #[test]
 fn realism_compares_the_recording_with_the_wheelchair_scenario() {
-    let log = shared_dir().join("data/real/leigh-moving-1/scans.clf");
     let tmp = tempfile::tempdir().expect("tmp");
-    let o = qftr_in(
-        tmp.path(),
-        &[
-            "realism",
-            "--log",
-            log.to_str().expect("utf-8 path"),
-            "--scenario",
-            "wheelchair",
-            "--out",
-            "r",
-            "--json",
-        ],
-    );
-    assert!(o.status.success(), "realism: {}", stderr(&o));
-    let r: Report = serde_json::from_slice(&o.stdout).expect("--json");
+    let r = realism_json(tmp.path(), &["--out", "r"]);
     assert!(tmp.path().join("r/realism.json").is_file());
     assert!(tmp.path().join("r/realism.png").is_file());
     assert_eq!(r.stats.len(), 16);
@@ -80,23 +83,7 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
     // With the paper's perception (`--perception paper-hall`) the same scans feed a front end
     // whose inputs look much less alike (measured 0.202 against 0.119); the raw-scan rows,
     // which no perception setting touches, stay the same.
-    let o = qftr_in(
-        tmp.path(),
-        &[
-            "realism",
-            "--log",
-            log.to_str().expect("utf-8 path"),
-            "--scenario",
-            "wheelchair",
-            "--perception",
-            "paper-hall",
-            "--out",
-            "p",
-            "--json",
-        ],
-    );
-    assert!(o.status.success(), "realism --perception: {}", stderr(&o));
-    let p: Report = serde_json::from_slice(&o.stdout).expect("--json");
+    let p = realism_json(tmp.path(), &["--perception", "paper-hall", "--out", "p"]);
     assert!(
         p.inputs > r.inputs + 0.05,
         "inputs {} with the paper's perception, {} with the scenario's",
