@@ -25,6 +25,7 @@ use crate::log_input::{
     BAG_MAGIC, LogError, RecordedPerson, RecordedPose, RecordedScan, RecordedTransform, Recording,
     yaw_of,
 };
+use crate::ros_messages::{self, Wire};
 
 /// A little-endian reader over one message's bytes.
 pub(crate) struct Ros1<'a> {
@@ -50,6 +51,21 @@ impl<'a> Ros1<'a> {
         Ok(s)
     }
 
+    fn time(&mut self, field: &str) -> Result<f64, String> {
+        let s = self.u32(field)?;
+        let ns = self.u32(field)?;
+        Ok(f64::from(s) + f64::from(ns) * 1e-9)
+    }
+
+    fn skip(&mut self, n: usize, field: &str) -> Result<(), String> {
+        self.take(n, field).map(|_| ())
+    }
+}
+
+impl Wire for Ros1<'_> {
+    // seq (4 bytes), stamp (8), the two frame ids' lengths (4 each), 7 float64 (56).
+    const MIN_TRANSFORM_BYTES: usize = 76;
+
     fn u32(&mut self, field: &str) -> Result<u32, String> {
         let b = self.take(4, field)?;
         Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
@@ -66,10 +82,8 @@ impl<'a> Ros1<'a> {
         Ok(f64::from_le_bytes(a))
     }
 
-    fn time(&mut self, field: &str) -> Result<f64, String> {
-        let s = self.u32(field)?;
-        let ns = self.u32(field)?;
-        Ok(f64::from(s) + f64::from(ns) * 1e-9)
+    fn skip_f64s(&mut self, n: usize, field: &str) -> Result<(), String> {
+        self.skip(n.saturating_mul(8), field)
     }
 
     fn string(&mut self, field: &str) -> Result<String, String> {
@@ -86,10 +100,6 @@ impl<'a> Ros1<'a> {
             .collect())
     }
 
-    fn skip(&mut self, n: usize, field: &str) -> Result<(), String> {
-        self.take(n, field).map(|_| ())
-    }
-
     /// `std_msgs/Header`: `(stamp, frame_id)`.
     fn header(&mut self) -> Result<(f64, String), String> {
         self.u32("header.seq")?;
@@ -98,9 +108,8 @@ impl<'a> Ros1<'a> {
         Ok((stamp, frame))
     }
 
-    /// `geometry_msgs/Pose` (or a Transform: Vector3 + Quaternion) on the ground plane.
     fn pose(&mut self, prefix: &str) -> Result<Pose2, String> {
-        // Errors name the group (`pose.pose.position`): no string is built per field read.
+        // Errors name the group (`pose.pose`): no string is built per field read.
         let mut v = [0.0; 7];
         for x in &mut v {
             *x = self.f64(prefix)?;
@@ -115,74 +124,17 @@ pub(crate) fn laser_scan(
     log_time: f64,
     record: usize,
 ) -> Result<RecordedScan, String> {
-    let mut r = Ros1::new(data);
-    let (stamp, frame_id) = r.header()?;
-    let angle_min = r.f32("angle_min")?;
-    let _angle_max = r.f32("angle_max")?;
-    let angle_increment = r.f32("angle_increment")?;
-    r.f32("time_increment")?;
-    r.f32("scan_time")?;
-    let range_min = r.f32("range_min")?;
-    let range_max = r.f32("range_max")?;
-    let ranges = r.f32s("ranges")?;
-    Ok(RecordedScan {
-        stamp,
-        frame_id,
-        angle_min: f64::from(angle_min),
-        angle_increment: f64::from(angle_increment),
-        range_min,
-        range_max,
-        ranges,
-        log_time,
-        record,
-    })
+    ros_messages::laser_scan(Ros1::new(data), log_time, record)
 }
 
 /// Decodes a ROS 1 `nav_msgs/Odometry`.
 pub(crate) fn odometry(data: &[u8], record: usize) -> Result<RecordedPose, String> {
-    let mut r = Ros1::new(data);
-    let (stamp, _frame) = r.header()?;
-    let child = r.string("child_frame_id")?;
-    let pose = r.pose("pose.pose.position")?;
-    r.skip(36 * 8, "pose.covariance")?;
-    let tv = r.f64("twist.twist.linear.x")?;
-    r.skip(4 * 8, "twist.twist")?;
-    let rv = r.f64("twist.twist.angular.z")?;
-    Ok(RecordedPose {
-        stamp,
-        pose,
-        tv,
-        rv,
-        child_frame: Some(child),
-        record,
-    })
+    ros_messages::odometry(Ros1::new(data), record)
 }
 
 /// Decodes a ROS 1 `tf2_msgs/TFMessage`.
 pub(crate) fn tf_message(data: &[u8], is_static: bool) -> Result<Vec<RecordedTransform>, String> {
-    let mut r = Ros1::new(data);
-    let n = r.u32("transforms")? as usize;
-    // Each transform takes at least 80 bytes: a count beyond that is corruption.
-    if n > data.len() / 80 {
-        return Err(format!(
-            "field `transforms`: {n} transforms in a {}-byte message",
-            data.len()
-        ));
-    }
-    (0..n)
-        .map(|_| {
-            let (stamp, parent) = r.header()?;
-            let child = r.string("child_frame_id")?;
-            let pose = r.pose("transform.translation")?;
-            Ok(RecordedTransform {
-                stamp,
-                parent,
-                child,
-                pose,
-                is_static,
-            })
-        })
-        .collect()
+    ros_messages::tf_message(Ros1::new(data), data.len(), is_static)
 }
 
 /// Decodes a `leg_tracker/Person` (`geometry_msgs/Pose pose`, `uint32 id`).

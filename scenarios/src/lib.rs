@@ -38,6 +38,7 @@ pub mod mcap_in;
 pub mod output;
 pub mod plan_keys;
 pub mod ros_map;
+mod ros_messages;
 mod scenario;
 pub mod staged;
 pub mod track_mcap;

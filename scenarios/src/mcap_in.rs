@@ -34,6 +34,7 @@ use crate::carmen::DEFAULT_RANGE_MIN;
 use crate::log_input::{
     LogError, RecordedPose, RecordedScan, RecordedTransform, Recording, frame_name, yaw_of,
 };
+use crate::ros_messages::{self, Wire};
 
 /// A CDR (XCDR1) reader over one message.
 pub(crate) struct Cdr<'a> {
@@ -74,6 +75,11 @@ impl<'a> Cdr<'a> {
         self.pos = start + n;
         Ok(&self.buf[start..start + n])
     }
+}
+
+impl Wire for Cdr<'_> {
+    // At least the stamp (8 bytes) and 7 float64 (56), whatever the frame ids.
+    const MIN_TRANSFORM_BYTES: usize = 64;
 
     fn u32(&mut self, field: &str) -> Result<u32, String> {
         let b: [u8; 4] = self.take(4, 4, field)?.try_into().unwrap_or([0; 4]);
@@ -95,6 +101,13 @@ impl<'a> Cdr<'a> {
         } else {
             u64::from_be_bytes(b)
         }))
+    }
+
+    fn skip_f64s(&mut self, n: usize, field: &str) -> Result<(), String> {
+        for _ in 0..n {
+            self.f64(field)?;
+        }
+        Ok(())
     }
 
     fn string(&mut self, field: &str) -> Result<String, String> {
@@ -146,77 +159,17 @@ pub(crate) fn laser_scan_cdr(
     log_time: f64,
     record: usize,
 ) -> Result<RecordedScan, String> {
-    let mut r = Cdr::new(data)?;
-    let (stamp, frame_id) = r.header()?;
-    let angle_min = r.f32("angle_min")?;
-    let _angle_max = r.f32("angle_max")?;
-    let angle_increment = r.f32("angle_increment")?;
-    r.f32("time_increment")?;
-    r.f32("scan_time")?;
-    let range_min = r.f32("range_min")?;
-    let range_max = r.f32("range_max")?;
-    let ranges = r.f32s("ranges")?;
-    Ok(RecordedScan {
-        stamp,
-        frame_id,
-        angle_min: f64::from(angle_min),
-        angle_increment: f64::from(angle_increment),
-        range_min,
-        range_max,
-        ranges,
-        log_time,
-        record,
-    })
+    ros_messages::laser_scan(Cdr::new(data)?, log_time, record)
 }
 
 /// Decodes a ROS 2 `nav_msgs/msg/Odometry` (CDR).
 pub(crate) fn odometry_cdr(data: &[u8], record: usize) -> Result<RecordedPose, String> {
-    let mut r = Cdr::new(data)?;
-    let (stamp, _) = r.header()?;
-    let child = r.string("child_frame_id")?;
-    let pose = r.pose("pose.pose")?;
-    for _ in 0..36 {
-        r.f64("pose.covariance")?;
-    }
-    let tv = r.f64("twist.twist.linear.x")?;
-    for _ in 0..4 {
-        r.f64("twist.twist")?;
-    }
-    let rv = r.f64("twist.twist.angular.z")?;
-    Ok(RecordedPose {
-        stamp,
-        pose,
-        tv,
-        rv,
-        child_frame: Some(child),
-        record,
-    })
+    ros_messages::odometry(Cdr::new(data)?, record)
 }
 
 /// Decodes a ROS 2 `tf2_msgs/msg/TFMessage` (CDR).
 pub(crate) fn tf_cdr(data: &[u8], is_static: bool) -> Result<Vec<RecordedTransform>, String> {
-    let mut r = Cdr::new(data)?;
-    let n = r.u32("transforms")? as usize;
-    if n > data.len() / 64 {
-        return Err(format!(
-            "field `transforms`: {n} transforms in a {}-byte message",
-            data.len()
-        ));
-    }
-    (0..n)
-        .map(|_| {
-            let (stamp, parent) = r.header()?;
-            let child = r.string("child_frame_id")?;
-            let pose = r.pose("transform")?;
-            Ok(RecordedTransform {
-                stamp,
-                parent,
-                child,
-                pose,
-                is_static,
-            })
-        })
-        .collect()
+    ros_messages::tf_message(Cdr::new(data)?, data.len(), is_static)
 }
 
 #[derive(Deserialize, Default)]
