@@ -322,17 +322,38 @@ fn report(
     }
 }
 
-/// `qftr detect` on a CARMEN log, read as a stream: one pass for the rig and whether the log
-/// has odometry, one that detects and prints as it reads. Memory is that of the detector's
-/// state (its grid and temporal window), whatever the log's length.
-fn run_streaming(args: &Args, kb: &KnowledgeBase, mut params: PerceptionParams) -> CmdResult {
-    let opts = args.input.options().carmen;
+/// How a streamed log ended: the counts [`report`] prints.
+pub struct StreamEnd {
+    /// Failures of perception, as in [`DetectRun`] (its `scans` stay empty: nothing is kept).
+    pub run: DetectRun,
+    /// Laser messages read.
+    pub laser_messages: usize,
+    /// What the reader skipped (unknown message types), if anything.
+    pub skipped: Option<String>,
+    /// Whether `each` asked to stop early (a closed stdout).
+    pub stopped: bool,
+}
+
+/// Runs perception and `kb` over a CARMEN log file read as a stream: one pass for the rig and
+/// whether the log has odometry (`odometry` and the log choose scan matching as
+/// [`super::odometry::apply_known`] says), one that calls `each(perception, messages)` per
+/// instant as it reads; `each` returns false to stop. Memory is that of the detector's state
+/// (its grid and temporal window), whatever the log's length. The file must be a regular
+/// file (it is read twice).
+pub fn stream_log(
+    kb: &KnowledgeBase,
+    path: &std::path::Path,
+    opts: &qftr_scenarios::carmen::ReadOptions,
+    mut params: PerceptionParams,
+    odometry: Option<super::odometry::OdometryMode>,
+    mut each: impl FnMut(&Perception, &[ScanOut]) -> anyhow::Result<bool>,
+) -> anyhow::Result<StreamEnd> {
     let input = |e: qftr_scenarios::carmen::CarmenError| InputError(e.to_string());
     let mut rig = RigSurvey::default();
-    let mut stream = CarmenStream::open(&args.log, &opts).map_err(input)?;
+    let mut stream = CarmenStream::open(path, opts).map_err(input)?;
     for m in stream.by_ref() {
         match m.map_err(input)? {
-            Message::Laser(l) => rig.see(&l, &args.log)?,
+            Message::Laser(l) => rig.see(&l, path)?,
             Message::Odom(o) => rig.pose(o.pose),
             Message::TruePos(_) => {}
         }
@@ -340,30 +361,53 @@ fn run_streaming(args: &Args, kb: &KnowledgeBase, mut params: PerceptionParams) 
     if rig.messages == 0 {
         return Err(InputError(format!(
             "{}: no laser scan (ROBOTLASERk lines, or LaserScan messages)",
-            args.log.display()
+            path.display()
         ))
         .into());
     }
-    super::odometry::apply_known(args.odometry, rig.moves, &args.log, &mut params);
-    let mut perception = rig.perception(params, &args.log)?;
+    super::odometry::apply_known(odometry, rig.moves, path, &mut params);
+    let mut perception = rig.perception(params, path)?;
     let mut run = DetectRun {
         scans: Vec::new(),
         failed: 0,
         first_failure: None,
         last_failed: None,
     };
-    let mut instants = InstantStream::new(CarmenStream::open(&args.log, &opts).map_err(input)?);
+    let mut instants = InstantStream::new(CarmenStream::open(path, opts).map_err(input)?);
+    let mut stopped = false;
+    for inst in instants.by_ref() {
+        let (inst, line) = inst.map_err(input)?;
+        let msgs = detect_instant(kb, &mut perception, &inst, path, line, &mut run);
+        if !each(&perception, &msgs)? {
+            stopped = true;
+            break;
+        }
+    }
+    Ok(StreamEnd {
+        run,
+        laser_messages: instants.laser_messages(),
+        skipped: instants.messages().skipped_summary(),
+        stopped,
+    })
+}
+
+/// `qftr detect` on a CARMEN log, read as a stream ([`stream_log`]), printing as it reads.
+fn run_streaming(args: &Args, kb: &KnowledgeBase, params: PerceptionParams) -> CmdResult {
+    let opts = args.input.options().carmen;
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let mut detections = 0;
-    for inst in instants.by_ref() {
-        let (inst, line) = inst.map_err(input)?;
-        for m in detect_instant(kb, &mut perception, &inst, &args.log, line, &mut run) {
+    let end = stream_log(kb, &args.log, &opts, params, args.odometry, |_, msgs| {
+        for m in msgs {
             detections += m.detections.len();
-            if !emit(&mut out, &m, args.json)? {
-                return Ok(Outcome::Ok);
+            if !emit(&mut out, m, args.json)? {
+                return Ok(false);
             }
         }
+        Ok(true)
+    })?;
+    if end.stopped {
+        return Ok(Outcome::Ok);
     }
     if let Err(e) = out.flush()
         && e.kind() != std::io::ErrorKind::BrokenPipe
@@ -371,12 +415,11 @@ fn run_streaming(args: &Args, kb: &KnowledgeBase, mut params: PerceptionParams) 
         return Err(e.into());
     }
     drop(out);
-    let skipped = instants.messages().skipped_summary();
     report(
         &args.log,
-        skipped,
-        &run,
-        instants.laser_messages(),
+        end.skipped,
+        &end.run,
+        end.laser_messages,
         detections,
         args.json,
     );

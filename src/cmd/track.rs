@@ -4,17 +4,18 @@
 //! `qftr eval --track`: CLEAR-MOT of the tracks on a real log (`--log --truth`, the Leigh et
 //! al. benchmark's protocol) or on a simulated scenario with the true identities.
 
-use super::detect::{ScanOut, detect_log_with};
+use super::detect::{ScanOut, detect_log_with, stream_log};
 use super::eval::{perception_for, read_kb, resolve_scenario, warn_if_other_perception};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::clear_mot::{ClearMot, ClearMotScorer, Labelled, parse_truth_ids};
 use qftr_bench::moving_people::{MOVING_MPS, classify};
 use qftr_bench::person::Window;
-use qftr_core::perception::PerceptionParams;
+use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::rule::KnowledgeBase;
 use qftr_core::track::occupancy::leg_detections;
 use qftr_core::track::{Tracker, TrackerParams};
 use qftr_scenarios::carmen::CarmenLog;
+use qftr_scenarios::log_input::{LogFormat, format_of};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -111,6 +112,46 @@ pub struct TrackRun {
     pub first_failure: Option<String>,
 }
 
+/// Feeds one instant's detections (`msgs`) to `tracker` and returns, per message, the tracks
+/// it reports then.
+fn track_instant(
+    perception: &Perception,
+    msgs: &[ScanOut],
+    tracker: &mut Tracker,
+    tp: &TrackerParams,
+) -> Vec<TrackScanOut> {
+    let points: Vec<[f64; 2]> = msgs
+        .iter()
+        .flat_map(|m| m.detections.iter().map(|d| d.odom_xy))
+        .collect();
+    let legs = leg_detections(perception.grid(), &points, tp);
+    let time = msgs.iter().map(|m| m.timestamp).fold(f64::NAN, f64::max);
+    tracker.update(if time.is_finite() { time } else { 0.0 }, &legs);
+    let reported = tracker.reported();
+    msgs.iter()
+        .map(|m| {
+            let mount = perception.rig().get(m.laser).copied().unwrap_or_default();
+            let laser = perception.pose().compose(&mount.pose());
+            TrackScanOut {
+                scan: m.scan,
+                laser: m.laser,
+                timestamp: m.timestamp,
+                tracks: reported
+                    .iter()
+                    .map(|t| TrackItem {
+                        id: t.id,
+                        laser_xy: laser.inverse_transform_point(t.odom_xy).map(r3),
+                        odom_xy: t.odom_xy.map(r3),
+                        velocity_xy: t.velocity_xy.map(r3),
+                        confidence: r3(t.confidence),
+                        age_scans: t.age_scans,
+                    })
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
 /// Runs perception, `kb` and the tracker over every instant of `log` in time order.
 pub fn track_log(
     kb: &KnowledgeBase,
@@ -121,42 +162,9 @@ pub fn track_log(
 ) -> anyhow::Result<TrackRun> {
     let mut tracker = Tracker::new(tp.clone()).map_err(|e| InputError(e.to_string()))?;
     let mut scans = Vec::with_capacity(log.lasers.len());
-    let run = detect_log_with(
-        kb,
-        log,
-        path,
-        params,
-        |perception, msgs: &[ScanOut], _ok| {
-            let points: Vec<[f64; 2]> = msgs
-                .iter()
-                .flat_map(|m| m.detections.iter().map(|d| d.odom_xy))
-                .collect();
-            let legs = leg_detections(perception.grid(), &points, tp);
-            let time = msgs.iter().map(|m| m.timestamp).fold(f64::NAN, f64::max);
-            tracker.update(if time.is_finite() { time } else { 0.0 }, &legs);
-            let reported = tracker.reported();
-            for m in msgs {
-                let mount = perception.rig().get(m.laser).copied().unwrap_or_default();
-                let laser = perception.pose().compose(&mount.pose());
-                scans.push(TrackScanOut {
-                    scan: m.scan,
-                    laser: m.laser,
-                    timestamp: m.timestamp,
-                    tracks: reported
-                        .iter()
-                        .map(|t| TrackItem {
-                            id: t.id,
-                            laser_xy: laser.inverse_transform_point(t.odom_xy).map(r3),
-                            odom_xy: t.odom_xy.map(r3),
-                            velocity_xy: t.velocity_xy.map(r3),
-                            confidence: r3(t.confidence),
-                            age_scans: t.age_scans,
-                        })
-                        .collect(),
-                });
-            }
-        },
-    )?;
+    let run = detect_log_with(kb, log, path, params, |perception, msgs, _ok| {
+        scans.extend(track_instant(perception, msgs, &mut tracker, tp));
+    })?;
     Ok(TrackRun {
         scans,
         failed: run.failed,
@@ -164,21 +172,33 @@ pub fn track_log(
     })
 }
 
-/// Per track id: first and last scan, scans reported, distance walked (odometry frame).
-fn summary_table(run: &TrackRun) -> String {
-    struct Row {
-        first: usize,
-        last: usize,
-        scans: usize,
-        path_m: f64,
-        at: [f64; 2],
-        speed_sum: f64,
-    }
-    let mut rows: BTreeMap<u64, Row> = BTreeMap::new();
-    for s in &run.scans {
+/// The per-track summary `qftr track` prints without `--json`, gathered message by message
+/// (a streamed log keeps only this).
+#[derive(Default)]
+struct Summary {
+    rows: BTreeMap<u64, SummaryRow>,
+    messages: usize,
+    reported: usize,
+}
+
+/// One track's line of the [`Summary`].
+struct SummaryRow {
+    first: usize,
+    last: usize,
+    scans: usize,
+    path_m: f64,
+    at: [f64; 2],
+    speed_sum: f64,
+}
+
+impl Summary {
+    /// Adds one laser message's tracks.
+    fn add(&mut self, s: &TrackScanOut) {
+        self.messages += 1;
+        self.reported += s.tracks.len();
         for t in &s.tracks {
             let speed = t.velocity_xy[0].hypot(t.velocity_xy[1]);
-            let r = rows.entry(t.id).or_insert(Row {
+            let r = self.rows.entry(t.id).or_insert(SummaryRow {
                 first: s.scan,
                 last: s.scan,
                 scans: 0,
@@ -193,25 +213,103 @@ fn summary_table(run: &TrackRun) -> String {
             r.speed_sum += speed;
         }
     }
-    let mut out = String::from("track  first scan  last scan  scans  path m  mean speed m/s\n");
-    for (id, r) in &rows {
+
+    /// The table: per track id, first and last scan, scans reported, distance walked
+    /// (odometry frame), mean speed; then the totals.
+    fn table(&self) -> String {
+        let mut out = String::from("track  first scan  last scan  scans  path m  mean speed m/s\n");
+        for (id, r) in &self.rows {
+            out.push_str(&format!(
+                "{id:>5}  {:>10}  {:>9}  {:>5}  {:>6.2}  {:>14.2}\n",
+                r.first,
+                r.last,
+                r.scans,
+                r.path_m,
+                r.speed_sum / r.scans as f64
+            ));
+        }
+        let per_scan = self.reported as f64 / self.messages.max(1) as f64;
         out.push_str(&format!(
-            "{id:>5}  {:>10}  {:>9}  {:>5}  {:>6.2}  {:>14.2}\n",
-            r.first,
-            r.last,
-            r.scans,
-            r.path_m,
-            r.speed_sum / r.scans as f64
+            "{} laser messages, {} tracks, {per_scan:.2} confirmed tracks per message",
+            self.messages,
+            self.rows.len()
         ));
+        out
     }
-    let per_scan = run.scans.iter().map(|s| s.tracks.len()).sum::<usize>() as f64
-        / run.scans.len().max(1) as f64;
-    out.push_str(&format!(
-        "{} laser messages, {} tracks, {per_scan:.2} confirmed tracks per message",
-        run.scans.len(),
-        rows.len()
-    ));
-    out
+}
+
+/// Prints `line` as JSON on `out`; false when the reader closed the pipe.
+fn emit_json(out: &mut impl Write, line: &TrackScanOut) -> anyhow::Result<bool> {
+    match writeln!(out, "{}", serde_json::to_string(line)?) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Flushes `out`; a reader that closed the pipe is no error.
+fn flush(out: &mut impl Write) -> anyhow::Result<()> {
+    match out.flush() {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
+/// Warns on stderr about skipped message types and instants perception refused.
+fn warn_after(path: &Path, skipped: Option<String>, failed: usize, first: Option<&String>) {
+    if let Some(skipped) = skipped {
+        eprintln!("{}: {skipped}", path.display());
+    }
+    if let Some(f) = first {
+        eprintln!("warning: {failed} instant(s) could not be processed; first: {f}");
+    }
+}
+
+/// `qftr track` on a CARMEN log file read as a stream ([`stream_log`]): tracks are printed as
+/// the log is read, and memory stays that of the detector's and the tracker's state, whatever
+/// the log's length.
+fn run_streaming(
+    args: &Args,
+    kb: &KnowledgeBase,
+    params: PerceptionParams,
+    tp: &TrackerParams,
+) -> CmdResult {
+    let opts = args.input.options().carmen;
+    let mut tracker = Tracker::new(tp.clone()).map_err(|e| InputError(e.to_string()))?;
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut summary = Summary::default();
+    let end = stream_log(
+        kb,
+        &args.log,
+        &opts,
+        params,
+        args.odometry,
+        |perception, msgs| {
+            for line in track_instant(perception, msgs, &mut tracker, tp) {
+                if args.json && !emit_json(&mut out, &line)? {
+                    return Ok(false);
+                }
+                summary.add(&line);
+            }
+            Ok(true)
+        },
+    )?;
+    if end.stopped {
+        return Ok(Outcome::Ok);
+    }
+    flush(&mut out)?;
+    drop(out);
+    if !args.json {
+        println!("{}", summary.table());
+    }
+    warn_after(
+        &args.log,
+        end.skipped,
+        end.run.failed,
+        end.run.first_failure.as_ref(),
+    );
+    Ok(Outcome::Ok)
 }
 
 /// Runs `qftr track`.
@@ -219,6 +317,15 @@ pub fn run(args: Args) -> CmdResult {
     let kb = read_kb(&args.kb)?;
     let mut params = perception_for(&kb, args.scenario.as_deref())?;
     let tp = read_tracker(args.tracker.as_deref())?;
+    let format = format_of(&args.log).map_err(|e| InputError(e.to_string()))?;
+    // A CARMEN log file is streamed (it is read twice: not a pipe); the MCAP export needs the
+    // scans again, so with `--mcap` the log is read whole, as bags and MCAP files are.
+    if format == LogFormat::Carmen
+        && args.mcap.is_none()
+        && args.log.metadata().is_ok_and(|m| m.is_file())
+    {
+        return run_streaming(&args, &kb, params, &tp);
+    }
     let log = super::recording::read_log(&args.log, &args.input)?;
     super::odometry::apply(args.odometry, &log, &args.log, &mut params);
     let run = track_log(&kb, &log, &args.log, params, &tp)?;
@@ -229,30 +336,24 @@ pub fn run(args: Args) -> CmdResult {
         let stdout = std::io::stdout();
         let mut out = std::io::BufWriter::new(stdout.lock());
         for m in &run.scans {
-            if let Err(e) = writeln!(out, "{}", serde_json::to_string(m)?) {
-                if e.kind() == std::io::ErrorKind::BrokenPipe {
-                    return Ok(Outcome::Ok);
-                }
-                return Err(e.into());
+            if !emit_json(&mut out, m)? {
+                return Ok(Outcome::Ok);
             }
         }
-        if let Err(e) = out.flush()
-            && e.kind() != std::io::ErrorKind::BrokenPipe
-        {
-            return Err(e.into());
-        }
+        flush(&mut out)?;
     } else {
-        println!("{}", summary_table(&run));
+        let mut summary = Summary::default();
+        for m in &run.scans {
+            summary.add(m);
+        }
+        println!("{}", summary.table());
     }
-    if let Some(skipped) = log.skipped_summary() {
-        eprintln!("{}: {skipped}", args.log.display());
-    }
-    if let Some(f) = &run.first_failure {
-        eprintln!(
-            "warning: {} instant(s) could not be processed; first: {f}",
-            run.failed
-        );
-    }
+    warn_after(
+        &args.log,
+        log.skipped_summary(),
+        run.failed,
+        run.first_failure.as_ref(),
+    );
     Ok(Outcome::Ok)
 }
 
