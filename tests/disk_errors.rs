@@ -3,7 +3,7 @@
 //! clear error (exit 1, naming the file and saying why) and leave nothing half-written: the
 //! old output stays whole, and no partial file or staging folder remains.
 
-use crate::util::{qftr, text};
+use crate::util::text;
 use std::process::Command;
 
 /// Runs `script` in bash inside a new user and mount namespace (root there, so it may mount a
@@ -128,15 +128,7 @@ fn an_unwritable_folder_is_a_clear_error_and_nothing_is_written() {
 
 #[test]
 fn detections_to_a_full_stdout_are_an_error() {
-    let (dir, o) = qftr(&[
-        "train",
-        "--scenario",
-        "quick",
-        "--out",
-        "kb.json",
-        "--quiet",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let dir = crate::util::quick_kb();
     let log = crate::util::shared_dir().join("data/real/leigh-moving-1/scans.clf");
     // Opened, never created: where there is no /dev/full the test has nothing to say.
     let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {

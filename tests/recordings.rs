@@ -184,20 +184,8 @@ fn convert_rebuilds_the_shared_conversion() {
 /// truncated bags and MCAP files and unknown topics exit 2 with the file named.
 #[test]
 fn our_mcap_export_detects_as_its_carmen_log_and_broken_files_exit_2() {
-    let tmp = tempfile::tempdir().expect("tmp");
+    let tmp = crate::util::quick_kb();
     let dir = tmp.path();
-    let o = qftr_in(
-        dir,
-        &[
-            "train",
-            "--scenario",
-            "quick",
-            "--out",
-            "kb.json",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "train: {}", text(&o));
     let o = qftr_in(
         dir,
         &[

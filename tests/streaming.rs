@@ -1,24 +1,10 @@
 //! `qftr detect` and `qftr track` read a CARMEN log file as a stream (line by line, printing
 //! as they go); a log that comes through a pipe is read whole. Both must print the same bytes.
 
-use crate::util::{qftr, shared_dir, text};
+use crate::util::{quick_kb, shared_dir, text};
 use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
-
-/// A folder holding `kb.json`, learned on the built-in `quick`.
-fn quick_kb() -> tempfile::TempDir {
-    let (dir, o) = qftr(&[
-        "train",
-        "--scenario",
-        "quick",
-        "--out",
-        "kb.json",
-        "--quiet",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    dir
-}
 
 /// Runs `qftr <args> --log <log>` in `dir`; with `feed`, `log` is `/dev/stdin` and `feed`
 /// goes down the pipe. The command must succeed.

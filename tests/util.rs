@@ -21,6 +21,21 @@ pub fn qftr(args: &[&str]) -> (tempfile::TempDir, Output) {
     (dir, out)
 }
 
+/// A fresh temporary folder holding `kb.json`, learned on the built-in `quick` (a second of
+/// training: for tests that need some knowledge base, not a good one).
+pub fn quick_kb() -> tempfile::TempDir {
+    let (dir, o) = qftr(&[
+        "train",
+        "--scenario",
+        "quick",
+        "--out",
+        "kb.json",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    dir
+}
+
 /// Path of the shared folder (`../shared` beside the checkout).
 pub fn shared_dir() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared")
