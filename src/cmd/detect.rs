@@ -322,6 +322,14 @@ fn report(
     }
 }
 
+/// Flushes `out` (stdout); a reader that closed the pipe is no error.
+pub fn flush(out: &mut impl Write) -> anyhow::Result<()> {
+    match out.flush() {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
 /// How a streamed log ended: the counts [`report`] prints.
 pub struct StreamEnd {
     /// Failures of perception, as in [`DetectRun`] (its `scans` stay empty: nothing is kept).
@@ -409,11 +417,7 @@ fn run_streaming(args: &Args, kb: &KnowledgeBase, params: PerceptionParams) -> C
     if end.stopped {
         return Ok(Outcome::Ok);
     }
-    if let Err(e) = out.flush()
-        && e.kind() != std::io::ErrorKind::BrokenPipe
-    {
-        return Err(e.into());
-    }
+    flush(&mut out)?;
     drop(out);
     report(
         &args.log,
@@ -449,11 +453,7 @@ pub fn run(args: Args) -> CmdResult {
             return Ok(Outcome::Ok);
         }
     }
-    if let Err(e) = out.flush()
-        && e.kind() != std::io::ErrorKind::BrokenPipe
-    {
-        return Err(e.into());
-    }
+    flush(&mut out)?;
     drop(out);
     report(
         &args.log,

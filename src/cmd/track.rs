@@ -4,7 +4,7 @@
 //! `qftr eval --track`: CLEAR-MOT of the tracks on a real log (`--log --truth`, the Leigh et
 //! al. benchmark's protocol) or on a simulated scenario with the true identities.
 
-use super::detect::{ScanOut, detect_log_with, stream_log};
+use super::detect::{ScanOut, detect_log_with, flush, stream_log};
 use super::eval::{perception_for, read_kb, resolve_scenario, warn_if_other_perception};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::clear_mot::{ClearMot, ClearMotScorer, Labelled, parse_truth_ids};
@@ -244,14 +244,6 @@ fn emit_json(out: &mut impl Write, line: &TrackScanOut) -> anyhow::Result<bool> 
         Ok(()) => Ok(true),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
         Err(e) => Err(e.into()),
-    }
-}
-
-/// Flushes `out`; a reader that closed the pipe is no error.
-fn flush(out: &mut impl Write) -> anyhow::Result<()> {
-    match out.flush() {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
     }
 }
 
