@@ -12,6 +12,9 @@
 //!
 //! - `no_return`, `invalid`: per scan, the share of beams with no return (at or beyond
 //!   `range_max`) and of invalid readings (below `range_min`, REP 117).
+//! - `surface_gaps`: per scan, how many runs of at most [`SURFACE_GAP_MAX_BEAMS`] no-returns
+//!   lie inside a surface: between two hits within 5.5 m whose ranges differ by less than
+//!   [`SURFACE_GAP_JUMP_M`] (a wall or an object that dropped out for a beam or a few).
 //! - `rehit_k1`, `rehit_k4`: per scan, the share of its end points within 5.5 m whose 0.1 m
 //!   cell (or a neighbour) is hit again 1 and 4 scans later, by odometry.
 //! - `blob_new_1s`: per blob (a leg-sized run of end points within 5.5 m, 0.05-0.5 m wide),
@@ -224,6 +227,43 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
+/// Longest run of no-returns that [`surface_gaps`] counts, beams.
+pub const SURFACE_GAP_MAX_BEAMS: usize = 5;
+/// Largest range difference of the hits either side of a run that [`surface_gaps`] counts
+/// (the run lies inside one surface), metres.
+pub const SURFACE_GAP_JUMP_M: f32 = 0.3;
+
+/// `surface_gaps` of one scan: the runs of 1 to [`SURFACE_GAP_MAX_BEAMS`] no-returns between
+/// two hits within [`NEAR_M`] whose ranges differ by less than [`SURFACE_GAP_JUMP_M`]. An
+/// invalid reading ends a run without counting it.
+pub fn surface_gaps(ranges: &[f32], range_min: f32, range_max: f32) -> usize {
+    let mut gaps = 0;
+    // The last hit, and the no-returns since.
+    let mut last: Option<f32> = None;
+    let mut run = 0usize;
+    for &r in ranges {
+        match classify_range(r, range_min, range_max) {
+            Reading::Hit(h) => {
+                if let Some(a) = last
+                    && (1..=SURFACE_GAP_MAX_BEAMS).contains(&run)
+                    && (a - h).abs() < SURFACE_GAP_JUMP_M
+                    && (a.max(h) as f64) < NEAR_M
+                {
+                    gaps += 1;
+                }
+                last = Some(h);
+                run = 0;
+            }
+            Reading::NoReturn => run += 1,
+            Reading::Invalid => {
+                last = None;
+                run = 0;
+            }
+        }
+    }
+    gaps
+}
+
 /// The distances of the mutual nearest neighbours of `a` in `b` within `gate` metres.
 fn mover_speeds(a: &[[f64; 2]], b: &[[f64; 2]], gate: f64) -> Vec<f64> {
     let nearest = |p: [f64; 2], set: &[[f64; 2]]| {
@@ -326,6 +366,11 @@ pub fn statistics(rec: &Recording, params: &PerceptionParams) -> Samples {
             }
         }
         s.entry("no_return").or_default().push(nr as f64 / beams);
+        s.entry("surface_gaps").or_default().push(surface_gaps(
+            &sc.ranges,
+            sc.range_min,
+            sc.range_max,
+        ) as f64);
         if k > 0 {
             let turn = rec.instants[k - 1]
                 .1
@@ -490,8 +535,9 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 }
 
 /// The names of the statistics, in report order.
-pub const STATS: [&str; 17] = [
+pub const STATS: [&str; 18] = [
     "no_return",
+    "surface_gaps",
     "invalid",
     "rehit_k1",
     "rehit_k4",
@@ -663,6 +709,24 @@ pub fn realism_png(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn surface_gaps_count_short_dropouts_inside_a_surface() {
+        let inf = f32::INFINITY;
+        // range_max 10: 10.0 and inf are no-returns, 0.01 (< range_min) is invalid.
+        let r = [
+            2.0, inf, 2.1, // one beam inside a surface: counted
+            2.1, inf, inf, 10.0, 2.2, // three: counted
+            3.0, inf, 4.0, // a 1 m jump: an edge, not counted
+            4.0, inf, inf, inf, inf, inf, inf, 4.0, // six beams: too long
+            4.0, inf, 0.01, inf, 4.0, // an invalid reading ends the run
+            5.4, inf, 5.6, // beyond 5.5 m: not counted
+        ];
+        assert_eq!(surface_gaps(&r, 0.03, 10.0), 2);
+        // Leading and trailing no-returns have a hit on one side only.
+        assert_eq!(surface_gaps(&[inf, 2.0, 2.0, inf], 0.03, 10.0), 0);
+        assert_eq!(surface_gaps(&[], 0.03, 10.0), 0);
+    }
 
     #[test]
     fn ks_of_hand_made_samples() {

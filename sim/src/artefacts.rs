@@ -183,13 +183,8 @@ impl ArtefactsConfig {
         match label {
             BeamLabel::Nothing => None,
             BeamLabel::Wall => {
-                let s = self.wall_section_m;
-                let u = unit(hash(
-                    key,
-                    1,
-                    (p[0] / s).floor() as i64,
-                    (p[1] / s).floor() as i64,
-                ));
+                let (a, b) = surface_cell(p, self.wall_section_m);
+                let u = unit(hash(key, 1, a, b));
                 Some(material::pick(
                     u,
                     Material::Matte,
@@ -226,19 +221,37 @@ impl ArtefactsConfig {
     /// constant over a slot of `dropout_persist_s` (each patch with its own phase), fresh
     /// in the next.
     pub fn patch_state(&self, key: u64, label: BeamLabel, p: [f64; 2], t: f64) -> f64 {
-        let s = self.patch_m;
         let (a, b) = match label {
             BeamLabel::Leg { person, leg } => (i64::from(person) * 2 + i64::from(leg), -1),
-            BeamLabel::Static(id) => (
-                i64::from(id) << 20 ^ (p[0] / s).floor() as i64,
-                (p[1] / s).floor() as i64,
-            ),
-            _ => ((p[0] / s).floor() as i64, (p[1] / s).floor() as i64),
+            BeamLabel::Static(id) => {
+                let (a, b) = surface_cell(p, self.patch_m);
+                (i64::from(id) << 20 ^ a, b)
+            }
+            _ => surface_cell(p, self.patch_m),
         };
         let phase = unit(hash(key, 4, a, b));
         let slot = (t / self.dropout_persist_s + phase).floor() as i64;
         normal(hash(key ^ slot as u64, 5, a, b), hash(key, 6 + slot, a, b))
     }
+}
+
+/// Turn of the grid that cuts surfaces into patches and sections, radians. Walls of halls
+/// and of ROS maps run along the axes, often on a multiple of the cell side; on an axis-aligned
+/// grid such a wall lies on a cell border, and the rounding of its hit points flips it from
+/// one cell to the other beam by beam (a speckle of single-beam dropouts no real scanner
+/// shows). Turned, the grid crosses every such wall at an angle.
+const SURFACE_GRID_TURN: f64 = 0.37;
+
+/// The cell of side `side` holding world point `p`, on a grid turned by
+/// [`SURFACE_GRID_TURN`] and offset by half a cell: the patch or wall section `p` lies on.
+pub fn surface_cell(p: [f64; 2], side: f64) -> (i64, i64) {
+    let (sin, cos) = SURFACE_GRID_TURN.sin_cos();
+    let u = cos * p[0] + sin * p[1];
+    let v = -sin * p[0] + cos * p[1];
+    (
+        (u / side + 0.5).floor() as i64,
+        (v / side + 0.5).floor() as i64,
+    )
 }
 
 /// SplitMix64's finaliser: a well-mixed 64-bit hash.
@@ -383,6 +396,29 @@ mod tests {
         // No neighbour on the same surface: taken square on.
         let pts = vec![None, Some(([2.0, 0.0], BeamLabel::Wall)), None];
         assert_eq!(incidence_cos(&pts, 1, [1.0, 0.0]), 1.0);
+    }
+
+    #[test]
+    fn a_wall_on_an_axis_is_not_split_beam_by_beam() {
+        // A wall along y = 0 and one along x = 3, sampled every centimetre, each point once a
+        // hair to either side (the rounding of a hit point): both sides lie in the same cell,
+        // and the cell changes only where the turned grid crosses the wall.
+        for side in [0.5, 1.0, 2.0] {
+            for wall in [|t: f64, e: f64| [t, e], |t: f64, e: f64| [3.0 + e, t]] {
+                let cells: Vec<(i64, i64)> = (0..1000)
+                    .map(|i| {
+                        let t = i as f64 * 0.01;
+                        let c = surface_cell(wall(t, 1e-12), side);
+                        assert_eq!(c, surface_cell(wall(t, -1e-12), side), "{t} {side}");
+                        c
+                    })
+                    .collect();
+                let changes = cells.windows(2).filter(|w| w[0] != w[1]).count();
+                let (sin, cos) = SURFACE_GRID_TURN.sin_cos();
+                let most = (10.0 * (sin + cos) / side).ceil() as usize + 1;
+                assert!(changes >= 1 && changes <= most, "{changes} > {most}");
+            }
+        }
     }
 
     #[test]
