@@ -48,10 +48,13 @@ fn mean(v: &[f64]) -> f64 {
 }
 
 /// The real recording scored with knowledge bases learned on the built-in `wheelchair` only
-/// (GA seeds 1-3, means). Measured: precision 0.533, recall 0.293, F1 0.378 over all scans,
-/// F1 0.410 over the annotated scans; on the people walking (54 of the 133 annotations in the
+/// (GA seeds 1-3, means). Measured: precision 0.567, recall 0.215, F1 0.292 over all scans,
+/// F1 0.314 over the annotated scans; on the people walking (54 of the 133 annotations in the
 /// window; the other 79 are of people standing, whom a moving-object detector leaves alone by
-/// definition) precision 0.426, recall 0.469, F1 0.446. The thresholds sit slightly below.
+/// definition) precision 0.465, recall 0.340, F1 0.361. The thresholds sit slightly below.
+/// (Before the scanner's dropouts were recalibrated on raw scans, sixth session, F1 was 0.378
+/// and walking recall 0.469: the more realistic simulation scores lower here, and the gates
+/// were re-based on it rather than the calibration reverted on this recording's score.)
 #[test]
 fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     let real = shared_dir().join("data/real/leigh-moving-1");
@@ -135,28 +138,28 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     let m: Vec<f64> = f.iter().map(|v| mean(v)).collect();
     let msg = msgs.join("\n");
     assert!(
-        m[2] >= 0.36,
-        "mean F1 over all scans fell below 0.36 (measured 0.378):\n{msg}"
+        m[2] >= 0.27,
+        "mean F1 over all scans fell below 0.27 (measured 0.292):\n{msg}"
     );
     assert!(
-        m[3] >= 0.39,
-        "mean F1 over annotated scans fell below 0.39 (measured 0.410):\n{msg}"
+        m[3] >= 0.29,
+        "mean F1 over annotated scans fell below 0.29 (measured 0.314):\n{msg}"
     );
     assert!(
-        m[1] >= 0.27,
-        "mean recall fell below 0.27 (measured 0.293):\n{msg}"
+        m[1] >= 0.19,
+        "mean recall fell below 0.19 (measured 0.215):\n{msg}"
     );
     assert!(
-        m[0] >= 0.50,
-        "mean precision fell below 0.50 (measured 0.533):\n{msg}"
+        m[0] >= 0.53,
+        "mean precision fell below 0.53 (measured 0.567):\n{msg}"
     );
     assert!(
-        m[6] >= 0.42,
-        "mean F1 on people walking fell below 0.42 (measured 0.446):\n{msg}"
+        m[6] >= 0.33,
+        "mean F1 on people walking fell below 0.33 (measured 0.361):\n{msg}"
     );
     assert!(
-        m[5] >= 0.44,
-        "mean recall of people walking fell below 0.44 (measured 0.469):\n{msg}"
+        m[5] >= 0.31,
+        "mean recall of people walking fell below 0.31 (measured 0.340):\n{msg}"
     );
 
     let o = qftr_in(

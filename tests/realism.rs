@@ -48,7 +48,7 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
     let r = realism_json(tmp.path(), &["--out", "r"]);
     assert!(tmp.path().join("r/realism.json").is_file());
     assert!(tmp.path().join("r/realism.png").is_file());
-    assert_eq!(r.stats.len(), 16);
+    assert_eq!(r.stats.len(), 17);
     let get = |n: &str| r.stats.iter().find(|s| s.name == n).expect(n);
     let nr = get("no_return");
     assert!((nr.real - 0.460).abs() < 0.005, "{}", nr.real);
@@ -71,21 +71,28 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
         "the simulated chair hardly turns: {}",
         turn.sim
     );
-    // The walkers' speeds (measured: real 1.16 m/s, simulated 1.11, KS 0.119).
+    // The walkers' speeds (measured: real 1.16 m/s, simulated 1.14, KS 0.130).
     let walk = get("mover_speed_mps");
     assert!((walk.real - 1.158).abs() < 0.01, "{}", walk.real);
     assert!(walk.distance < 0.16, "mover speeds KS {}", walk.distance);
-    // Calibrated: measured 0.167, the detector's inputs 0.119 (the clean-laser
-    // wheelchair.toml of before issue 10 measures 0.403 and 0.239 with the same 16 statistics).
-    assert!(r.summary < 0.19, "summary distance {}", r.summary);
-    assert!(r.inputs < 0.15, "inputs distance {}", r.inputs);
+    // The scanner drops whole patches, not single beams inside a surface (measured: 0.54 runs
+    // of 1-5 beams per scan real, 0.65 simulated, KS 0.073; a per-beam share of the dropout
+    // signal of 3 % made 8.2 and KS 0.84).
+    let gaps = get("surface_gaps");
+    assert!((gaps.real - 0.541).abs() < 0.01, "{}", gaps.real);
+    assert!(gaps.distance < 0.15, "surface gaps KS {}", gaps.distance);
+    // Calibrated: measured 0.137, the detector's inputs 0.107 (the values of before this
+    // calibration measure 0.215 and 0.111 over the same 17 statistics, seeds 1-3; the
+    // clean-laser wheelchair.toml of before issue 10 0.403 and 0.239 over 16).
+    assert!(r.summary < 0.17, "summary distance {}", r.summary);
+    assert!(r.inputs < 0.14, "inputs distance {}", r.inputs);
 
     // With the paper's perception (`--perception paper-hall`) the same scans feed a front end
-    // whose inputs look much less alike (measured 0.202 against 0.119); the raw-scan rows,
-    // which no perception setting touches, stay the same.
+    // whose inputs look less alike (measured 0.146 against 0.107); the raw-scan rows, which no
+    // perception setting touches, stay the same.
     let p = realism_json(tmp.path(), &["--perception", "paper-hall", "--out", "p"]);
     assert!(
-        p.inputs > r.inputs + 0.05,
+        p.inputs > r.inputs + 0.02,
         "inputs {} with the paper's perception, {} with the scenario's",
         p.inputs,
         r.inputs
