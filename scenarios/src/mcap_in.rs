@@ -601,36 +601,16 @@ fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
     None
 }
 
-/// Walks every record, chunks decompressed, with the mcap crate's sans-io reader and a record
-/// length limit (1024 times the file's length plus 1 MiB, at most [`MAX_CHUNK_BYTES`]): `MessageStream` has no such limit and allocates a
+/// Longest record the reader accepts for a file of `file_len` bytes: 1024 times its length plus
+/// 1 MiB, at most [`MAX_CHUNK_BYTES`] (no record can be longer than the chunk bound of
+/// `bad_chunk` allows for the whole file). `MessageStream` has no such limit and allocates a
 /// corrupted record length inside a chunk before reading it (a capacity-overflow panic).
-/// The error comes with the number of messages read before it.
-fn prevalidate(bytes: &[u8]) -> Result<(), (usize, mcap::McapError)> {
-    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-    // No record can be longer than the chunk bound of `bad_chunk` allows for the whole file.
-    let bound = (bytes.len() as u64)
+fn record_length_limit(file_len: usize) -> usize {
+    let bound = (file_len as u64)
         .saturating_mul(1024)
         .saturating_add(1 << 20)
         .min(MAX_CHUNK_BYTES);
-    let limit = usize::try_from(bound).unwrap_or(usize::MAX);
-    let mut reader = LinearReader::new_with_options(
-        LinearReaderOptions::default().with_record_length_limit(limit),
-    );
-    let mut buf = bytes;
-    let mut messages = 0;
-    while let Some(event) = reader.next_event() {
-        match event.map_err(|e| (messages, e))? {
-            LinearReadEvent::ReadRequest(need) => {
-                let n = need.min(buf.len());
-                reader.insert(n).copy_from_slice(&buf[..n]);
-                reader.notify_read(n);
-                buf = &buf[n..];
-            }
-            // Opcode 0x05: a Message record.
-            LinearReadEvent::Record { opcode, .. } => messages += usize::from(opcode == 0x05),
-        }
-    }
-    Ok(())
+    usize::try_from(bound).unwrap_or(usize::MAX)
 }
 
 /// Reads MCAP bytes (`file` names them in errors).
@@ -647,27 +627,31 @@ pub fn read_mcap_bytes(bytes: &[u8], file: &str) -> Result<Recording, LogError> 
     if let Some((at, reason)) = bad_chunk(bytes) {
         return Err(rec_err(format!("chunk record at byte {at}"), reason));
     }
-    prevalidate(bytes).map_err(|(number, e)| {
-        rec_err(
-            format!("the record after message {number}"),
-            format!("{e} (truncated or corrupted?)"),
-        )
-    })?;
-    let stream = mcap::MessageStream::new(bytes).map_err(|e| {
-        rec_err(
-            "file header".into(),
-            format!("not a readable MCAP file: {e}"),
-        )
-    })?;
+    // One pass, each chunk decompressed once: the mcap crate's sans-io message reader with a
+    // record length limit.
+    use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
+    let mut reader = MessageReader::new_with_options(
+        LinearReaderOptions::default().with_record_length_limit(record_length_limit(bytes.len())),
+    );
+    let mut buf = bytes;
     let mut number = 0usize;
     let mut kinds: BTreeMap<u16, Kind> = BTreeMap::new();
-    for m in stream {
-        let m = m.map_err(|e| {
+    while let Some(event) = reader.next_event() {
+        let m = match event.map_err(|e| {
             rec_err(
                 format!("the record after message {number}"),
                 format!("{e} (truncated or corrupted?)"),
             )
-        })?;
+        })? {
+            MessageReadEvent::ReadRequest(need) => {
+                let n = need.min(buf.len());
+                reader.insert(n).copy_from_slice(&buf[..n]);
+                reader.notify_read(n);
+                buf = &buf[n..];
+                continue;
+            }
+            MessageReadEvent::Message(m) => m,
+        };
         number += 1;
         let ch = &m.channel;
         let schema = ch.schema.as_ref().map_or("", |s| s.name.as_str());
