@@ -10,8 +10,8 @@
 
 use crate::util::{qftr_in, text};
 use qftr_scenarios::Manifest;
-use qftr_scenarios::carmen::read_log;
-use qftr_scenarios::drow::{DROW_LAYOUT, NO_RETURN};
+use qftr_scenarios::formats::drow::{DROW_LAYOUT, NO_RETURN};
+use qftr_scenarios::recordings::carmen::read_log;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -220,7 +220,8 @@ fn mcap_export_uses_foxglove_schemas_and_hides_no_returns() {
         );
     }
     // What Foxglove draws of each scan: the ranges in [-inf, +inf] (NaN is skipped).
-    let scans = qftr_scenarios::foxglove::read_laser_scans(&d.join("dataset.mcap")).expect("scans");
+    let scans = qftr_scenarios::formats::foxglove::read_laser_scans(&d.join("dataset.mcap"))
+        .expect("scans");
     let log = read_log(&d.join("scans.clf")).expect("log");
     assert_eq!(scans.len(), log.lasers.len());
     let (mut drawn, mut returns, mut hidden) = (0, 0, 0);

@@ -104,7 +104,8 @@ mod round_trips {
     //! What the program writes, it reads back equal: CARMEN logs, knowledge bases, scenarios.
     use proptest::prelude::*;
     use qftr_core::scan::{LaserScan, Pose2};
-    use qftr_scenarios::carmen::{CarmenWriter, ReadOptions, parse_log};
+    use qftr_scenarios::formats::carmen::CarmenWriter;
+    use qftr_scenarios::recordings::carmen::{ReadOptions, parse_log};
 
     fn pose() -> impl Strategy<Value = Pose2> {
         (-1e6f64..1e6, -1e6f64..1e6, -10f64..10.0).prop_map(|(x, y, t)| Pose2::new(x, y, t))
@@ -213,7 +214,7 @@ mod round_trips {
 
 mod regressions {
     //! What the fuzzers (and their properties) found, one test per bug, named after it.
-    use qftr_scenarios::carmen::{ReadOptions, parse_log};
+    use qftr_scenarios::recordings::carmen::{ReadOptions, parse_log};
 
     fn regression(target: &str, name: &str) -> Vec<u8> {
         std::fs::read(
@@ -331,7 +332,7 @@ mod mcap_regressions {
     fn mcap_record_in_a_chunk_with_a_huge_length_is_an_error() {
         let path = super::fuzz_dir().join("regressions/mcap/chunk-record-with-huge-length.mcap");
         let bytes = std::fs::read(path).expect("regression input");
-        let e = qftr_scenarios::mcap_in::read_mcap_bytes(&bytes, "r.mcap")
+        let e = qftr_scenarios::recordings::mcap_in::read_mcap_bytes(&bytes, "r.mcap")
             .expect_err("a corrupt record")
             .to_string();
         assert!(
@@ -350,7 +351,7 @@ mod mcap_regressions {
 fn mcap_record_length_overflowing_the_offset_is_an_error() {
     let path = fuzz_dir().join("regressions/mcap/record-length-overflowing-the-offset.mcap");
     let bytes = std::fs::read(path).expect("regression input");
-    let e = qftr_scenarios::mcap_in::read_mcap_bytes(&bytes, "r.mcap")
+    let e = qftr_scenarios::recordings::mcap_in::read_mcap_bytes(&bytes, "r.mcap")
         .expect_err("a corrupt record length")
         .to_string();
     assert!(e.starts_with("r.mcap: "), "{e}");
@@ -368,7 +369,7 @@ mod ros_map_seeds {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("map.yaml"), &data[..nul]).unwrap();
         std::fs::write(dir.path().join("tiny.png"), &data[nul + 1..]).unwrap();
-        qftr_scenarios::ros_map::read_map(&dir.path().join("map.yaml")).unwrap()
+        qftr_scenarios::scenario::ros_map::read_map(&dir.path().join("map.yaml")).unwrap()
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! End-to-end tests of scenarios, `qftr simulate` and the file formats (issue 5).
 
 use crate::util::{qftr, qftr_in, shared_dir};
-use qftr_scenarios::carmen::{ReadOptions, read_log, read_log_with};
+use qftr_scenarios::recordings::carmen::{ReadOptions, read_log, read_log_with};
 use qftr_scenarios::{Manifest, builtin, dataset_from_dir, effective_laser};
 use std::path::Path;
 use std::process::Output;
@@ -95,8 +95,8 @@ fn paper_hall_folder_is_deterministic_and_reads_back() {
     assert_eq!(std::fs::read_dir(dir).expect("dir").count(), 3);
 
     // MCAP: every channel with the expected schema and message count.
-    let summary =
-        qftr_scenarios::foxglove::summarize(&a.join("dataset.mcap")).expect("mcap reads back");
+    let summary = qftr_scenarios::formats::foxglove::summarize(&a.join("dataset.mcap"))
+        .expect("mcap reads back");
     let expected: Vec<(String, String, usize)> = [
         ("/laser/front", "foxglove.LaserScan", 670),
         ("/laser/rear", "foxglove.LaserScan", 670),

@@ -17,7 +17,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use qftr_scenarios::carmen::{CarmenLog, CarmenWriter, ReadOptions, parse_log};
+use qftr_scenarios::formats::carmen::CarmenWriter;
+use qftr_scenarios::recordings::LaserLog;
+use qftr_scenarios::recordings::carmen::{ReadOptions, parse_log};
 
 /// A folder of this process for inputs that the readers take as files (bags, scenario
 /// chains, `truth.jsonl`, `manifest.json`); each target owns a subfolder.
@@ -37,7 +39,7 @@ fn write(path: &Path, bytes: &[u8]) {
 
 /// A log's messages as the writer sees them: line numbers, the `ODOM` acceleration (the
 /// writer writes 0) and comment counts are not part of what must read back.
-fn canonical(log: &CarmenLog) -> String {
+fn canonical(log: &LaserLog) -> String {
     let lasers: Vec<_> = log
         .lasers
         .iter()
@@ -72,11 +74,11 @@ fn canonical(log: &CarmenLog) -> String {
 }
 
 /// Writes a log's messages back with [`CarmenWriter`], in the order of their lines.
-pub fn write_log(log: &CarmenLog) -> String {
+pub fn write_log(log: &LaserLog) -> String {
     enum Msg<'a> {
-        Laser(&'a qftr_scenarios::carmen::LaserMessage),
-        Odom(&'a qftr_scenarios::carmen::OdomMessage),
-        True(&'a qftr_scenarios::carmen::TruePosMessage),
+        Laser(&'a qftr_scenarios::recordings::LaserMessage),
+        Odom(&'a qftr_scenarios::recordings::OdomMessage),
+        True(&'a qftr_scenarios::recordings::TruePosMessage),
     }
     let mut msgs: Vec<(usize, Msg<'_>)> = Vec::new();
     msgs.extend(log.lasers.iter().map(|m| (m.line, Msg::Laser(m))));
@@ -255,7 +257,7 @@ pub fn truth_csv(data: &[u8]) {
 pub fn truth_jsonl(data: &[u8]) {
     let path = scratch("truth_jsonl").join("truth.jsonl");
     write(&path, data);
-    let lines = match qftr_scenarios::dataset::read_truth(&path) {
+    let lines = match qftr_scenarios::formats::truth::read_truth(&path) {
         Ok(l) => l,
         Err(e) => {
             let m = e.to_string();
@@ -267,14 +269,14 @@ pub fn truth_jsonl(data: &[u8]) {
         }
     };
     for l in &lines {
-        let _ = qftr_scenarios::truth::decode_labels(&l.labels, 4096);
+        let _ = qftr_scenarios::formats::truth::decode_labels(&l.labels, 4096);
     }
     let text: String = lines
         .iter()
         .map(|l| serde_json::to_string(l).expect("a truth line serialises") + "\n")
         .collect();
     write(&path, text.as_bytes());
-    let back = qftr_scenarios::dataset::read_truth(&path)
+    let back = qftr_scenarios::formats::truth::read_truth(&path)
         .unwrap_or_else(|e| panic!("truth lines written back do not read: {e}\n{text}"));
     assert_eq!(
         back, lines,
@@ -288,7 +290,7 @@ pub fn manifest(data: &[u8]) {
     let dir = scratch("manifest");
     let path = dir.join("manifest.json");
     write(&path, data);
-    let m = match qftr_scenarios::dataset::read_manifest(&dir) {
+    let m = match qftr_scenarios::output::read_manifest(&dir) {
         Ok(m) => m,
         Err(e) => {
             let msg = e.to_string();
@@ -302,7 +304,7 @@ pub fn manifest(data: &[u8]) {
     let _ = m.scenario.validate();
     let json = serde_json::to_string_pretty(&m).expect("a manifest serialises");
     write(&path, json.as_bytes());
-    match qftr_scenarios::dataset::read_manifest(&dir) {
+    match qftr_scenarios::output::read_manifest(&dir) {
         Ok(back) => assert_eq!(back, m, "a manifest read, written and read again changed"),
         Err(e) => panic!("a manifest written back does not read: {e}\n{json}"),
     }
@@ -352,10 +354,10 @@ pub fn report(data: &[u8]) {
 /// Checks a recording (bag or MCAP) read: an error names the file; a recording read is
 /// assembled into a log like every command does, and that log survives the CARMEN round trip.
 fn recording(
-    r: Result<qftr_scenarios::log_input::Recording, qftr_scenarios::log_input::LogError>,
+    r: Result<qftr_scenarios::recordings::Recording, qftr_scenarios::recordings::LogError>,
     file: &str,
 ) {
-    use qftr_scenarios::log_input::{LogOptions, assemble};
+    use qftr_scenarios::recordings::{LogOptions, assemble};
     let rec = match r {
         Ok(rec) => rec,
         Err(e) => {
@@ -386,13 +388,13 @@ fn recording(
 pub fn bag(data: &[u8]) {
     let path = scratch("bag").join("fuzz.bag");
     write(&path, data);
-    recording(qftr_scenarios::bag::read_bag(&path), "fuzz.bag");
+    recording(qftr_scenarios::recordings::bag::read_bag(&path), "fuzz.bag");
 }
 
 /// MCAP files (`--log x.mcap`, `qftr convert`).
 pub fn mcap(data: &[u8]) {
     recording(
-        qftr_scenarios::mcap_in::read_mcap_bytes(data, "fuzz.mcap"),
+        qftr_scenarios::recordings::mcap_in::read_mcap_bytes(data, "fuzz.mcap"),
         "fuzz.mcap",
     );
 }
@@ -432,7 +434,7 @@ pub fn ros_map(data: &[u8]) {
     let image_path = dir.join(plain_image_name(yaml).unwrap_or_else(|| "map.pgm".into()));
     write(&yaml_path, yaml);
     write(&image_path, image);
-    let grid = match qftr_scenarios::ros_map::read_map(&yaml_path) {
+    let grid = match qftr_scenarios::scenario::ros_map::read_map(&yaml_path) {
         Ok(g) => g,
         Err(e) => {
             assert!(

@@ -4,8 +4,9 @@
 //! ROS 2 CDR MCAP, our own Foxglove JSON export).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use qftr_scenarios::carmen::{ReadOptions, parse_log};
-use qftr_scenarios::{Format, builtin, truth, write_dataset_dir};
+use qftr_scenarios::formats::truth;
+use qftr_scenarios::recordings::carmen::{ReadOptions, parse_log};
+use qftr_scenarios::{Format, builtin, write_dataset_dir};
 use qftr_sim::BeamLabel;
 use std::hint::black_box;
 use std::path::Path;
@@ -75,7 +76,7 @@ struct Ros2Scan {
 }
 
 fn recordings(c: &mut Criterion) {
-    use qftr_scenarios::log_input::{LogOptions, read_any};
+    use qftr_scenarios::recordings::{LogOptions, read_any};
     let zip = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/data/real/leigh-moving-1/general_tracking_moving_1.bag.zip");
     let Ok(f) = std::fs::File::open(&zip) else {

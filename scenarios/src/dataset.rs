@@ -18,11 +18,11 @@ use qftr_core::perception::Perception;
 use qftr_core::scan::{LaserMount, LaserScan, Pose2};
 use qftr_sim::{BeamLabel, PersonTruth, Simulation};
 
-use crate::carmen::{self, ReadOptions};
-use crate::error::ScenarioError;
-use crate::output::Manifest;
-use crate::scenario::{Scenario, effective_laser};
-use crate::truth::{TruthLine, decode_labels};
+use crate::error::{ScenarioError, bad_dataset};
+use crate::formats::truth::{decode_labels, read_truth};
+use crate::output::manifest::{MANIFEST, read_manifest};
+use crate::recordings::carmen::{self, ReadOptions};
+use crate::scenario::{Scenario, effective_laser, expected_frames};
 
 /// A labelled example set and where it came from.
 #[derive(Clone, Debug, PartialEq)]
@@ -132,17 +132,6 @@ impl DatasetBuilder {
     }
 }
 
-/// Frames a run of `s` is expected to have (for progress bars): the fastest laser's samples.
-pub fn expected_frames(s: &Scenario) -> usize {
-    let rate = s
-        .sim
-        .rig
-        .iter()
-        .map(|r| effective_laser(&s.sim, r).rate_hz)
-        .fold(0.0, f64::max);
-    (s.sim.duration_s() * rate).round() as usize
-}
-
 /// Simulates `s` with `seed`, runs perception over every frame and labels the patterns of the
 /// sampled ones (in memory). `progress(done, total)` is called after every frame.
 pub fn build_dataset(
@@ -168,31 +157,6 @@ pub fn build_dataset(
     Ok(builder.finish(sim.duration_s()))
 }
 
-fn bad(file: &Path, line: Option<usize>, reason: impl Into<String>) -> ScenarioError {
-    ScenarioError::BadDataset {
-        file: file.display().to_string(),
-        line,
-        reason: reason.into(),
-    }
-}
-
-/// Reads a `qftr simulate` folder's `manifest.json`.
-pub fn read_manifest(dir: &Path) -> Result<Manifest, ScenarioError> {
-    let path = dir.join("manifest.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| bad(&path, None, e.to_string()))?;
-    serde_json::from_str(&text).map_err(|e| bad(&path, Some(e.line()), e.to_string()))
-}
-
-/// Reads a `qftr simulate` folder's `truth.jsonl`.
-pub fn read_truth(path: &Path) -> Result<Vec<TruthLine>, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|e| bad(path, None, e.to_string()))?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| serde_json::from_str(l).map_err(|e| bad(path, Some(i + 1), e.to_string())))
-        .collect()
-}
-
 /// Builds the data set of a `qftr simulate` folder (`manifest.json`, `scans.clf`,
 /// `truth.jsonl`): the same patterns as [`build_dataset`] on the manifest's scenario and seed.
 pub fn dataset_from_dir(
@@ -203,10 +167,10 @@ pub fn dataset_from_dir(
     let s = &manifest.scenario;
     // A hand-edited manifest must not smuggle in a scenario no file could hold.
     s.validate()
-        .map_err(|e| bad(&dir.join("manifest.json"), None, format!("scenario: {e}")))?;
+        .map_err(|e| bad_dataset(&dir.join(MANIFEST), None, format!("scenario: {e}")))?;
     if manifest.rig.len() != s.sim.rig.len() {
-        return Err(bad(
-            &dir.join("manifest.json"),
+        return Err(bad_dataset(
+            &dir.join(MANIFEST),
             None,
             format!(
                 "{} rig entries for a scenario of {} lasers",
@@ -229,7 +193,7 @@ pub fn dataset_from_dir(
     let log = carmen::read_log_with(&clf, &opts)?;
     let truth = read_truth(&truth_path)?;
     if truth.len() != log.lasers.len() {
-        return Err(bad(
+        return Err(bad_dataset(
             &truth_path,
             None,
             format!(
@@ -255,7 +219,7 @@ pub fn dataset_from_dir(
         let mut labels = Vec::with_capacity(j - i);
         for (k, (t, m)) in truth.iter().zip(&log.lasers).enumerate().take(j).skip(i) {
             if t.scan != k || t.laser != m.laser || t.time != m.scan.timestamp {
-                return Err(bad(
+                return Err(bad_dataset(
                     &truth_path,
                     Some(k + 1),
                     format!(
@@ -268,7 +232,7 @@ pub fn dataset_from_dir(
             let l = decode_labels(&t.labels, m.scan.ranges.len())
                 .filter(|l| l.len() == m.scan.ranges.len())
                 .ok_or_else(|| {
-                    bad(
+                    bad_dataset(
                         &truth_path,
                         Some(k + 1),
                         format!("labels do not cover the {} beams", m.scan.ranges.len()),

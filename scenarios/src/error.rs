@@ -1,10 +1,10 @@
 //! The errors of this crate. Every message that comes from a file names the file, the line
 //! (where there is one) and the key or field.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use thiserror::Error;
 
-use crate::carmen::CarmenError;
+use crate::recordings::CarmenError;
 
 /// Where a scenario value came from: a file and a 1-based line, or a built-in.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -146,5 +146,26 @@ impl ScenarioError {
             ScenarioError::Perception(_) => true,
             ScenarioError::Write { .. } | ScenarioError::Mcap { .. } => false,
         }
+    }
+}
+
+/// The [`ScenarioError::Write`] of an I/O error writing `path`, for `map_err`.
+pub(crate) fn werr(path: &Path) -> impl Fn(std::io::Error) -> ScenarioError + '_ {
+    move |source| ScenarioError::Write {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// A [`ScenarioError::BadDataset`]: dataset file `file` is missing or malformed (at `line`).
+pub(crate) fn bad_dataset(
+    file: &Path,
+    line: Option<usize>,
+    reason: impl Into<String>,
+) -> ScenarioError {
+    ScenarioError::BadDataset {
+        file: file.display().to_string(),
+        line,
+        reason: reason.into(),
     }
 }

@@ -7,8 +7,9 @@
 use super::recording::LogArgs;
 use super::{CmdResult, InputError, Outcome};
 use qftr_core::scan::LaserScan;
-use qftr_scenarios::carmen::{CarmenLog, CarmenWriter};
-use qftr_scenarios::log_input::{LogFormat, RecordedPerson, format_of};
+use qftr_scenarios::formats::carmen::CarmenWriter;
+use qftr_scenarios::recordings::LaserLog;
+use qftr_scenarios::recordings::{LogFormat, RecordedPerson, format_of};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `qftr convert`.
@@ -47,7 +48,7 @@ pub fn carmen_ranges(scan: &LaserScan) -> LaserScan {
 
 /// The CARMEN text of `log`: `ODOM` and `ROBOTLASERk` lines in time order (an `ODOM` before a
 /// scan of the same time).
-pub fn carmen_text(log: &CarmenLog, source: &str) -> std::io::Result<Vec<u8>> {
+pub fn carmen_text(log: &LaserLog, source: &str) -> std::io::Result<Vec<u8>> {
     let mut w = CarmenWriter::new(Vec::new());
     w.comment(&format!(
         "CARMEN log converted by qftr convert from {source}\n\
@@ -85,7 +86,7 @@ pub fn carmen_text(log: &CarmenLog, source: &str) -> std::io::Result<Vec<u8>> {
 /// `truth.csv` of annotated people: each person goes to the last scan the recorder had
 /// received (`received[k]`, log times of the log's scans in order) at or before its message's
 /// time, as the annotation tool saw it; people before the first scan are dropped and counted.
-pub fn truth_csv(log: &CarmenLog, received: &[f64], people: &[RecordedPerson]) -> (String, usize) {
+pub fn truth_csv(log: &LaserLog, received: &[f64], people: &[RecordedPerson]) -> (String, usize) {
     let stamps: Vec<f64> = log.lasers.iter().map(|m| m.scan.timestamp).collect();
     let mut people: Vec<&RecordedPerson> = people.iter().collect();
     people.sort_by(|a, b| a.time.total_cmp(&b.time));
@@ -137,8 +138,8 @@ pub fn run(args: Args) -> CmdResult {
     println!("wrote {}", args.out.display());
     if let Some(topic) = &args.truth_topic {
         let rec = match format_of(&args.input).map_err(|e| InputError(e.to_string()))? {
-            LogFormat::Bag => qftr_scenarios::bag::read_bag(&args.input),
-            LogFormat::Mcap => qftr_scenarios::mcap_in::read_mcap(&args.input),
+            LogFormat::Bag => qftr_scenarios::recordings::bag::read_bag(&args.input),
+            LogFormat::Mcap => qftr_scenarios::recordings::mcap_in::read_mcap(&args.input),
             LogFormat::Carmen => {
                 return Err(InputError(format!(
                     "--truth-topic: {} is a CARMEN log, which has no topics",
@@ -161,7 +162,7 @@ pub fn run(args: Args) -> CmdResult {
             ))
             .into());
         };
-        let (_, scans) = qftr_scenarios::log_input::chosen_scans(&rec, &args.log.options())
+        let (_, scans) = qftr_scenarios::recordings::chosen_scans(&rec, &args.log.options())
             .map_err(|e| InputError(e.to_string()))?;
         let received: Vec<f64> = scans.iter().map(|s| s.1.log_time).collect();
         let (csv, dropped) = truth_csv(&log, &received, people);

@@ -9,9 +9,9 @@ use super::{CmdResult, InputError, Outcome};
 use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::rule::KnowledgeBase;
 use qftr_core::scan::LaserMount;
-use qftr_scenarios::carmen::{CarmenLog, Instant, LaserMessage};
-use qftr_scenarios::carmen_stream::{CarmenStream, InstantStream, Message};
-use qftr_scenarios::log_input::{LogFormat, format_of};
+use qftr_scenarios::recordings::carmen_stream::{CarmenStream, InstantStream, Message};
+use qftr_scenarios::recordings::{Instant, LaserLog, LaserMessage};
+use qftr_scenarios::recordings::{LogFormat, format_of};
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
@@ -94,14 +94,14 @@ pub struct DetectRun {
 /// input errors naming the file (and line or record). Kept for the commands that take no
 /// `--scan-topic` of their own.
 #[allow(dead_code)]
-pub fn read_log(path: &std::path::Path) -> anyhow::Result<qftr_scenarios::carmen::CarmenLog> {
+pub fn read_log(path: &std::path::Path) -> anyhow::Result<qftr_scenarios::recordings::LaserLog> {
     super::recording::read_log(path, &Default::default())
 }
 
 /// Runs perception and `kb` over every instant of `log` in time order.
 pub fn detect_log(
     kb: &KnowledgeBase,
-    log: &CarmenLog,
+    log: &LaserLog,
     path: &std::path::Path,
     params: PerceptionParams,
 ) -> anyhow::Result<DetectRun> {
@@ -113,7 +113,7 @@ pub fn detect_log(
 /// they are stored (`qftr track` runs its tracker there).
 pub fn detect_log_with(
     kb: &KnowledgeBase,
-    log: &CarmenLog,
+    log: &LaserLog,
     path: &std::path::Path,
     params: PerceptionParams,
     mut after: impl FnMut(&Perception, &[ScanOut], bool),
@@ -351,12 +351,12 @@ pub struct StreamEnd {
 pub fn stream_log(
     kb: &KnowledgeBase,
     path: &std::path::Path,
-    opts: &qftr_scenarios::carmen::ReadOptions,
+    opts: &qftr_scenarios::recordings::ReadOptions,
     mut params: PerceptionParams,
     odometry: Option<super::odometry::OdometryMode>,
     mut each: impl FnMut(&Perception, &[ScanOut]) -> anyhow::Result<bool>,
 ) -> anyhow::Result<StreamEnd> {
-    let input = |e: qftr_scenarios::carmen::CarmenError| InputError(e.to_string());
+    let input = |e: qftr_scenarios::recordings::CarmenError| InputError(e.to_string());
     let mut rig = RigSurvey::default();
     let mut stream = CarmenStream::open(path, opts).map_err(input)?;
     for m in stream.by_ref() {

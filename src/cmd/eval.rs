@@ -12,7 +12,7 @@ use qftr_bench::report::{Examples, Report, ScanCounts, Stat, TableStats, Timing}
 use qftr_core::metrics::{detection, table_figures};
 use qftr_core::perception::PerceptionParams;
 use qftr_core::rule::KnowledgeBase;
-use qftr_scenarios::dataset::expected_frames;
+use qftr_scenarios::expected_frames;
 use qftr_scenarios::{BuiltDataset, DatasetBuilder, Scenario, ScenarioError};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -163,7 +163,7 @@ pub fn load_dir(dir: &Path, quiet: bool) -> anyhow::Result<BuiltDataset> {
 
 /// Scenario and seed recorded in a `qftr simulate` folder's `manifest.json`.
 pub fn manifest_scenario_seed(dir: &Path) -> anyhow::Result<(Scenario, u64)> {
-    let m = qftr_scenarios::dataset::read_manifest(dir).map_err(scenario_error)?;
+    let m = qftr_scenarios::output::read_manifest(dir).map_err(scenario_error)?;
     Ok((m.scenario, m.seed))
 }
 

@@ -5,7 +5,7 @@
 //! matching (ICP, `qftr_core::icp`), and the program says so on stderr.
 
 use qftr_core::perception::PerceptionParams;
-use qftr_scenarios::carmen::CarmenLog;
+use qftr_scenarios::recordings::LaserLog;
 
 /// Where ego-motion comes from.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -17,7 +17,7 @@ pub enum OdometryMode {
 }
 
 /// Whether the log has odometry: its laser messages' robot poses are not all the same.
-pub fn has_odometry(log: &CarmenLog) -> bool {
+pub fn has_odometry(log: &LaserLog) -> bool {
     let mut poses = log.lasers.iter().map(|m| m.robot_pose);
     let Some(first) = poses.next() else {
         return false;
@@ -29,7 +29,7 @@ pub fn has_odometry(log: &CarmenLog) -> bool {
 /// odometry) and says on stderr what was chosen when it is not the log's odometry.
 pub fn apply(
     mode: Option<OdometryMode>,
-    log: &CarmenLog,
+    log: &LaserLog,
     path: &std::path::Path,
     params: &mut PerceptionParams,
 ) {

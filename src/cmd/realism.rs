@@ -9,7 +9,7 @@ use super::scenarios::scenario_error;
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::realism::{self, Recording};
 use qftr_core::scan::LaserMount;
-use qftr_scenarios::carmen::CarmenLog;
+use qftr_scenarios::recordings::LaserLog;
 use qftr_sim::Simulation;
 
 /// Arguments of `qftr realism`.
@@ -46,7 +46,7 @@ pub struct Args {
 
 /// The log's rig (laser poses relative to the robot's, from each laser's first message) and
 /// its instants.
-pub fn log_recording(log: &CarmenLog) -> Recording {
+pub fn log_recording(log: &LaserLog) -> Recording {
     let n = log
         .lasers
         .iter()

@@ -1,10 +1,10 @@
 //! The options every command that reads a recording shares (`--scan-topic`, `--odom-topic`),
 //! and the one reader they call: CARMEN logs, ROS 1 bags and MCAP files, chosen by content or
-//! extension (`qftr_scenarios::log_input`).
+//! extension (`qftr_scenarios::recordings`).
 
 use super::InputError;
-use qftr_scenarios::carmen::CarmenLog;
-use qftr_scenarios::log_input::{LogOptions, read_any};
+use qftr_scenarios::recordings::LaserLog;
+use qftr_scenarios::recordings::{LogOptions, read_any};
 use std::path::Path;
 
 /// How to read a ROS bag or an MCAP file (ignored for CARMEN logs).
@@ -36,7 +36,7 @@ impl LogArgs {
 }
 
 /// Reads a recording; failures are input errors naming the file (and line or record).
-pub fn read_log(path: &Path, args: &LogArgs) -> anyhow::Result<CarmenLog> {
+pub fn read_log(path: &Path, args: &LogArgs) -> anyhow::Result<LaserLog> {
     let log = read_any(path, &args.options()).map_err(|e| InputError(e.to_string()))?;
     if log.lasers.is_empty() {
         return Err(InputError(format!(

@@ -38,7 +38,7 @@ pub fn run(mut args: Args) -> CmdResult {
         .map_err(|e| InputError(format!("--format {}: {e}", args.format)))?;
     let s = qftr_scenarios::resolve(&args.scenario).map_err(scenario_error)?;
     let seed = args.seed.unwrap_or(s.seed);
-    let total = qftr_scenarios::dataset::expected_frames(&s) as u64;
+    let total = qftr_scenarios::expected_frames(&s) as u64;
     let bar = qftr_bench::progress::bar("simulate", total, args.quiet);
     let manifest =
         qftr_scenarios::write_dataset_dir(&s, seed, &args.out, &formats, &mut |done, total| {

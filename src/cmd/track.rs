@@ -14,8 +14,8 @@ use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::rule::KnowledgeBase;
 use qftr_core::track::occupancy::leg_detections;
 use qftr_core::track::{Tracker, TrackerParams};
-use qftr_scenarios::carmen::CarmenLog;
-use qftr_scenarios::log_input::{LogFormat, format_of};
+use qftr_scenarios::recordings::LaserLog;
+use qftr_scenarios::recordings::{LogFormat, format_of};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -155,7 +155,7 @@ fn track_instant(
 /// Runs perception, `kb` and the tracker over every instant of `log` in time order.
 pub fn track_log(
     kb: &KnowledgeBase,
-    log: &CarmenLog,
+    log: &LaserLog,
     path: &Path,
     params: PerceptionParams,
     tp: &TrackerParams,
@@ -350,8 +350,8 @@ pub fn run(args: Args) -> CmdResult {
 }
 
 /// Writes the log's scans and `run`'s tracks to `path` as MCAP (temporary file, then rename).
-fn write_mcap(path: &Path, log: &CarmenLog, run: &TrackRun) -> anyhow::Result<()> {
-    use qftr_scenarios::track_mcap::{TrackFrame, TrackMark, write_tracks_mcap};
+fn write_mcap(path: &Path, log: &LaserLog, run: &TrackRun) -> anyhow::Result<()> {
+    use qftr_scenarios::formats::track_mcap::{TrackFrame, TrackMark, write_tracks_mcap};
     let lasers = log.lasers.iter().map(|m| m.laser + 1).max().unwrap_or(0);
     let mut range_max = vec![0.0f32; lasers];
     for m in &log.lasers {

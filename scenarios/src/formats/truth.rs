@@ -14,9 +14,13 @@
 //! `people` lists everyone in the world at that instant (world frame), each with the leg
 //! cross-sections in this scan's plane only.
 
+use std::path::Path;
+
 use qftr_core::scan::Pose2;
 use qftr_sim::{BeamLabel, Frame, PersonTruth};
 use serde::{Deserialize, Serialize};
+
+use crate::error::{ScenarioError, bad_dataset};
 
 /// A run of equal beam labels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -155,6 +159,18 @@ pub fn frame_lines(frame: &Frame, first_scan: usize) -> Vec<TruthLine> {
                     ..p.clone()
                 })
                 .collect(),
+        })
+        .collect()
+}
+
+/// Reads a `qftr simulate` folder's `truth.jsonl`.
+pub fn read_truth(path: &Path) -> Result<Vec<TruthLine>, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| bad_dataset(path, None, e.to_string()))?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l).map_err(|e| bad_dataset(path, Some(i + 1), e.to_string()))
         })
         .collect()
 }

@@ -1,5 +1,5 @@
 //! MCAP files as inputs (ROS 2 recordings and Foxglove files), into a
-//! [`Recording`](crate::log_input::Recording). Channels are recognised by their schema name and
+//! [`Recording`]. Channels are recognised by their schema name and
 //! message encoding:
 //!
 //! | schema | encoding | gives |
@@ -30,11 +30,16 @@ use foxglove::Decode;
 use qftr_core::scan::Pose2;
 use serde::Deserialize;
 
-use crate::carmen::DEFAULT_RANGE_MIN;
-use crate::log_input::{
-    LogError, RecordedPose, RecordedScan, RecordedTransform, Recording, frame_name, yaw_of,
+use crate::recordings::bag;
+use crate::recordings::carmen::DEFAULT_RANGE_MIN;
+use crate::recordings::error::LogError;
+use crate::recordings::recording::{
+    RecordedPose, RecordedScan, RecordedTransform, Recording, frame_name, yaw_of,
 };
-use crate::ros_messages::{self, Wire};
+use crate::recordings::ros_messages::{self, Wire};
+
+/// The first bytes of an MCAP file.
+pub const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 /// A CDR (XCDR1) reader over one message.
 pub(crate) struct Cdr<'a> {
@@ -426,7 +431,7 @@ fn decode(out: &mut Recording, kind: Kind, m: &mcap::Message, number: usize) -> 
             out.scans.entry(topic.into()).or_default().push(s);
         }
         (Kind::Scan, "ros1") => {
-            let s = crate::bag::laser_scan(data, log_time, number)?;
+            let s = bag::laser_scan(data, log_time, number)?;
             out.scans.entry(topic.into()).or_default().push(s);
         }
         (Kind::Scan, "json") => {
@@ -476,7 +481,7 @@ fn decode(out: &mut Recording, kind: Kind, m: &mcap::Message, number: usize) -> 
             out.odometry.entry(topic.into()).or_default().push(o);
         }
         (Kind::Odometry, "ros1") => {
-            let o = crate::bag::odometry(data, number)?;
+            let o = bag::odometry(data, number)?;
             out.odometry.entry(topic.into()).or_default().push(o);
         }
         (Kind::Odometry, "protobuf") if schema == "foxglove.PoseInFrame" => {
@@ -509,9 +514,7 @@ fn decode(out: &mut Recording, kind: Kind, m: &mcap::Message, number: usize) -> 
                 });
         }
         (Kind::Tf, "cdr") => out.transforms.extend(tf_cdr(data, is_static)?),
-        (Kind::Tf, "ros1") => out
-            .transforms
-            .extend(crate::bag::tf_message(data, is_static)?),
+        (Kind::Tf, "ros1") => out.transforms.extend(bag::tf_message(data, is_static)?),
         (Kind::Tf, "protobuf") if schema == "foxglove.FrameTransforms" => {
             let m = foxglove::schemas::FrameTransforms::decode(data)
                 .map_err(|e| format!("protobuf: {e}"))?;
@@ -568,7 +571,7 @@ fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
     let u32_at = |o: usize| -> Option<u32> {
         Some(u32::from_le_bytes(bytes.get(o..o + 4)?.try_into().ok()?))
     };
-    let mut off = crate::log_input::MCAP_MAGIC.len();
+    let mut off = MCAP_MAGIC.len();
     // `off` may come from a corrupt length: checked, so it cannot overflow.
     while off.checked_add(9).is_some_and(|end| end <= bytes.len()) {
         let op = bytes[off];
@@ -694,7 +697,7 @@ pub fn read_mcap_bytes(bytes: &[u8], file: &str) -> Result<Recording, LogError> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::log_input::{LogOptions, assemble};
+    use crate::recordings::assemble::{LogOptions, assemble};
     use qftr_core::scan::Reading;
     use serde::Serialize;
 
@@ -920,7 +923,7 @@ mod tests {
         let out = dir.path().join("d");
         let fmts = [crate::Format::Carmen, crate::Format::Mcap];
         write_dataset_dir_quick(&s, &out, &fmts);
-        let clf = crate::carmen::read_log(&out.join("scans.clf")).unwrap();
+        let clf = crate::recordings::carmen::read_log(&out.join("scans.clf")).unwrap();
         let rec = read_mcap(&out.join("dataset.mcap")).unwrap();
         let topics: Vec<String> = rec.scans.keys().cloned().collect();
         assert_eq!(topics, ["/laser/front", "/laser/rear"]);

@@ -1,6 +1,6 @@
 //! ROS 1 bags (format 2.0) as inputs: the `rosbag` crate walks the records, this module
 //! decodes the ROS 1 serialisation of the messages the detector uses, into a
-//! [`Recording`](crate::log_input::Recording):
+//! [`Recording`]:
 //!
 //! - `sensor_msgs/LaserScan`: the scans;
 //! - `nav_msgs/Odometry`: odometry (pose and twist);
@@ -21,11 +21,14 @@ use std::path::Path;
 use qftr_core::scan::Pose2;
 use rosbag::{ChunkRecord, IndexRecord, MessageRecord, RosBag};
 
-use crate::log_input::{
-    BAG_MAGIC, LogError, RecordedPerson, RecordedPose, RecordedScan, RecordedTransform, Recording,
-    yaw_of,
+use crate::recordings::error::LogError;
+use crate::recordings::recording::{
+    RecordedPerson, RecordedPose, RecordedScan, RecordedTransform, Recording, yaw_of,
 };
-use crate::ros_messages::{self, Wire};
+use crate::recordings::ros_messages::{self, Wire};
+
+/// The first bytes of a ROS 1 bag.
+pub const BAG_MAGIC: &[u8] = b"#ROSBAG V2.0\n";
 
 /// A little-endian reader over one message's bytes.
 pub(crate) struct Ros1<'a> {
@@ -301,7 +304,7 @@ pub fn read_bag(path: &Path) -> Result<Recording, LogError> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::log_input::{LogOptions, assemble};
+    use crate::recordings::assemble::{LogOptions, assemble};
     use qftr_core::scan::Reading;
     use std::path::PathBuf;
     use std::sync::OnceLock;
@@ -331,7 +334,7 @@ pub(crate) mod tests {
         let rec = read_bag(shared_bag()).unwrap();
         assert_eq!(rec.topics["/scan"], ("sensor_msgs/LaserScan".into(), 873));
         let log = assemble(&rec, &LogOptions::default()).unwrap();
-        let clf = crate::carmen::read_log(
+        let clf = crate::recordings::carmen::read_log(
             &Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("../../shared/data/real/leigh-moving-1/scans.clf"),
         )

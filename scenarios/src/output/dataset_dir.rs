@@ -2,171 +2,27 @@
 //! `drow/` and `dataset.mcap`, written atomically.
 //!
 //! Everything is written into a hidden staging folder beside the destination, which is put in
-//! place only when every file is complete ([`crate::staged`]): an interrupted or failed run
+//! place only when every file is complete ([`crate::output::staged`]): an interrupted or failed run
 //! leaves no partial dataset. An existing destination is replaced only when it is empty or a
 //! dataset (it has a `manifest.json`).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use qftr_core::scan::{LaserMount, Pose2, normalize_angle};
+use qftr_core::scan::{Pose2, normalize_angle};
 use qftr_sim::Simulation;
-use serde::{Deserialize, Serialize};
 
-use crate::carmen::CarmenWriter;
-use crate::dataset::expected_frames;
-use crate::drow::{DrowSequence, DrowWriter};
-use crate::error::ScenarioError;
-use crate::foxglove::McapExporter;
-use crate::scenario::{Scenario, effective_laser};
-use crate::staged::StagedDir;
-use crate::truth::frame_lines;
-
-/// The output formats of `qftr simulate --format`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Format {
-    /// `scans.clf` (CARMEN log) and `truth.jsonl` (the default).
-    Carmen,
-    /// `drow/`: DROW-style CSV scans and person annotations, one sequence per laser, each in
-    /// its laser's own beams.
-    Drow,
-    /// `drow-450/`: the same, every laser resampled to DROW's 450-beam layout (what DR-SPAAM's
-    /// loader assumes).
-    Drow450,
-    /// `dataset.mcap`: Foxglove MCAP with the official Foxglove schemas (protobuf).
-    Mcap,
-}
-
-impl std::str::FromStr for Format {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "carmen" | "clf" => Ok(Format::Carmen),
-            "drow" | "csv" => Ok(Format::Drow),
-            "drow-450" | "drow450" => Ok(Format::Drow450),
-            "mcap" => Ok(Format::Mcap),
-            other => Err(format!(
-                "unknown format `{other}` (carmen, drow, drow-450, mcap)"
-            )),
-        }
-    }
-}
-
-/// Parses a comma-separated list of formats (duplicates removed, sorted).
-pub fn parse_formats(list: &str) -> Result<Vec<Format>, String> {
-    let mut v = list
-        .split(',')
-        .filter(|s| !s.trim().is_empty())
-        .map(str::parse)
-        .collect::<Result<Vec<Format>, _>>()?;
-    if v.is_empty() {
-        return Err("no format given (carmen, drow, drow-450, mcap)".into());
-    }
-    v.sort();
-    v.dedup();
-    Ok(v)
-}
-
-/// One laser of the rig, as the manifest records it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RigEntry {
-    /// Rig index.
-    pub index: usize,
-    /// The laser's name.
-    pub name: String,
-    /// Its CARMEN message type (`ROBOTLASER<index + 1>`).
-    pub message: String,
-    /// Its mounting on the robot.
-    pub mount: LaserMount,
-    /// Beams per scan.
-    #[serde(default)]
-    pub beams: usize,
-    /// Bearing of beam 0 in the laser's frame, radians; beam `i` is at
-    /// `angle_min + i * angle_increment` (counter-clockwise, 0 straight ahead).
-    #[serde(default)]
-    pub angle_min: f64,
-    /// Bearing step between beams, radians.
-    #[serde(default)]
-    pub angle_increment: f64,
-    /// Maximum range, metres (a reading at it is no return).
-    #[serde(default)]
-    pub range_max: f64,
-}
-
-/// `manifest.json`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Manifest {
-    /// The scenario, resolved (every key).
-    pub scenario: Scenario,
-    /// The seed of the run.
-    pub seed: u64,
-    /// The program's version.
-    pub version: String,
-    /// Simulated time, seconds.
-    pub simulated_s: f64,
-    /// Wall-clock time of the run, seconds (the only field that differs between two runs).
-    pub wall_s: f64,
-    /// Laser scans written (laser lines of `scans.clf`, lines of `truth.jsonl`).
-    pub scans: usize,
-    /// Frames (instants at which one or more lasers sampled).
-    pub frames: usize,
-    /// The rig.
-    pub rig: Vec<RigEntry>,
-    /// The files written, relative to the folder.
-    pub files: Vec<String>,
-    /// The DROW sequences written (`--format drow` / `drow-450`): each one's files, beam
-    /// layout and no-return value.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub drow: Vec<DrowSequence>,
-}
-
-/// The manifest's name in a dataset folder.
-pub const MANIFEST: &str = "manifest.json";
-
-fn werr(path: &Path) -> impl Fn(std::io::Error) -> ScenarioError + '_ {
-    move |source| ScenarioError::Write {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-/// `out` as a folder path with a name of its own, so that the folder can be written beside
-/// itself and renamed into place: `.` components dropped (`d/.` is `d`), and a path that names
-/// no folder (`.`, `..`, `d/..`) resolved to an absolute one.
-pub fn folder_path(out: &Path) -> PathBuf {
-    // `components` drops every `.` but a leading one.
-    let cleaned: PathBuf = out
-        .components()
-        .filter(|c| !matches!(c, std::path::Component::CurDir))
-        .collect();
-    if cleaned.file_name().is_some() {
-        return cleaned;
-    }
-    let base = if cleaned.as_os_str().is_empty() {
-        PathBuf::from(".")
-    } else {
-        cleaned
-    };
-    std::fs::canonicalize(&base)
-        .or_else(|_| std::path::absolute(&base))
-        .unwrap_or(base)
-}
-
-/// Flushes a folder's entries to disk (after a rename into it), so that a crash does not undo
-/// the rename. Best effort: where a folder cannot be opened as a file (not on Unix), nothing
-/// happens.
-pub fn sync_dir(dir: &Path) {
-    let dir = if dir.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        dir
-    };
-    if let Ok(d) = File::open(dir) {
-        let _ = d.sync_all();
-    }
-}
+use crate::error::{ScenarioError, werr};
+use crate::formats::carmen::CarmenWriter;
+use crate::formats::drow::{DrowSequence, DrowWriter};
+use crate::formats::foxglove::McapExporter;
+use crate::formats::rig::RigEntry;
+use crate::formats::truth::frame_lines;
+use crate::output::format::Format;
+use crate::output::manifest::{MANIFEST, Manifest};
+use crate::output::staged::StagedDir;
+use crate::scenario::{Scenario, effective_laser, expected_frames};
 
 fn create(path: &Path) -> Result<BufWriter<File>, ScenarioError> {
     Ok(BufWriter::with_capacity(
@@ -179,7 +35,7 @@ fn create(path: &Path) -> Result<BufWriter<File>, ScenarioError> {
 /// (`progress(done, total)` after every frame). Returns the manifest written.
 ///
 /// The files are written as the simulation runs (memory does not grow with the run's length)
-/// into a hidden staging folder beside `out` ([`crate::staged::StagedDir`]), which replaces
+/// into a hidden staging folder beside `out` ([`StagedDir`]), which replaces
 /// `out` only when every file is complete.
 pub fn write_dataset_dir(
     s: &Scenario,
@@ -373,7 +229,9 @@ fn write_into(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::output::staged::folder_path;
     use crate::{build_dataset, builtin, dataset_from_dir};
+    use std::path::PathBuf;
 
     fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
         let mut out = Vec::new();
@@ -505,7 +363,7 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let d = tmp.path().join("m");
         let m = write_dataset_dir(&s, 1, &d, &[Format::Mcap], &mut |_, _| {}).unwrap();
-        let summary = crate::foxglove::summarize(&d.join("dataset.mcap")).unwrap();
+        let summary = crate::formats::foxglove::summarize(&d.join("dataset.mcap")).unwrap();
         let topics: Vec<&str> = summary.iter().map(|(t, _, _)| t.as_str()).collect();
         assert_eq!(
             topics,

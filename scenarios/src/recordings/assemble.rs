@@ -1,6 +1,4 @@
-//! One entry point for every recording a command reads: CARMEN logs, ROS 1 bags ([`crate::bag`])
-//! and MCAP files ([`crate::mcap_in`]), chosen by content (the files' magic bytes) or else by
-//! extension, all turned into the same [`CarmenLog`].
+//! Recordings turned into the laser log every command reads.
 //!
 //! A bag or an MCAP file is first read into a [`Recording`] (the laser scans of every
 //! `LaserScan` topic, the odometry of every odometry topic, every transform of `/tf` and
@@ -26,48 +24,17 @@
 //! file (the record errors name).
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use qftr_core::scan::{LaserScan, Pose2, normalize_angle};
-use thiserror::Error;
 
-use crate::carmen::{self, CarmenError, CarmenLog, LaserMessage, OdomMessage, ReadOptions};
+use crate::recordings::carmen::ReadOptions;
+use crate::recordings::error::LogError;
+use crate::recordings::log::{LaserLog, LaserMessage, OdomMessage};
+use crate::recordings::recording::{
+    RecordedPose, RecordedScan, RecordedTransform, Recording, frame_name,
+};
 
-/// Why a recording could not be read.
-#[derive(Debug, Error)]
-pub enum LogError {
-    /// A CARMEN log's error (names the file, line and field).
-    #[error(transparent)]
-    Carmen(#[from] CarmenError),
-    /// The file could not be opened or read.
-    #[error("{file}: {source}")]
-    Io {
-        /// The file.
-        file: String,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// A record of a bag or an MCAP file is malformed or truncated.
-    #[error("{file}: {record}: {reason}")]
-    Record {
-        /// The file.
-        file: String,
-        /// Which record (`message 12 on /scan (sensor_msgs/LaserScan)`, `chunk 3`, ...).
-        record: String,
-        /// What is wrong.
-        reason: String,
-    },
-    /// The recording is well formed but cannot be used as asked (no scan topic, several, ...).
-    #[error("{file}: {reason}")]
-    Content {
-        /// The file.
-        file: String,
-        /// What is wrong.
-        reason: String,
-    },
-}
-
-/// What [`read_any`] may be asked.
+/// What [`assemble`] and [`crate::recordings::read_any`] may be asked.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LogOptions {
     /// The `LaserScan` topic to read (default: the only one); comma-separated topics are the
@@ -81,160 +48,6 @@ pub struct LogOptions {
     pub nan_is_no_return: bool,
     /// Settings of the CARMEN reader (minimum ranges CARMEN logs do not record).
     pub carmen: ReadOptions,
-}
-
-/// The formats [`read_any`] reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LogFormat {
-    /// A CARMEN log (text).
-    Carmen,
-    /// A ROS 1 bag (`#ROSBAG V2.0`).
-    Bag,
-    /// An MCAP file (ROS 2, Foxglove).
-    Mcap,
-}
-
-/// The first bytes of a ROS 1 bag.
-pub const BAG_MAGIC: &[u8] = b"#ROSBAG V2.0\n";
-/// The first bytes of an MCAP file.
-pub const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
-
-/// The format of `path`: by its first bytes, else by its extension (`.bag`, `.mcap`), else CARMEN.
-/// A pipe or other non-regular file (`/dev/stdin`) is not sniffed, since the bytes read could
-/// not be read again: it goes by its extension, else CARMEN (bags and MCAP files need seeking).
-pub fn format_of(path: &Path) -> Result<LogFormat, LogError> {
-    use std::io::Read;
-    let file = path.display().to_string();
-    let io = |source| LogError::Io {
-        file: file.clone(),
-        source,
-    };
-    let mut head = Vec::with_capacity(16);
-    if std::fs::metadata(path).map_err(io)?.is_file() {
-        std::fs::File::open(path)
-            .and_then(|f| f.take(16).read_to_end(&mut head))
-            .map_err(io)?;
-    }
-    if head.starts_with(BAG_MAGIC) {
-        return Ok(LogFormat::Bag);
-    }
-    if head.starts_with(MCAP_MAGIC) {
-        return Ok(LogFormat::Mcap);
-    }
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    Ok(match ext.as_deref() {
-        Some("bag") => LogFormat::Bag,
-        Some("mcap") => LogFormat::Mcap,
-        _ => LogFormat::Carmen,
-    })
-}
-
-/// Reads a CARMEN log, a ROS 1 bag or an MCAP file into a [`CarmenLog`].
-pub fn read_any(path: &Path, opts: &LogOptions) -> Result<CarmenLog, LogError> {
-    match format_of(path)? {
-        LogFormat::Carmen => Ok(carmen::read_log_with(path, &opts.carmen)?),
-        LogFormat::Bag => assemble(&crate::bag::read_bag(path)?, opts),
-        LogFormat::Mcap => assemble(&crate::mcap_in::read_mcap(path)?, opts),
-    }
-}
-
-/// One laser scan as a recording holds it (the fields of ROS' `sensor_msgs/LaserScan`).
-#[derive(Clone, Debug, PartialEq)]
-pub struct RecordedScan {
-    /// Header stamp, seconds.
-    pub stamp: f64,
-    /// The laser's frame.
-    pub frame_id: String,
-    /// Bearing of the first beam, radians.
-    pub angle_min: f64,
-    /// Angle between beams, radians.
-    pub angle_increment: f64,
-    /// Smallest valid range, metres.
-    pub range_min: f32,
-    /// Largest range, metres.
-    pub range_max: f32,
-    /// The ranges as recorded.
-    pub ranges: Vec<f32>,
-    /// When the recorder received it (the bag's or the MCAP's log time), seconds.
-    pub log_time: f64,
-    /// 1-based number of the message in the file.
-    pub record: usize,
-}
-
-/// One odometry sample (a pose of the robot's base in the odometry frame).
-#[derive(Clone, Debug, PartialEq)]
-pub struct RecordedPose {
-    /// Header stamp, seconds.
-    pub stamp: f64,
-    /// The base's pose in the odometry frame.
-    pub pose: Pose2,
-    /// Forward velocity, m/s (0 when the message has none).
-    pub tv: f64,
-    /// Turn rate, rad/s (0 when the message has none).
-    pub rv: f64,
-    /// The base frame the message names (`child_frame_id`), if any.
-    pub child_frame: Option<String>,
-    /// 1-based number of the message in the file.
-    pub record: usize,
-}
-
-/// One transform of `/tf` or `/tf_static`, projected on the ground plane.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RecordedTransform {
-    /// Header stamp, seconds.
-    pub stamp: f64,
-    /// Parent frame.
-    pub parent: String,
-    /// Child frame.
-    pub child: String,
-    /// The child's pose in the parent's frame (x, y, yaw).
-    pub pose: Pose2,
-    /// From `/tf_static` (holds at every time).
-    pub is_static: bool,
-}
-
-/// One annotated person of an annotation topic (`leg_tracker/Person`: a pose and an id).
-#[derive(Clone, Debug, PartialEq)]
-pub struct RecordedPerson {
-    /// The message's log time, seconds (the message has no header).
-    pub time: f64,
-    /// The person's id.
-    pub id: u32,
-    /// Position, metres, in the frame the annotator used.
-    pub x: f64,
-    /// Position, metres.
-    pub y: f64,
-}
-
-/// What a bag or an MCAP file holds that the detector can use.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Recording {
-    /// The file (for errors).
-    pub file: String,
-    /// Scans by topic, in file order.
-    pub scans: BTreeMap<String, Vec<RecordedScan>>,
-    /// Odometry by topic, in file order; `odom_types[topic]` is the message type.
-    pub odometry: BTreeMap<String, Vec<RecordedPose>>,
-    /// The message type of each odometry topic.
-    pub odom_types: BTreeMap<String, String>,
-    /// Every transform.
-    pub transforms: Vec<RecordedTransform>,
-    /// Annotated people by topic (`leg_tracker/Person` messages).
-    pub people: BTreeMap<String, Vec<RecordedPerson>>,
-    /// Every topic with its message type and message count.
-    pub topics: BTreeMap<String, (String, usize)>,
-}
-
-/// A frame name as tf compares them (ROS 1 names may carry a leading `/`).
-pub fn frame_name(s: &str) -> String {
-    s.trim_start_matches('/').to_string()
-}
-
-/// The heading of a unit quaternion (rotation about z), radians.
-pub fn yaw_of(x: f64, y: f64, z: f64, w: f64) -> f64 {
-    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
 }
 
 /// Linear interpolation of poses at `t` (headings along the shorter arc), clamped to the first
@@ -408,7 +221,7 @@ pub fn chosen_scans<'a>(
 }
 
 /// Turns a recording into the log every command reads (see the module's opening comment).
-pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<CarmenLog, LogError> {
+pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<LaserLog, LogError> {
     let file = rec.file.as_str();
     let (topics, scans) = chosen_scans(rec, opts)?;
     let odom_topic = pick(
@@ -442,7 +255,7 @@ pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<CarmenLog, LogErro
     }
     let tree = TfTree::new(&rec.transforms);
 
-    let mut log = CarmenLog::default();
+    let mut log = LaserLog::default();
     // Odometry samples, sorted by stamp.
     let mut odom: Vec<&RecordedPose> = odom_topic
         .as_ref()
@@ -553,6 +366,7 @@ pub fn assemble(rec: &Recording, opts: &LogOptions) -> Result<CarmenLog, LogErro
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::recordings::recording::yaw_of;
 
     #[test]
     fn interpolation_is_linear_and_takes_the_short_arc() {

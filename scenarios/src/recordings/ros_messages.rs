@@ -1,6 +1,6 @@
 //! The ROS messages the detector reads, decoded once for both wire formats: ROS 1
-//! serialisation (bags, `ros1` MCAP channels; [`crate::bag::Ros1`]) and ROS 2 CDR (`cdr` MCAP
-//! channels; [`crate::mcap_in::Cdr`]). The two lay out `sensor_msgs/LaserScan`,
+//! serialisation (bags, `ros1` MCAP channels; [`crate::recordings::bag::Ros1`]) and ROS 2 CDR (`cdr` MCAP
+//! channels; [`crate::recordings::mcap_in::Cdr`]). The two lay out `sensor_msgs/LaserScan`,
 //! `nav_msgs/Odometry` and `tf2_msgs/TFMessage` field for field alike; they differ in the
 //! header (ROS 1 has a sequence number and a `time` of two `uint32`, ROS 2 an `int32` and a
 //! `uint32`), in alignment and in byte order, which each reader's [`Wire`] methods handle.
@@ -8,7 +8,7 @@
 
 use qftr_core::scan::Pose2;
 
-use crate::log_input::{RecordedPose, RecordedScan, RecordedTransform};
+use crate::recordings::recording::{RecordedPose, RecordedScan, RecordedTransform};
 
 /// A reader of one serialised message, field by field. Errors name the field.
 pub(crate) trait Wire {

@@ -2,7 +2,7 @@
 //! slip errors and the rig's blocked sectors (`qftr scenarios --keys`); the models are in
 //! `qftr_sim::artefacts`, `qftr_sim::material` and the simulator's odometry errors.
 
-use crate::keys::{KeyDoc, KeyKind, f, k};
+use crate::keys::kind::{KeyDoc, KeyKind, f, k};
 
 /// The artefact, odometry-error and blocked-sector keys, in `--keys` order.
 pub fn keys() -> Vec<KeyDoc> {

@@ -1,23 +1,8 @@
 //! The scenario keys of floor plans (`[map]`, `[[wall]]`, `[building]`) and routes
 //! (`[[waypoint]]`, `[route]`) (`qftr scenarios --keys`); the models are in `qftr_sim::plan`,
-//! the generator's buildings in the simulator, ROS maps are read by [`crate::ros_map`].
+//! the generator's buildings in the simulator, ROS maps are read by [`crate::scenario::ros_map`].
 
-use crate::keys::{KeyDoc, KeyKind, f, k};
-
-/// Whether `v` is a list of `[x, y]` points of finite numbers.
-pub fn is_points(v: &toml::Value) -> bool {
-    let num = |v: &toml::Value| match v {
-        toml::Value::Float(x) => x.is_finite(),
-        toml::Value::Integer(_) => true,
-        _ => false,
-    };
-    match v {
-        toml::Value::Array(items) => items
-            .iter()
-            .all(|p| matches!(p, toml::Value::Array(xy) if xy.len() == 2 && xy.iter().all(num))),
-        _ => false,
-    }
-}
+use crate::keys::kind::{KeyDoc, KeyKind, f, k};
 
 /// The plan and route keys, in `--keys` order.
 pub fn keys() -> Vec<KeyDoc> {

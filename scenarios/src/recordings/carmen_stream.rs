@@ -1,5 +1,5 @@
 //! CARMEN logs read line by line, for logs larger than memory (`qftr detect` on a log of
-//! gigabytes): the same messages, errors and line numbers as [`crate::carmen::parse_log`]
+//! gigabytes): the same messages, errors and line numbers as [`crate::recordings::carmen::parse_log`]
 //! (which parses each line here), in bounded memory: one line at a time, and no line longer
 //! than [`MAX_LINE_BYTES`].
 
@@ -7,12 +7,11 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
-use crate::carmen::{
-    CarmenError, Instant, LaserMessage, OdomMessage, ReadOptions, TruePosMessage, parse_log,
-};
+use crate::recordings::carmen::{CarmenError, ReadOptions, parse_log};
+use crate::recordings::log::{Instant, LaserMessage, OdomMessage, TruePosMessage};
 
 /// The longest line read (a garbled file without newlines must not fill memory). A scan of
-/// [`crate::carmen::MAX_READINGS`] readings in 20 characters each fits well within it.
+/// [`crate::recordings::carmen::MAX_READINGS`] readings in 20 characters each fits well within it.
 pub const MAX_LINE_BYTES: usize = 8 << 20;
 
 /// One message of a log.
@@ -67,9 +66,9 @@ impl<R: BufRead> CarmenStream<R> {
         }
     }
 
-    /// One line saying what was skipped (as [`crate::carmen::CarmenLog::skipped_summary`]).
+    /// One line saying what was skipped (as [`crate::recordings::log::LaserLog::skipped_summary`]).
     pub fn skipped_summary(&self) -> Option<String> {
-        let log = crate::carmen::CarmenLog {
+        let log = crate::recordings::log::LaserLog {
             skipped: self.skipped.clone(),
             ..Default::default()
         };
@@ -158,7 +157,7 @@ impl<R: BufRead> Iterator for CarmenStream<R> {
 }
 
 /// The laser messages of a stream grouped into instants as
-/// [`crate::carmen::CarmenLog::instants`] groups them (consecutive messages sharing a
+/// [`crate::recordings::log::LaserLog::instants`] groups them (consecutive messages sharing a
 /// timestamp, one per laser), each with the 1-based line of its first message.
 pub struct InstantStream<R> {
     messages: CarmenStream<R>,
@@ -239,7 +238,7 @@ impl<R: BufRead> Iterator for InstantStream<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::carmen::CarmenLog;
+    use crate::recordings::log::LaserLog;
 
     fn shared_log() -> Option<std::path::PathBuf> {
         let p = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -264,7 +263,7 @@ mod tests {
     fn the_stream_gives_the_whole_file_readers_messages_and_instants() {
         let whole = parse_log(LOG, "t.clf", &ReadOptions::default()).unwrap();
         let mut s = stream(LOG);
-        let mut log = CarmenLog::default();
+        let mut log = LaserLog::default();
         for m in s.by_ref() {
             match m.unwrap() {
                 Message::Laser(l) => log.lasers.push(l),
@@ -308,7 +307,7 @@ mod tests {
     #[test]
     fn the_shared_recording_streams_as_it_reads_whole() {
         let Some(p) = shared_log() else { return };
-        let whole = crate::carmen::read_log(&p).unwrap();
+        let whole = crate::recordings::carmen::read_log(&p).unwrap();
         let s = CarmenStream::open(&p, &ReadOptions::default()).unwrap();
         let instants: Vec<Instant> = InstantStream::new(s).map(|r| r.unwrap().0).collect();
         assert_eq!(instants, whole.instants());

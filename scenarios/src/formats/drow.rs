@@ -33,8 +33,8 @@ use std::path::{Path, PathBuf};
 use qftr_sim::{BeamLabel, Frame};
 use serde::{Deserialize, Serialize};
 
-use crate::error::ScenarioError;
-use crate::output::RigEntry;
+use crate::error::{ScenarioError, werr};
+use crate::formats::rig::RigEntry;
 
 /// The range DROW's logs hold for a beam with no return, metres.
 pub const NO_RETURN: f32 = 29.96;
@@ -96,13 +96,6 @@ pub struct DrowWriter {
 
 const EXT: [&str; 5] = ["csv", "wp", "wc", "wa", "odom2"];
 
-fn werr(path: &Path, source: std::io::Error) -> ScenarioError {
-    ScenarioError::Write {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
 fn sanitize(s: &str) -> String {
     s.chars()
         .map(|c| {
@@ -147,7 +140,7 @@ impl DrowWriter {
         rig: &[RigEntry],
         resample: bool,
     ) -> Result<Self, ScenarioError> {
-        std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
+        std::fs::create_dir_all(dir).map_err(werr(dir))?;
         let mut seqs = Vec::new();
         let mut names = Vec::new();
         let mut sequences = Vec::new();
@@ -156,7 +149,7 @@ impl DrowWriter {
             let mut open = |ext: &str| -> Result<(PathBuf, BufWriter<File>), ScenarioError> {
                 let p = dir.join(format!("{stem}.{ext}"));
                 names.push(format!("{folder}/{stem}.{ext}"));
-                let f = File::create(&p).map_err(|e| werr(&p, e))?;
+                let f = File::create(&p).map_err(werr(&p))?;
                 Ok((p, BufWriter::new(f)))
             };
             let files = [
@@ -257,7 +250,7 @@ impl DrowWriter {
                 format!("{id},{},{},{},{}", frame.time, o.x, o.y, o.theta),
             ];
             for ((path, w), l) in seq.files.iter_mut().zip(lines) {
-                writeln!(w, "{l}").map_err(|e| werr(path, e))?;
+                writeln!(w, "{l}").map_err(werr(path))?;
             }
         }
         Ok(())
@@ -267,8 +260,8 @@ impl DrowWriter {
     pub fn finish(self) -> Result<(), ScenarioError> {
         for seq in self.seqs {
             for (path, w) in seq.files {
-                let f = w.into_inner().map_err(|e| werr(&path, e.into_error()))?;
-                f.sync_all().map_err(|e| werr(&path, e))?;
+                let f = w.into_inner().map_err(|e| werr(&path)(e.into_error()))?;
+                f.sync_all().map_err(werr(&path))?;
             }
         }
         Ok(())

@@ -33,7 +33,7 @@ use qftr_core::scan::Pose2;
 use qftr_sim::{Frame, Scene, Shape2};
 
 use crate::error::ScenarioError;
-use crate::output::RigEntry;
+use crate::formats::rig::RigEntry;
 
 /// The range written for a beam with no return: NaN, the one value Foxglove's 3D panel never
 /// draws for a `foxglove.LaserScan` (it keeps ranges in [-inf, +inf]).

@@ -3,7 +3,7 @@
 //! `qftr scenarios --keys`; the models are in `qftr_sim::behaviour` and `qftr_sim::clutter`.
 //! Every share defaults to 0 and the clutter style to none: the built-ins are as before.
 
-use crate::keys::{KeyDoc, KeyKind, f, k};
+use crate::keys::kind::{KeyDoc, KeyKind, f, k};
 
 /// The behaviour keys, in `--keys` order.
 pub fn keys() -> Vec<KeyDoc> {

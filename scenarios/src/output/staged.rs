@@ -18,15 +18,44 @@
 //! storage a process is judged by the local `/proc`: two runs into the same destination at once
 //! from two machines are not supported (the cluster examples give each shard its own folder).
 
+use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use crate::error::ScenarioError;
-use crate::output::sync_dir;
+use crate::error::{ScenarioError, werr};
 
-fn werr(path: &Path) -> impl Fn(std::io::Error) -> ScenarioError + '_ {
-    move |source| ScenarioError::Write {
-        path: path.to_path_buf(),
-        source,
+/// `out` as a folder path with a name of its own, so that the folder can be written beside
+/// itself and renamed into place: `.` components dropped (`d/.` is `d`), and a path that names
+/// no folder (`.`, `..`, `d/..`) resolved to an absolute one.
+pub fn folder_path(out: &Path) -> PathBuf {
+    // `components` drops every `.` but a leading one.
+    let cleaned: PathBuf = out
+        .components()
+        .filter(|c| !matches!(c, std::path::Component::CurDir))
+        .collect();
+    if cleaned.file_name().is_some() {
+        return cleaned;
+    }
+    let base = if cleaned.as_os_str().is_empty() {
+        PathBuf::from(".")
+    } else {
+        cleaned
+    };
+    std::fs::canonicalize(&base)
+        .or_else(|_| std::path::absolute(&base))
+        .unwrap_or(base)
+}
+
+/// Flushes a folder's entries to disk (after a rename into it), so that a crash does not undo
+/// the rename. Best effort: where a folder cannot be opened as a file (not on Unix), nothing
+/// happens.
+pub fn sync_dir(dir: &Path) {
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
     }
 }
 
@@ -128,14 +157,14 @@ pub struct StagedDir {
 }
 
 impl StagedDir {
-    /// Starts writing the folder `out` (see [`crate::folder_path`] for `.` and `..`).
+    /// Starts writing the folder `out` (see [`folder_path`] for `.` and `..`).
     ///
     /// An existing `out` is replaced only if it is empty or holds `marker` (the file every
     /// output of this kind has: `manifest.json`, `report.json`, `sweep.json`); anything else
     /// is refused as bad input, so that a user's folder is never swept away. Leftovers of
     /// killed runs into `out` are removed first.
     pub fn new(out: &Path, marker: &str) -> Result<Self, ScenarioError> {
-        let out = crate::folder_path(out);
+        let out = folder_path(out);
         let name = out
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())

@@ -1,5 +1,6 @@
-//! CARMEN log files: `ODOM`, `ROBOTLASER1..`, `TRUEPOS` (and the old `FLASER` / `RLASER`),
-//! read and written in CARMEN's field order.
+//! CARMEN log files read: `ODOM`, `ROBOTLASER1..`, `TRUEPOS` (and the old `FLASER` /
+//! `RLASER`) in CARMEN's field order, into a [`LaserLog`] (written by
+//! [`crate::formats::carmen`]).
 //!
 //! ```text
 //! ODOM x y theta tv rv accel timestamp hostname logger_timestamp
@@ -23,18 +24,16 @@
 //! `max_range` is "no return".
 //!
 //! Comment lines (`#`), blank lines and unknown message types are skipped and counted
-//! ([`CarmenLog::skipped_summary`]); a malformed known line is an error naming the file, the
+//! ([`LaserLog::skipped_summary`]); a malformed known line is an error naming the file, the
 //! line and the field.
 
-use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::Path;
 
 use qftr_core::scan::{LaserScan, Pose2};
 use thiserror::Error;
 
-/// Hostname written in every line.
-pub const HOSTNAME: &str = "qftr";
+use crate::recordings::log::{LaserLog, LaserMessage, OdomMessage, TruePosMessage};
+
 /// Default minimum valid range of logs that do not say (metres).
 pub const DEFAULT_RANGE_MIN: f32 = 0.03;
 /// Most readings a scan line may have (a garbled count must not allocate gigabytes).
@@ -67,126 +66,6 @@ pub enum CarmenError {
     },
 }
 
-/// One laser scan line with its poses.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LaserMessage {
-    /// Laser index in the rig (`ROBOTLASERk`: `k - 1`).
-    pub laser: usize,
-    /// The scan; `scan.laser == laser`, `scan.timestamp` is the message's timestamp.
-    pub scan: LaserScan,
-    /// The laser's pose in the odometry frame.
-    pub laser_pose: Pose2,
-    /// The robot's pose in the odometry frame.
-    pub robot_pose: Pose2,
-    /// Translational and rotational velocity of the robot (m/s, rad/s).
-    pub tv: f64,
-    /// Rotational velocity, rad/s.
-    pub rv: f64,
-    /// 1-based line in the file.
-    pub line: usize,
-}
-
-/// One `ODOM` line.
-#[derive(Clone, Debug, PartialEq)]
-pub struct OdomMessage {
-    /// The robot's odometry pose.
-    pub pose: Pose2,
-    /// Translational velocity, m/s.
-    pub tv: f64,
-    /// Rotational velocity, rad/s.
-    pub rv: f64,
-    /// Acceleration, m/s^2.
-    pub accel: f64,
-    /// Timestamp, seconds.
-    pub timestamp: f64,
-    /// 1-based line.
-    pub line: usize,
-}
-
-/// One `TRUEPOS` line.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TruePosMessage {
-    /// The robot's true pose (world frame).
-    pub true_pose: Pose2,
-    /// Its odometry pose at the same time.
-    pub odom_pose: Pose2,
-    /// Timestamp, seconds.
-    pub timestamp: f64,
-    /// 1-based line.
-    pub line: usize,
-}
-
-/// The scans of one instant: consecutive laser messages with the same timestamp.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Instant {
-    /// The scans (in log order).
-    pub scans: Vec<LaserScan>,
-    /// The robot's odometry pose (from the first message).
-    pub odom: Pose2,
-    /// Index in [`CarmenLog::lasers`] of the first message.
-    pub first_message: usize,
-}
-
-/// A parsed log.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct CarmenLog {
-    /// Laser messages in log order.
-    pub lasers: Vec<LaserMessage>,
-    /// `ODOM` messages.
-    pub odom: Vec<OdomMessage>,
-    /// `TRUEPOS` messages.
-    pub truepos: Vec<TruePosMessage>,
-    /// Comment and blank lines.
-    pub comments: usize,
-    /// Lines of unknown message types, by type.
-    pub skipped: BTreeMap<String, usize>,
-}
-
-impl CarmenLog {
-    /// Lines of unknown types skipped.
-    pub fn skipped_total(&self) -> usize {
-        self.skipped.values().sum()
-    }
-
-    /// One line saying what was skipped (`None` when nothing was), for a single report.
-    pub fn skipped_summary(&self) -> Option<String> {
-        if self.skipped.is_empty() {
-            return None;
-        }
-        let kinds: Vec<String> = self
-            .skipped
-            .iter()
-            .map(|(k, n)| format!("{k} x{n}"))
-            .collect();
-        Some(format!(
-            "skipped {} line(s) of message types this reader does not use: {}",
-            self.skipped_total(),
-            kinds.join(", ")
-        ))
-    }
-
-    /// The laser messages grouped into instants (consecutive messages sharing a timestamp).
-    pub fn instants(&self) -> Vec<Instant> {
-        let mut out: Vec<Instant> = Vec::new();
-        for (i, m) in self.lasers.iter().enumerate() {
-            match out.last_mut() {
-                Some(last)
-                    if last.scans.last().map(|s| s.timestamp) == Some(m.scan.timestamp)
-                        && !last.scans.iter().any(|s| s.laser == m.laser) =>
-                {
-                    last.scans.push(m.scan.clone())
-                }
-                _ => out.push(Instant {
-                    scans: vec![m.scan.clone()],
-                    odom: m.robot_pose,
-                    first_message: i,
-                }),
-            }
-        }
-        out
-    }
-}
-
 /// Settings of the reader.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReadOptions {
@@ -206,12 +85,12 @@ impl Default for ReadOptions {
 }
 
 /// Reads a CARMEN log with the default options.
-pub fn read_log(path: &Path) -> Result<CarmenLog, CarmenError> {
+pub fn read_log(path: &Path) -> Result<LaserLog, CarmenError> {
     read_log_with(path, &ReadOptions::default())
 }
 
 /// Reads a CARMEN log.
-pub fn read_log_with(path: &Path, opts: &ReadOptions) -> Result<CarmenLog, CarmenError> {
+pub fn read_log_with(path: &Path, opts: &ReadOptions) -> Result<LaserLog, CarmenError> {
     let file = path.display().to_string();
     let text = std::fs::read(path).map_err(|source| CarmenError::Io {
         file: file.clone(),
@@ -314,8 +193,8 @@ impl<'a> Fields<'a> {
 }
 
 /// Parses the text of a CARMEN log (`file` names it in errors).
-pub fn parse_log(text: &str, file: &str, opts: &ReadOptions) -> Result<CarmenLog, CarmenError> {
-    let mut log = CarmenLog::default();
+pub fn parse_log(text: &str, file: &str, opts: &ReadOptions) -> Result<LaserLog, CarmenError> {
+    let mut log = LaserLog::default();
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         let trimmed = raw.trim();
@@ -448,98 +327,10 @@ pub fn parse_log(text: &str, file: &str, opts: &ReadOptions) -> Result<CarmenLog
     Ok(log)
 }
 
-/// Writes CARMEN lines; numbers in shortest round-trip form.
-pub struct CarmenWriter<W: Write> {
-    out: W,
-}
-
-impl<W: Write> CarmenWriter<W> {
-    /// Wraps `out`.
-    pub fn new(out: W) -> Self {
-        Self { out }
-    }
-
-    /// Writes a `# ...` comment line.
-    pub fn comment(&mut self, text: &str) -> std::io::Result<()> {
-        for l in text.lines() {
-            writeln!(self.out, "# {l}")?;
-        }
-        Ok(())
-    }
-
-    /// Writes an `ODOM` line.
-    pub fn odom(&mut self, pose: Pose2, tv: f64, rv: f64, timestamp: f64) -> std::io::Result<()> {
-        writeln!(
-            self.out,
-            "ODOM {} {} {} {tv} {rv} 0 {timestamp} {HOSTNAME} {timestamp}",
-            pose.x, pose.y, pose.theta
-        )
-    }
-
-    /// Writes a `TRUEPOS` line.
-    pub fn truepos(
-        &mut self,
-        true_pose: Pose2,
-        odom: Pose2,
-        timestamp: f64,
-    ) -> std::io::Result<()> {
-        writeln!(
-            self.out,
-            "TRUEPOS {} {} {} {} {} {} {timestamp} {HOSTNAME} {timestamp}",
-            true_pose.x, true_pose.y, true_pose.theta, odom.x, odom.y, odom.theta
-        )
-    }
-
-    /// Writes a `ROBOTLASERk` line, `k = scan.laser + 1`. `accuracy` is the range accuracy
-    /// (noise sd), metres; the laser's pose is `robot_pose` composed with `mount`.
-    pub fn robot_laser(
-        &mut self,
-        scan: &LaserScan,
-        robot_pose: Pose2,
-        laser_pose: Pose2,
-        accuracy: f64,
-        tv: f64,
-        rv: f64,
-    ) -> std::io::Result<()> {
-        let n = scan.ranges.len();
-        // fov is first to last beam; a single beam has none, and a fov of 0 reads back as
-        // nothing, so it is written in the drivers' `n * increment` form the reader also takes.
-        let fov = scan.angle_increment * (n.max(2) - 1) as f64;
-        let mut line = format!(
-            "ROBOTLASER{} 0 {} {fov} {} {} {accuracy} 0 {n}",
-            scan.laser + 1,
-            scan.angle_min,
-            scan.angle_increment,
-            scan.range_max
-        );
-        use std::fmt::Write as _;
-        for r in &scan.ranges {
-            let _ = write!(line, " {r}");
-        }
-        let t = scan.timestamp;
-        let _ = write!(
-            line,
-            " 0 {} {} {} {} {} {} {tv} {rv} 0 0 0 {t} {HOSTNAME} {t}",
-            laser_pose.x,
-            laser_pose.y,
-            laser_pose.theta,
-            robot_pose.x,
-            robot_pose.y,
-            robot_pose.theta
-        );
-        writeln!(self.out, "{line}")
-    }
-
-    /// Flushes and returns the writer.
-    pub fn into_inner(mut self) -> std::io::Result<W> {
-        self.out.flush()?;
-        Ok(self.out)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::formats::carmen::CarmenWriter;
 
     fn scan(laser: usize, t: f64, ranges: Vec<f32>) -> LaserScan {
         let inc = 0.5f64.to_radians();
@@ -566,40 +357,6 @@ mod tests {
                 Err(e) => proptest::prop_assert!(e.to_string().starts_with("f.clf:2:"), "{}", e),
             }
         }
-    }
-
-    #[test]
-    fn write_then_read_gives_the_same_values() {
-        let mut w = CarmenWriter::new(Vec::new());
-        let robot = Pose2::new(1.0 / 3.0, -2.5, 0.1 + 0.2);
-        let lpose = robot.compose(&Pose2::new(-0.2, 0.0, std::f64::consts::PI));
-        let s0 = scan(0, 12.3, vec![1.0 / 3.0, 8.0, 2.5e-3, 0.5, f32::INFINITY]);
-        let s1 = scan(1, 12.3, vec![0.1, 0.2, 7.99999]);
-        w.comment("a test\nof two lines").unwrap();
-        w.odom(robot, 0.21, -0.01, 12.3).unwrap();
-        w.truepos(Pose2::new(5.0, 5.0, 1e-9), robot, 12.3).unwrap();
-        w.robot_laser(&s0, robot, lpose, 0.01, 0.21, 0.0).unwrap();
-        w.robot_laser(&s1, robot, lpose, 0.01, 0.21, 0.0).unwrap();
-        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
-        let opts = ReadOptions {
-            range_min: vec![0.02, 0.02],
-            ..ReadOptions::default()
-        };
-        let log = parse_log(&text, "t.clf", &opts).unwrap();
-        assert_eq!(log.comments, 2);
-        assert_eq!(log.lasers.len(), 2);
-        assert_eq!(log.lasers[0].scan, s0);
-        assert_eq!(log.lasers[1].scan, s1);
-        assert_eq!(log.lasers[1].laser, 1);
-        assert_eq!(log.lasers[0].robot_pose, robot);
-        assert_eq!(log.lasers[0].laser_pose, lpose);
-        assert_eq!(log.odom[0].pose, robot);
-        assert_eq!(log.truepos[0].true_pose, Pose2::new(5.0, 5.0, 1e-9));
-        let inst = log.instants();
-        assert_eq!(inst.len(), 1);
-        assert_eq!(inst[0].scans.len(), 2);
-        assert!(text.lines().nth(4).unwrap().starts_with("ROBOTLASER1 0 "));
-        assert!(text.lines().nth(5).unwrap().starts_with("ROBOTLASER2 0 "));
     }
 
     #[test]

@@ -1,9 +1,9 @@
 //! Tracks in MCAP for Foxglove (`qftr track --mcap FILE`): a recording's scans with the
 //! people tracker's confirmed tracks, so a person can watch the tracks over the scans.
 //!
-//! Channels (official Foxglove schemas, protobuf, as [`crate::foxglove`]):
+//! Channels (official Foxglove schemas, protobuf, as [`crate::formats::foxglove`]):
 //! - `/laser/<k>` (`foxglove.LaserScan`): laser `k`'s scans in frame `laser_<k>`; no return
-//!   is NaN ([`crate::foxglove::NO_RETURN`]);
+//!   is NaN ([`crate::formats::foxglove::NO_RETURN`]);
 //! - `/tf` (`foxglove.FrameTransforms`): `odom -> laser_<k>`, the laser's pose in the
 //!   recording's odometry frame (the tracks' frame when the detector ran on the log's
 //!   odometry);
@@ -23,7 +23,7 @@ use foxglove::schemas::{
 use qftr_core::scan::{LaserScan as Scan, Pose2};
 
 use crate::error::ScenarioError;
-use crate::foxglove::{McapOut, NO_RETURN, color, cylinder, pose, time};
+use crate::formats::foxglove::{McapOut, NO_RETURN, color, cylinder, pose, time};
 
 /// One confirmed track at a laser message.
 #[derive(Clone, Debug, PartialEq)]

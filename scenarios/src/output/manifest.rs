@@ -1,0 +1,49 @@
+//! `manifest.json`: what a `qftr simulate` folder holds (the resolved scenario and seed, the rig,
+//! the files written), written last, and read back by [`read_manifest`].
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ScenarioError, bad_dataset};
+use crate::formats::drow::DrowSequence;
+use crate::formats::rig::RigEntry;
+use crate::scenario::Scenario;
+
+/// `manifest.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// The scenario, resolved (every key).
+    pub scenario: Scenario,
+    /// The seed of the run.
+    pub seed: u64,
+    /// The program's version.
+    pub version: String,
+    /// Simulated time, seconds.
+    pub simulated_s: f64,
+    /// Wall-clock time of the run, seconds (the only field that differs between two runs).
+    pub wall_s: f64,
+    /// Laser scans written (laser lines of `scans.clf`, lines of `truth.jsonl`).
+    pub scans: usize,
+    /// Frames (instants at which one or more lasers sampled).
+    pub frames: usize,
+    /// The rig.
+    pub rig: Vec<RigEntry>,
+    /// The files written, relative to the folder.
+    pub files: Vec<String>,
+    /// The DROW sequences written (`--format drow` / `drow-450`): each one's files, beam
+    /// layout and no-return value.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drow: Vec<DrowSequence>,
+}
+
+/// The manifest's name in a dataset folder.
+pub const MANIFEST: &str = "manifest.json";
+
+/// Reads a `qftr simulate` folder's `manifest.json`.
+pub fn read_manifest(dir: &Path) -> Result<Manifest, ScenarioError> {
+    let path = dir.join(MANIFEST);
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| bad_dataset(&path, None, e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| bad_dataset(&path, Some(e.line()), e.to_string()))
+}
