@@ -16,7 +16,7 @@
 //! 6. MOTA = 1 - (ID switches + false positives + misses) / annotated objects; MOTP = mean
 //!    distance of the matches (metres).
 
-use crate::person::{TruthError, Window};
+use crate::person::Window;
 use qftr_core::track::associate::min_total_pairs;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -66,7 +66,10 @@ pub struct ClearMotScorer {
     out: ClearMot,
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+/// Distance as `clear_mot.py` computes it: the square root of the sum of squares. Not
+/// [`qftr_core::features::dist`] (`hypot`): the two can differ in the last bit, and MOTP and
+/// the strict 0.75 m gate stay those of the benchmark's script.
+fn sqrt_dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
@@ -114,21 +117,21 @@ impl ClearMotScorer {
             ) else {
                 continue;
             };
-            if dist(est[i].xy, gt[j].xy) < MATCH_M && matches[i].is_none() && !gt_taken[j] {
+            if sqrt_dist(est[i].xy, gt[j].xy) < MATCH_M && matches[i].is_none() && !gt_taken[j] {
                 matches[i] = Some(j);
                 gt_taken[j] = true;
             }
         }
         let d = |i: usize, j: usize| {
             if matches[i].is_none() && !gt_taken[j] {
-                dist(est[i].xy, gt[j].xy)
+                sqrt_dist(est[i].xy, gt[j].xy)
             } else {
                 TAKEN
             }
         };
         let pairs = min_total_pairs(est.len(), gt.len(), d);
         for (i, j) in pairs {
-            if matches[i].is_none() && !gt_taken[j] && dist(est[i].xy, gt[j].xy) < MATCH_M {
+            if matches[i].is_none() && !gt_taken[j] && sqrt_dist(est[i].xy, gt[j].xy) < MATCH_M {
                 matches[i] = Some(j);
                 gt_taken[j] = true;
             }
@@ -152,7 +155,7 @@ impl ClearMotScorer {
                 None if prev_gt.contains(&g) => self.out.id_switches += 1,
                 None => self.out.correct += 1,
             }
-            self.dist_sum += dist(est[i].xy, gt[j].xy);
+            self.dist_sum += sqrt_dist(est[i].xy, gt[j].xy);
         }
         let new: Vec<(u64, u64)> = matches
             .iter()
@@ -180,48 +183,6 @@ impl ClearMotScorer {
         };
         f
     }
-}
-
-/// Annotated people with their ids per scan (laser frame), from `truth.csv`
-/// (`scan_index,timestamp,person_id,x,y`, a header line first).
-pub fn parse_truth_ids(
-    text: &str,
-    file: &str,
-) -> Result<BTreeMap<usize, Vec<Labelled>>, TruthError> {
-    let mut out: BTreeMap<usize, Vec<Labelled>> = BTreeMap::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || (i == 0 && line.starts_with("scan_index")) {
-            continue;
-        }
-        let err = |reason: String| TruthError {
-            file: file.to_owned(),
-            line: i + 1,
-            reason,
-        };
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != 5 {
-            return Err(err(format!(
-                "expected 5 fields (scan_index,timestamp,person_id,x,y), got {}",
-                f.len()
-            )));
-        }
-        let scan: usize = f[0]
-            .parse()
-            .map_err(|_| err(format!("field `scan_index`: not an index: {}", f[0])))?;
-        let id: u64 = f[2]
-            .parse()
-            .map_err(|_| err(format!("field `person_id`: not an id: {}", f[2])))?;
-        let num = |k: usize, name: &str| -> Result<f64, TruthError> {
-            f[k].parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| err(format!("field `{name}`: not a number: {}", f[k])))
-        };
-        let xy = [num(3, "x")?, num(4, "y")?];
-        out.entry(scan).or_default().push(Labelled { id, xy });
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
@@ -320,22 +281,5 @@ mod tests {
         let f = s.figures();
         assert_eq!((f.objects, f.fp), (0, 0));
         assert!(f.mota.is_nan());
-    }
-
-    #[test]
-    fn truth_with_ids_and_errors() {
-        let t = parse_truth_ids(
-            "scan_index,timestamp,person_id,x,y\n3,0.5,2,1.0,-1.0\n",
-            "t.csv",
-        )
-        .unwrap();
-        assert_eq!(t[&3], vec![l(2, 1.0, -1.0)]);
-        let e = parse_truth_ids(
-            "scan_index,timestamp,person_id,x,y\n3,0.5,x,1.0,-1.0\n",
-            "t.csv",
-        )
-        .unwrap_err();
-        assert_eq!((e.line, e.file.as_str()), (2, "t.csv"));
-        assert!(e.reason.contains("person_id"));
     }
 }

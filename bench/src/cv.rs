@@ -3,15 +3,13 @@
 //! metrics with true negatives on the test fold, and the test DOFs for precision-recall.
 
 use crate::folds::FoldError;
-use crate::plots::{Domains, RuleLabels};
 use crate::protocol::{Split, shuffled_splits};
 use crate::report::{DetectionFigures, Examples, Figures, FoldReport, PrPoint};
 use qftr_core::dataset::{Dataset, LabeledPattern};
-use qftr_core::fuzzy::Trapezoid;
 use qftr_core::learner::{IterStats, LearnerError, ValidGaParams};
 use qftr_core::method::MethodName;
 use qftr_core::metrics::{Detection, TableFigures, detection, table_figures};
-use qftr_core::rule::{KnowledgeBase, Rule};
+use qftr_core::rule::KnowledgeBase;
 use rayon::prelude::*;
 use std::time::Instant;
 use thiserror::Error;
@@ -224,37 +222,6 @@ impl CvResult {
             d.merge(&f.detection);
         }
         d
-    }
-}
-
-fn corners(t: &Trapezoid) -> [f32; 4] {
-    [t.a(), t.b(), t.c(), t.d()]
-}
-
-/// The six labels of a rule, for [`crate::plots::membership_png`].
-pub fn rule_labels(r: &Rule) -> RuleLabels {
-    RuleLabels {
-        big_gap: corners(&r.big_gap),
-        high_new: corners(&r.qftp.high_new),
-        q_s: corners(&r.qftp.q_s),
-        s_t: corners(&r.qftp.s_t),
-        q_t: corners(&r.qftp.q_t),
-        high_beams: corners(&r.high_beams),
-    }
-}
-
-/// The panels' domains for `data`: largest gap and beams, and `T_BEFORE`.
-pub fn domains(data: &Dataset) -> Domains {
-    let (mut g, mut b, mut t) = (0.0f32, 1.0f32, 1.0f32);
-    for p in &data.patterns {
-        g = g.max(p.pattern.gap);
-        b = b.max(p.pattern.beams as f32);
-        t = t.max(p.pattern.t_before as f32);
-    }
-    Domains {
-        max_gap: g,
-        max_beams: b,
-        t_before: t,
     }
 }
 

@@ -5,17 +5,23 @@
 //!   figures per fold.
 //! - [`folds`]: k folds over scans, balanced by moving examples (static patterns follow their
 //!   scan).
-//! - [`protocol`]: the evaluation protocols (`shuffled`, `blocked`, `fresh_scenes`).
+//! - [`protocol`]: the evaluation protocols (`shuffled`, `blocked`, `fresh_scenes`);
+//!   [`paper`] runs them for `qftr paper` ([`fresh`]: the fresh scenes, [`measure`]: the
+//!   *measure* table, [`paper_files`]: the run's files).
 //! - [`report`]: `report.json` (the contract's schema) and its parts; [`markdown`] writes
 //!   `report.md`, [`table`] prints Table I beside the paper's row.
-//! - [`person`]: person-level scoring on real logs (DROW convention).
+//! - [`person`]: person-level scoring on real logs (DROW convention); [`truth`]: their
+//!   `truth.csv` annotations; [`person_sim`]: the same scoring on a simulation.
 //! - [`clear_mot`]: CLEAR-MOT tracking figures with the Leigh et al. benchmark's protocol.
-//! - [`plots`]: PNG figures with a shipped font; [`atomic`]: files written by temp + rename.
+//! - [`plots`]: PNG figures with a shipped font ([`membership`]: what the rules' figure
+//!   draws); [`atomic`]: files written by temp + rename.
 //! - [`progress`]: stderr progress bars, hidden when stderr is not a terminal.
 //! - [`visible`]: which people a scan can see (a leg hit by at least 3 beams).
 //! - [`sweep`]: density and group-size sweeps (`qftr sweep`, `qftr merge`).
 //! - [`gate`]: the bars of `qftr gate` and the report field it reads; [`junit`]: its JUnit XML.
 //! - [`tracking`]: the tracker in simulation, scored with CLEAR-MOT on true identities.
+//! - [`realism`]: how far a simulation is from a real recording (`qftr realism`);
+//!   [`moving_people`]: a real log scored on the people who walk.
 //!
 //! ```
 //! use qftr_bench::cv::cross_validate;
@@ -40,11 +46,17 @@ pub mod atomic;
 pub mod clear_mot;
 pub mod cv;
 pub mod folds;
+pub mod fresh;
 pub mod gate;
 pub mod junit;
 pub mod markdown;
+pub mod measure;
+pub mod membership;
 pub mod moving_people;
+pub mod paper;
+pub mod paper_files;
 pub mod person;
+pub mod person_sim;
 pub mod plots;
 pub mod progress;
 pub mod protocol;
@@ -53,4 +65,5 @@ pub mod report;
 pub mod sweep;
 pub mod table;
 pub mod tracking;
+pub mod truth;
 pub mod visible;

@@ -9,9 +9,9 @@
 //! no annotation inside the window has nobody there.
 
 use crate::report::DetectionFigures;
+use qftr_core::features::dist;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use thiserror::Error;
 
 /// Detections closer than this (metres) are one person.
 pub const MERGE_M: f64 = 0.5;
@@ -41,31 +41,6 @@ impl Window {
         let b = p[1].atan2(p[0]);
         b >= self.min && b <= self.max
     }
-}
-
-/// A `truth.csv` could not be read.
-#[derive(Debug, Error, PartialEq)]
-#[error("{file}:{line}: {reason}")]
-pub struct TruthError {
-    /// The file.
-    pub file: String,
-    /// 1-based line.
-    pub line: usize,
-    /// What is wrong.
-    pub reason: String,
-}
-
-/// Annotated people per scan (laser frame), from `truth.csv`
-/// (`scan_index,timestamp,person_id,x,y`, a header line first).
-pub fn parse_truth(text: &str, file: &str) -> Result<BTreeMap<usize, Vec<[f64; 2]>>, TruthError> {
-    Ok(crate::clear_mot::parse_truth_ids(text, file)?
-        .into_iter()
-        .map(|(scan, people)| (scan, people.into_iter().map(|p| p.xy).collect()))
-        .collect())
-}
-
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
 /// Merges detections within `radius` of each other (single linkage) into their means, in
@@ -259,6 +234,7 @@ pub fn score(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::truth::parse_truth;
     use proptest::prelude::*;
 
     #[test]
@@ -306,21 +282,6 @@ mod tests {
         assert_eq!((s.all.tp, s.all.fp, s.all.fn_), (1, 2, 1));
         assert_eq!((s.annotated.tp, s.annotated.fp, s.annotated.fn_), (1, 1, 1));
         assert_eq!(s.annotated_scans, 1);
-    }
-
-    #[test]
-    fn bad_truth_names_file_line_and_field() {
-        let e = parse_truth(
-            "scan_index,timestamp,person_id,x,y\n3,1.0,1,abc,0\n",
-            "t.csv",
-        )
-        .unwrap_err();
-        assert_eq!(e.line, 2);
-        assert!(
-            e.to_string().contains("t.csv:2") && e.to_string().contains("`x`"),
-            "{e}"
-        );
-        assert!(parse_truth("1,2,3\n", "t.csv").is_err());
     }
 
     proptest! {

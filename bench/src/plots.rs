@@ -3,6 +3,7 @@
 //! the classification threshold, a sweep's F1 against crowd size, and a scene at one instant.
 
 use crate::atomic::{AtomicProduceError, produce_atomic};
+use crate::membership::{Domains, RuleLabels};
 use crate::report::PrPoint;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
@@ -33,41 +34,14 @@ pub enum PlotError {
     Write(#[from] crate::atomic::WriteError),
 }
 
-fn font() -> Result<(), PlotError> {
+/// Registers the shipped font once (every figure calls it first).
+pub(crate) fn font() -> Result<(), PlotError> {
     static OK: OnceLock<bool> = OnceLock::new();
     if *OK.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok()) {
         Ok(())
     } else {
         Err(PlotError::Font)
     }
-}
-
-/// The six labels of one rule as trapezoids `<a, b, c, d>` (Fig. 4, 6).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RuleLabels {
-    /// `big_gap`, metres.
-    pub big_gap: [f32; 4],
-    /// `high_new`, on `P_new` in [0, 1].
-    pub high_new: [f32; 4],
-    /// `Q_s`, fraction of cells.
-    pub q_s: [f32; 4],
-    /// `S_t`, scans before now.
-    pub s_t: [f32; 4],
-    /// `Q_t`, fraction of instants.
-    pub q_t: [f32; 4],
-    /// `high_beams`, beams.
-    pub high_beams: [f32; 4],
-}
-
-/// Domains of the panels: the largest gap and beams, and `T_BEFORE`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Domains {
-    /// Largest gap, metres.
-    pub max_gap: f32,
-    /// Largest beams.
-    pub max_beams: f32,
-    /// `T_BEFORE`.
-    pub t_before: f32,
 }
 
 /// A panel: title, domain, and which label of a rule it shows.
@@ -81,14 +55,16 @@ fn trapezoid_points(t: [f32; 4], lo: f32, hi: f32) -> Vec<(f32, f32)> {
     vec![(lo, 0.0), (a, 0.0), (b, 1.0), (c, 1.0), (d, end), (hi, end)]
 }
 
-fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
+/// plotters' error `e` while drawing `path`.
+pub(crate) fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
     PlotError::Draw {
         path: path.display().to_string(),
         reason: e.to_string(),
     }
 }
 
-fn flatten(e: AtomicProduceError<PlotError>) -> PlotError {
+/// The error of an atomic write of a figure: the drawing's, or the file's.
+pub(crate) fn flatten(e: AtomicProduceError<PlotError>) -> PlotError {
     match e {
         AtomicProduceError::Produce(p) => p,
         AtomicProduceError::Io(w) => PlotError::Write(w),

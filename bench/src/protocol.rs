@@ -9,12 +9,19 @@
 //!   scan of its history with a training pattern (the blocked cross-validation of time
 //!   series, Roberts et al., *Ecography* 2017).
 //! - `fresh_scenes`: learn on every pattern of seed s, test on new simulations (seeds
-//!   s+1000 ... s+1004) of the same scenario: the headline figure.
+//!   s+1000 ... s+1004, from [`fresh_seed`]) of the same scenario: the headline figure
+//!   (run by [`crate::fresh`]).
 
 use crate::folds::{FoldError, assign_folds};
 use crate::report::{DetectionFigures, ProtocolFigures, Stat};
 use qftr_core::dataset::{Dataset, LabeledPattern};
 use std::collections::BTreeMap;
+
+/// Seed of the first fresh scene of a run with `seed` (the test simulation of a sweep job,
+/// the fresh-seed test of `qftr paper`).
+pub fn fresh_seed(seed: u64) -> u64 {
+    seed.wrapping_add(1000)
+}
 
 /// One split: indices into the data set's patterns of the training and the test patterns.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

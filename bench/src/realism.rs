@@ -41,17 +41,16 @@
 
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
-use std::sync::OnceLock;
 
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
+use qftr_core::features::dist;
 use qftr_core::icp::{self, IcpParams, IcpReference};
 use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::scan::{LaserMount, LaserScan, Pose2, Reading, classify_range};
 use serde::Serialize;
 
-use crate::atomic::{AtomicProduceError, produce_atomic};
-use crate::plots::{FONT, PlotError};
+use crate::atomic::produce_atomic;
+use crate::plots::{PlotError, draw_err, flatten, font};
 
 /// Range within which end points count (the recording's people are within it), metres.
 pub const NEAR_M: f64 = 5.5;
@@ -62,7 +61,7 @@ pub const CELL_M: f64 = 0.1;
 pub const MOVER_MIN_MPS: f64 = 0.3;
 
 /// A sequence of laser instants with odometry: a recording or a simulation of one.
-pub struct Recording {
+pub struct ScanSequence {
     /// Each laser's mounting on the robot.
     pub rig: Vec<LaserMount>,
     /// The instants in time order: the scans taken then and the odometry pose.
@@ -223,10 +222,6 @@ fn movers_of(pts: &Points, before: &HashSet<(i64, i64)>) -> Vec<[f64; 2]> {
         .collect()
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
 /// Longest run of no-returns that [`surface_gaps`] counts, beams.
 pub const SURFACE_GAP_MAX_BEAMS: usize = 5;
 /// Largest range difference of the hits either side of a run that [`surface_gaps`] counts
@@ -284,7 +279,7 @@ fn mover_speeds(a: &[[f64; 2]], b: &[[f64; 2]], gate: f64) -> Vec<f64> {
 
 /// Computes every statistic of `rec`; perception (for the minima's gaps and `P_new`) runs
 /// with `params`.
-pub fn statistics(rec: &Recording, params: &PerceptionParams) -> Samples {
+pub fn statistics(rec: &ScanSequence, params: &PerceptionParams) -> Samples {
     let mut s: Samples = BTreeMap::new();
     let n = rec.instants.len();
     if n == 0 {
@@ -594,22 +589,6 @@ pub fn compare(real: &Samples, sim: &Samples) -> RealismReport {
     }
 }
 
-fn font() -> Result<(), PlotError> {
-    static OK: OnceLock<bool> = OnceLock::new();
-    if *OK.get_or_init(|| register_font("sans-serif", FontStyle::Normal, FONT).is_ok()) {
-        Ok(())
-    } else {
-        Err(PlotError::Font)
-    }
-}
-
-fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
-    PlotError::Draw {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    }
-}
-
 /// Histograms of every statistic, recording (blue) beside simulation (orange), one panel per
 /// statistic, written to `path` (PNG).
 pub fn realism_png(
@@ -700,10 +679,7 @@ pub fn realism_png(
         }
         root.present().map_err(|e| draw_err(path, e))
     })
-    .map_err(|e| match e {
-        AtomicProduceError::Produce(p) => p,
-        AtomicProduceError::Io(w) => PlotError::Write(w),
-    })
+    .map_err(flatten)
 }
 
 #[cfg(test)]

@@ -242,6 +242,17 @@ pub struct MeasureRow {
     pub seconds: f64,
 }
 
+/// Person-level figures against two sets of people: all the walking people in range, and the
+/// visible ones only ([`crate::visible`]: a leg hit by at least 3 beams).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PersonLevels {
+    /// Against every walking person in range, occluded ones included.
+    pub all: DetectionFigures,
+    /// Against the visible walking people in range (its recall is the one to read: a
+    /// detection of an occluded person counts as a false positive here).
+    pub visible: DetectionFigures,
+}
+
 /// One evaluation protocol's figures (see [`crate::protocol`]): over its runs (folds, or
 /// fresh scenes), the test `percent_correct` (the paper's arithmetic) and pattern F1 as mean
 /// and sample sd, and the detection counts pooled.
@@ -358,7 +369,7 @@ pub struct Report {
     /// Person-level figures against all and against the visible walking people in range
     /// (`qftr eval --scenario`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub person: Option<crate::sweep::PersonLevels>,
+    pub person: Option<PersonLevels>,
 }
 
 /// One scene (scenario and seed) of a run's training data (`scenes` in `report.json`).

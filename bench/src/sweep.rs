@@ -15,26 +15,21 @@
 //! - **person level** (what a user of the detector sees): on every sampled scan, detections
 //!   merged into people are matched one-to-one within 0.5 m to the walking people within the
 //!   lasers' range, occluded ones included (the DROW convention of the real-data scoring,
-//!   [`crate::person`]). Crowding hides legs: pattern-level figures do not see that, recall
+//!   [`crate::person`], run by [`crate::person_sim`]). Crowding hides legs: pattern-level figures do not see that, recall
 //!   at person level does.
 //!
 //! The breaking point of a series (one group size and speed, people growing) is the fewest
 //! people whose mean person-level F1 over seeds falls below the bar.
 
 use crate::cv::{detection_figures, figures};
-use crate::person::{Window, score};
+use crate::person_sim::{PersonLevelError, person_levels};
+use crate::protocol::fresh_seed;
 use crate::report::{DetectionFigures, Stat};
-use crate::visible::visible_people;
 use qftr_core::learner::ValidGaParams;
 use qftr_core::method::MethodName;
 use qftr_core::metrics::{detection, table_figures};
-use qftr_core::perception::Perception;
-use qftr_core::rule::KnowledgeBase;
-use qftr_scenarios::dataset::person_moves;
 use qftr_scenarios::{Scenario, ScenarioError, build_dataset};
-use qftr_sim::Simulation;
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use thiserror::Error;
 
 /// Why a sweep could not run.
@@ -248,11 +243,6 @@ pub fn variant(base: &Scenario, cell: Cell) -> Result<Scenario, SweepError> {
     Ok(s)
 }
 
-/// Seed of a job's fresh-seed test simulation (as `qftr paper`'s).
-pub fn fresh_seed(seed: u64) -> u64 {
-    seed.wrapping_add(1000)
-}
-
 /// The figures of one job.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Row {
@@ -312,7 +302,7 @@ impl Row {
 }
 
 /// Runs one job: simulate the cell with `seed`, learn on all its examples, test on the cell
-/// simulated with [`fresh_seed`].
+/// simulated with [`fresh_seed`] (as `qftr paper`'s fresh scenes).
 pub fn run_job(
     base: &Scenario,
     cell: Cell,
@@ -386,110 +376,6 @@ pub fn run_job_with(
         test: detection_figures(&detection(&kb, &test_refs)),
         person: person.all,
         person_visible: person.visible,
-    })
-}
-
-/// Why [`person_level`] failed.
-#[derive(Debug)]
-pub enum PersonLevelError {
-    /// The simulation failed.
-    Scenario(ScenarioError),
-    /// The front end refused a scan.
-    Perception(String),
-}
-
-/// Person-level figures of `kb` on a simulation of `s` with `seed` (see [`person_levels`]):
-/// over all the walking people in range.
-pub fn person_level(
-    s: &Scenario,
-    seed: u64,
-    kb: &KnowledgeBase,
-) -> Result<DetectionFigures, PersonLevelError> {
-    Ok(person_levels(s, seed, kb)?.all)
-}
-
-/// Person-level figures against two sets of people: all the walking people in range, and the
-/// visible ones only ([`crate::visible`]: a leg hit by at least 3 beams).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PersonLevels {
-    /// Against every walking person in range, occluded ones included.
-    pub all: DetectionFigures,
-    /// Against the visible walking people in range (its recall is the one to read: a
-    /// detection of an occluded person counts as a false positive here).
-    pub visible: DetectionFigures,
-}
-
-/// Person-level figures of `kb` on a simulation of `s` with `seed`: on the frames the data set
-/// samples (every `sample_every`-th once `T_BEFORE` frames of history exist), the detections
-/// (patterns the knowledge base calls moving, merged into people within 0.5 m) are matched
-/// one-to-one within 0.5 m to the walking people inside the hall within the lasers' range,
-/// in the robot's frame, once against all of them and once against the visible ones. The
-/// knowledge base's perception settings are used when it has them.
-pub fn person_levels(
-    s: &Scenario,
-    seed: u64,
-    kb: &KnowledgeBase,
-) -> Result<PersonLevels, PersonLevelError> {
-    let mut sim = Simulation::new(&s.sim, seed)
-        .map_err(|e| PersonLevelError::Scenario(ScenarioError::from(e)))?;
-    let params = kb
-        .perception
-        .clone()
-        .unwrap_or_else(|| s.perception.clone());
-    let (every, warmup) = (s.dataset.sample_every.max(1), params.t_before);
-    let mut perception = Perception::new(params, &sim.rig())
-        .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
-    let range = sim.lasers().iter().map(|l| l.max_range).fold(0.0, f64::max);
-    let (length, width) = (s.sim.hall.length_m, s.sim.hall.width_m);
-    let mut detections: Vec<Vec<[f64; 2]>> = Vec::new();
-    let mut truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
-    let mut visible_truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
-    while let Some(f) = sim.next_frame() {
-        perception
-            .update(&f.scans, f.odom)
-            .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
-        if f.index < warmup || !f.index.is_multiple_of(every) {
-            continue;
-        }
-        // Detections are in the odometry frame, people in the world: both to the robot's.
-        let from_odom = f.odom.inverse();
-        detections.push(
-            perception
-                .patterns()
-                .iter()
-                .filter(|p| kb.is_moving(p))
-                .map(|p| from_odom.transform_point(p.odom_xy))
-                .collect(),
-        );
-        let from_world = f.true_pose.inverse();
-        let seen = visible_people(&f.labels);
-        let people: Vec<(bool, [f64; 2])> = f
-            .people
-            .iter()
-            .filter(|p| person_moves(p, s.dataset.moving_speed_mps))
-            .filter(|p| {
-                let [x, y] = p.position;
-                (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
-            })
-            .map(|p| (seen.contains(&p.id), from_world.transform_point(p.position)))
-            .filter(|(_, q)| q[0].hypot(q[1]) <= range)
-            .collect();
-        let k = detections.len() - 1;
-        if !people.is_empty() {
-            truth.insert(k, people.iter().map(|p| p.1).collect());
-        }
-        let visible: Vec<[f64; 2]> = people.iter().filter(|p| p.0).map(|p| p.1).collect();
-        if !visible.is_empty() {
-            visible_truth.insert(k, visible);
-        }
-    }
-    let all = Window {
-        min: -std::f64::consts::PI,
-        max: std::f64::consts::PI,
-    };
-    Ok(PersonLevels {
-        all: score(&detections, &truth, all).all,
-        visible: score(&detections, &visible_truth, all).all,
     })
 }
 

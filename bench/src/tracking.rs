@@ -4,11 +4,11 @@
 //! Every frame goes through perception, the knowledge base and the tracker. From the first
 //! frame with `T_BEFORE` frames of history on, the confirmed tracks are scored
 //! ([`crate::clear_mot`]) against the walking people inside the hall within the lasers'
-//! range (the people [`crate::sweep::person_level`] counts, occluded ones included: a tracker
+//! range (the people [`crate::person_sim::person_level`] counts, occluded ones included: a tracker
 //! is expected to carry them), both in the robot's frame, with no bearing window.
 
 use crate::clear_mot::{ClearMot, ClearMotScorer, Labelled};
-use crate::sweep::PersonLevelError;
+use crate::person_sim::PersonLevelError;
 use qftr_core::perception::Perception;
 use qftr_core::rule::KnowledgeBase;
 use qftr_core::track::occupancy::leg_detections;

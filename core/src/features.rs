@@ -64,7 +64,8 @@ pub const GEOMETRIC_NAMES: [&str; N_GEOMETRIC] = [
     "occluded_after",
 ];
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+/// Euclidean distance between two points, metres (`hypot` of the differences).
+pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 

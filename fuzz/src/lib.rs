@@ -223,7 +223,7 @@ pub fn truth_csv(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    let people = match qftr_bench::clear_mot::parse_truth_ids(text, "fuzz.csv") {
+    let people = match qftr_bench::truth::parse_truth_ids(text, "fuzz.csv") {
         Ok(p) => p,
         Err(e) => {
             let m = e.to_string();
@@ -234,14 +234,14 @@ pub fn truth_csv(data: &[u8]) {
             return;
         }
     };
-    let _ = qftr_bench::person::parse_truth(text, "fuzz.csv").expect("the same parser");
+    let _ = qftr_bench::truth::parse_truth(text, "fuzz.csv").expect("the same parser");
     let mut csv = String::from("scan_index,timestamp,person_id,x,y\n");
     for (scan, ps) in &people {
         for p in ps {
             csv.push_str(&format!("{scan},0,{},{},{}\n", p.id, p.xy[0], p.xy[1]));
         }
     }
-    let back = qftr_bench::clear_mot::parse_truth_ids(&csv, "rewritten.csv")
+    let back = qftr_bench::truth::parse_truth_ids(&csv, "rewritten.csv")
         .unwrap_or_else(|e| panic!("annotations written back do not read: {e}"));
     assert_eq!(
         format!("{back:?}"),

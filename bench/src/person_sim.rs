@@ -1,0 +1,108 @@
+//! Person-level scoring on a simulation: the simulate-perceive-score pipeline of `qftr eval
+//! --scenario`, `qftr paper`'s fresh scenes and every sweep job. The simulator's people are
+//! the truth, the knowledge base's detections are merged and matched as on a real log
+//! ([`crate::person`], the DROW convention), against all walking people in range and against
+//! the visible ones ([`crate::visible`]).
+
+use crate::person::{Window, score};
+use crate::report::{DetectionFigures, PersonLevels};
+use crate::visible::visible_people;
+use qftr_core::perception::Perception;
+use qftr_core::rule::KnowledgeBase;
+use qftr_scenarios::dataset::person_moves;
+use qftr_scenarios::{Scenario, ScenarioError};
+use qftr_sim::Simulation;
+use std::collections::BTreeMap;
+
+/// Why [`person_level`] failed.
+#[derive(Debug)]
+pub enum PersonLevelError {
+    /// The simulation failed.
+    Scenario(ScenarioError),
+    /// The front end refused a scan.
+    Perception(String),
+}
+
+/// Person-level figures of `kb` on a simulation of `s` with `seed` (see [`person_levels`]):
+/// over all the walking people in range.
+pub fn person_level(
+    s: &Scenario,
+    seed: u64,
+    kb: &KnowledgeBase,
+) -> Result<DetectionFigures, PersonLevelError> {
+    Ok(person_levels(s, seed, kb)?.all)
+}
+
+/// Person-level figures of `kb` on a simulation of `s` with `seed`: on the frames the data set
+/// samples (every `sample_every`-th once `T_BEFORE` frames of history exist), the detections
+/// (patterns the knowledge base calls moving, merged into people within 0.5 m) are matched
+/// one-to-one within 0.5 m to the walking people inside the hall within the lasers' range,
+/// in the robot's frame, once against all of them and once against the visible ones. The
+/// knowledge base's perception settings are used when it has them.
+pub fn person_levels(
+    s: &Scenario,
+    seed: u64,
+    kb: &KnowledgeBase,
+) -> Result<PersonLevels, PersonLevelError> {
+    let mut sim = Simulation::new(&s.sim, seed)
+        .map_err(|e| PersonLevelError::Scenario(ScenarioError::from(e)))?;
+    let params = kb
+        .perception
+        .clone()
+        .unwrap_or_else(|| s.perception.clone());
+    let (every, warmup) = (s.dataset.sample_every.max(1), params.t_before);
+    let mut perception = Perception::new(params, &sim.rig())
+        .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+    let range = sim.lasers().iter().map(|l| l.max_range).fold(0.0, f64::max);
+    let (length, width) = (s.sim.hall.length_m, s.sim.hall.width_m);
+    let mut detections: Vec<Vec<[f64; 2]>> = Vec::new();
+    let mut truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
+    let mut visible_truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
+    while let Some(f) = sim.next_frame() {
+        perception
+            .update(&f.scans, f.odom)
+            .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+        if f.index < warmup || !f.index.is_multiple_of(every) {
+            continue;
+        }
+        // Detections are in the odometry frame, people in the world: both to the robot's.
+        let from_odom = f.odom.inverse();
+        detections.push(
+            perception
+                .patterns()
+                .iter()
+                .filter(|p| kb.is_moving(p))
+                .map(|p| from_odom.transform_point(p.odom_xy))
+                .collect(),
+        );
+        let from_world = f.true_pose.inverse();
+        let seen = visible_people(&f.labels);
+        let people: Vec<(bool, [f64; 2])> = f
+            .people
+            .iter()
+            .filter(|p| person_moves(p, s.dataset.moving_speed_mps))
+            .filter(|p| {
+                let [x, y] = p.position;
+                (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
+            })
+            .map(|p| (seen.contains(&p.id), from_world.transform_point(p.position)))
+            .filter(|(_, q)| q[0].hypot(q[1]) <= range)
+            .collect();
+        let k = detections.len() - 1;
+        if !people.is_empty() {
+            truth.insert(k, people.iter().map(|p| p.1).collect());
+        }
+        let visible: Vec<[f64; 2]> = people.iter().filter(|p| p.0).map(|p| p.1).collect();
+        if !visible.is_empty() {
+            visible_truth.insert(k, visible);
+        }
+    }
+    let all = Window {
+        min: -std::f64::consts::PI,
+        max: std::f64::consts::PI,
+    };
+    Ok(PersonLevels {
+        all: score(&detections, &truth, all).all,
+        visible: score(&detections, &visible_truth, all).all,
+    })
+}
