@@ -4,7 +4,7 @@
 //! as a stream (line by line, printing as it goes), so a log of any length runs in bounded
 //! memory; ROS 1 bags and MCAP files are read whole.
 
-use super::eval::read_kb;
+use super::common::{flush, perception_for, r3, read_kb};
 use super::{CmdResult, InputError, Outcome};
 use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::rule::KnowledgeBase;
@@ -69,10 +69,6 @@ pub struct ScanOut {
     pub timestamp: f64,
     /// Detections at or above the classification threshold.
     pub detections: Vec<DetectionOut>,
-}
-
-fn r3(x: f64) -> f64 {
-    (x * 1000.0).round() / 1000.0
 }
 
 /// Lasers a rig may have (a log naming a larger index is rejected, not allocated).
@@ -322,14 +318,6 @@ fn report(
     }
 }
 
-/// Flushes `out` (stdout); a reader that closed the pipe is no error.
-pub fn flush(out: &mut impl Write) -> anyhow::Result<()> {
-    match out.flush() {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
-    }
-}
-
 /// How a streamed log ended: the counts [`report`] prints.
 pub struct StreamEnd {
     /// Failures of perception, as in [`DetectRun`] (its `scans` stay empty: nothing is kept).
@@ -433,7 +421,7 @@ fn run_streaming(args: &Args, kb: &KnowledgeBase, params: PerceptionParams) -> C
 /// Runs `qftr detect`.
 pub fn run(args: Args) -> CmdResult {
     let kb = read_kb(&args.kb)?;
-    let mut params = super::eval::perception_for(&kb, args.scenario.as_deref())?;
+    let mut params = perception_for(&kb, args.scenario.as_deref())?;
     let format = format_of(&args.log).map_err(|e| InputError(e.to_string()))?;
     // Streaming reads the file twice, so it must be a regular file (not a pipe).
     if format == LogFormat::Carmen && args.log.metadata().is_ok_and(|m| m.is_file()) {

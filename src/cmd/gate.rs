@@ -53,15 +53,15 @@ pub fn run(args: Args) -> CmdResult {
             accuracy_from_report(report)?,
         ),
         (None, Some(kb), Some(scenario)) => {
-            let kb_file = super::eval::read_kb(kb)?;
-            let scen = super::eval::resolve_scenario(scenario)?;
+            let kb_file = super::common::read_kb(kb)?;
+            let scen = super::common::resolve_scenario(scenario)?;
             let seed = args.seed.unwrap_or(scen.seed);
-            super::eval::warn_if_other_perception(
+            super::common::warn_if_other_perception(
                 &kb_file,
                 &scen.perception,
                 &format!("`{}`", scen.name),
             );
-            let built = super::eval::build(&scen, seed, args.quiet)?;
+            let built = super::common::build(&scen, seed, args.quiet)?;
             let refs: Vec<_> = built.dataset.patterns.iter().collect();
             let f = qftr_core::metrics::table_figures(&kb_file, &refs);
             if f.n_ex == 0 {

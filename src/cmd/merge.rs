@@ -61,10 +61,10 @@ pub fn run(mut args: Args) -> CmdResult {
     check_complete(&parts, &args.dirs)?;
     let merged = SweepReport::merge(parts).map_err(|e| InputError(e.to_string()))?;
     let staged = qftr_scenarios::StagedDir::new(&args.out, "sweep.json")
-        .map_err(super::scenarios::scenario_error)?;
+        .map_err(super::common::scenario_error)?;
     write_outputs(staged.path(), &merged)
         .with_context(|| format!("writing {}", args.out.display()))?;
-    staged.commit().map_err(super::scenarios::scenario_error)?;
+    staged.commit().map_err(super::common::scenario_error)?;
     if args.json {
         print!("{}", merged.to_json());
     } else {

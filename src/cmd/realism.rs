@@ -5,9 +5,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use super::scenarios::scenario_error;
+use super::common::scenario_error;
 use super::{CmdResult, InputError, Outcome};
-use qftr_bench::realism::{self, Recording};
+use qftr_bench::realism::{self, ScanSequence};
 use qftr_core::scan::LaserMount;
 use qftr_scenarios::carmen::CarmenLog;
 use qftr_sim::Simulation;
@@ -46,7 +46,7 @@ pub struct Args {
 
 /// The log's rig (laser poses relative to the robot's, from each laser's first message) and
 /// its instants.
-pub fn log_recording(log: &CarmenLog) -> Recording {
+pub fn log_scan_sequence(log: &CarmenLog) -> ScanSequence {
     let n = log
         .lasers
         .iter()
@@ -65,7 +65,7 @@ pub fn log_recording(log: &CarmenLog) -> Recording {
             });
         }
     }
-    Recording {
+    ScanSequence {
         rig: rig.into_iter().map(Option::unwrap_or_default).collect(),
         instants: log
             .instants()
@@ -79,7 +79,7 @@ pub fn log_recording(log: &CarmenLog) -> Recording {
 pub fn run(args: Args) -> CmdResult {
     let t0 = Instant::now();
     let log = super::recording::read_log(&args.log, &args.input)?;
-    let mut real = log_recording(&log);
+    let mut real = log_scan_sequence(&log);
     let mut s = qftr_scenarios::resolve(&args.scenario).map_err(scenario_error)?;
     if let Some(p) = &args.perception {
         s.perception = qftr_scenarios::resolve(p)
@@ -136,7 +136,7 @@ pub fn run(args: Args) -> CmdResult {
     while let Some(f) = sim.next_frame() {
         instants.push((f.scans, f.odom));
     }
-    let simulated = Recording {
+    let simulated = ScanSequence {
         rig: sim.rig(),
         instants,
     };

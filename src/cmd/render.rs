@@ -1,7 +1,7 @@
 //! `qftr render`: a picture of a scenario at one instant: the hall, clutter, people and their
 //! legs, the robot, every beam of the lasers sampled then, and (with `--kb`) the detections.
 
-use super::eval::{read_kb, resolve_scenario, scenario_error};
+use super::common::{read_kb, resolve_scenario, scenario_error};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::plots::{BeamFigure, PersonFigure, SceneFigure, scene_png};
 use qftr_core::perception::Perception;

@@ -1,8 +1,9 @@
 //! `qftr scenarios`: list the built-in scenarios, document every key (`--keys`), or print a
 //! scenario as a complete TOML file (`--show S`).
 
-use super::{CmdResult, InputError, Outcome};
-use qftr_scenarios::{Scenario, ScenarioError, builtins, documented_keys};
+use super::common::scenario_error;
+use super::{CmdResult, Outcome};
+use qftr_scenarios::{Scenario, builtins, documented_keys};
 
 /// Arguments of `qftr scenarios`.
 #[derive(clap::Args, Debug)]
@@ -16,15 +17,6 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
-}
-
-/// Maps a scenario error to the CLI's exit codes (input errors exit 2).
-pub fn scenario_error(e: ScenarioError) -> anyhow::Error {
-    if e.is_input() {
-        anyhow::Error::new(InputError(e.to_string()))
-    } else {
-        anyhow::Error::new(e)
-    }
 }
 
 fn summary(s: &Scenario) -> String {

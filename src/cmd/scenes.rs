@@ -7,7 +7,7 @@
 //! scan, and no blocked fold's gap joins two scenes.
 
 use super::InputError;
-use super::eval::{Timed, build_timed, perception_diff, resolve_scenario};
+use super::common::{Timed, build_timed, perception_diff, resolve_scenario};
 use qftr_bench::progress;
 use qftr_bench::report::{Examples, SceneEntry};
 use qftr_core::candidates::Candidates;

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use super::scenarios::scenario_error;
+use super::common::scenario_error;
 use super::{CmdResult, InputError, Outcome};
 
 /// Arguments of `qftr simulate`.

@@ -3,7 +3,7 @@
 //! test on a fresh simulation of the cell (see [`qftr_bench::sweep`]). Jobs run in parallel
 //! (rayon); results do not depend on the number of threads.
 
-use super::eval::{resolve_scenario, scenario_error};
+use super::common::{resolve_scenario, scenario_error};
 use super::paper::GaArgs;
 use super::{CmdResult, InputError, Outcome};
 use anyhow::Context;

@@ -1,7 +1,7 @@
 //! `qftr train`: learn a knowledge base on every example of a data folder or a simulated
 //! scenario, and write it as JSON.
 
-use super::eval::{Loaded, load};
+use super::common::{Loaded, load};
 use super::scenes::{Seeds, build_union, describe, resolve_scenes, seeds_arg, union_name};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::atomic::write_atomic;
