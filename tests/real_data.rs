@@ -52,8 +52,8 @@ fn mean(v: &[f64]) -> f64 {
 /// F1 0.314 over the annotated scans; on the people walking (54 of the 133 annotations in the
 /// window; the other 79 are of people standing, whom a moving-object detector leaves alone by
 /// definition) precision 0.465, recall 0.340, F1 0.361. The thresholds sit slightly below.
-/// (Before the scanner's dropouts were recalibrated on raw scans, sixth session, F1 was 0.378
-/// and walking recall 0.469: the more realistic simulation scores lower here, and the gates
+/// (Measured with the calibration before the scanner's dropouts were recalibrated on raw
+/// scans as whole 4 m patches, F1 was 0.378 and walking recall 0.469: the more realistic simulation scores lower here, and the gates
 /// were re-based on it rather than the calibration reverted on this recording's score.)
 #[test]
 fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {

@@ -34,8 +34,8 @@ fn stderr(o: &std::process::Output) -> String {
 /// objects (part 1 only; leg_tracker's published MOTA over parts 1 and 2 is 10.2 %, ROS
 /// leg_detector's -22.5 %). 79 of the 133 annotations are of people standing, whom a tracker
 /// of moving objects never starts on; on the 54 of people walking (those standing "don't
-/// care"): 9, 4 and 16 correct, MOTA 7.4, -13.0 and 0.0 %. (Before the sixth session's
-/// recalibration of the scanner's dropouts: mean MOTA 7.0 %, 30.3 correct, 21.0 false
+/// care"): 9, 4 and 16 correct, MOTA 7.4, -13.0 and 0.0 %. (With the calibration before
+/// the scanner's dropouts were recalibrated as whole 4 m patches: mean MOTA 7.0 %, 30.3 correct, 21.0 false
 /// positives, 14.0 walkers; the gates were re-based, the calibration not reverted on this
 /// score.) The thresholds sit slightly below. In simulation (`wheelchair` seed 2, GA seed 1):
 /// MOTA 0.251 (0.298 before); the gate below is 0.18.
