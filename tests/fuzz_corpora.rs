@@ -172,7 +172,7 @@ mod round_trips {
         fn learned_knowledge_bases_saved_load_back_equal(seed in 0u64..1000, threshold in 0.05f32..=1.0) {
             use qftr_core::learner::GaParams;
             use qftr_core::learner::synthetic::{SyntheticSpec, synthetic};
-            use qftr_core::rule::KnowledgeBase;
+            use qftr_core::method::KnowledgeBase;
             let spec = SyntheticSpec { moving: 30, statics: 60, cells: 4, ..Default::default() };
             let data = synthetic(&spec, seed);
             let refs: Vec<_> = data.iter().collect();
@@ -250,7 +250,7 @@ mod kb_regressions {
     //! smartcore's `predict` unwrap a missing child; the others are the other ways the same
     //! walk panics or loops for ever, written by hand from one tree of a trained model).
     //! Each must be an error naming the tree and node, never a panic or a hang.
-    use qftr_core::rule::KnowledgeBase;
+    use qftr_core::method::KnowledgeBase;
 
     fn rejected(name: &str, says: &str) {
         let path = super::fuzz_dir().join("regressions/kb").join(name);

@@ -11,9 +11,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use qftr_core::chromosome::{Chromosome, GeneRanges};
+use qftr_core::method::KnowledgeBase;
 use qftr_core::pattern::Pattern;
 use qftr_core::qftp::Persistence;
-use qftr_core::rule::{KnowledgeBase, Rule};
+use qftr_core::rule::Rule;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -9,8 +9,8 @@
 
 use crate::clear_mot::{ClearMot, ClearMotScorer, Labelled};
 use crate::sweep::PersonLevelError;
+use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::Perception;
-use qftr_core::rule::KnowledgeBase;
 use qftr_core::track::occupancy::leg_detections;
 use qftr_core::track::{TrackParamsError, Tracker, TrackerParams};
 use qftr_scenarios::dataset::person_moves;

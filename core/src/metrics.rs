@@ -11,7 +11,7 @@
 //! its threshold ([`KnowledgeBase::is_moving`]).
 
 use crate::dataset::LabeledPattern;
-use crate::rule::KnowledgeBase;
+use crate::method::KnowledgeBase;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

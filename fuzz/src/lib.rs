@@ -194,7 +194,7 @@ fn patterns() -> &'static [qftr_core::dataset::LabeledPattern] {
 /// Knowledge-base JSON (`--kb KB.json`): a knowledge base read scores patterns without
 /// panicking, and its JSON (`qftr train --out`) reads back equal.
 pub fn kb(data: &[u8]) {
-    use qftr_core::rule::KnowledgeBase;
+    use qftr_core::method::KnowledgeBase;
     let Ok(text) = std::str::from_utf8(data) else {
         return; // read_to_string refuses it: an I/O error naming the file
     };

@@ -6,8 +6,8 @@
 
 use super::eval::read_kb;
 use super::{CmdResult, InputError, Outcome};
+use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::{Perception, PerceptionParams};
-use qftr_core::rule::KnowledgeBase;
 use qftr_core::scan::LaserMount;
 use qftr_scenarios::carmen::{CarmenLog, Instant, LaserMessage};
 use qftr_scenarios::carmen_stream::{CarmenStream, InstantStream, Message};

@@ -295,7 +295,7 @@ struct FreshScenes {
     figures: ProtocolFigures,
     per_scenario: Vec<ScenarioFigures>,
     first: FreshSeed,
-    kb: qftr_core::rule::KnowledgeBase,
+    kb: qftr_core::method::KnowledgeBase,
 }
 
 /// The fresh-scenes protocol: learn `method` on all of `data`, test on new simulations of
@@ -532,13 +532,13 @@ fn write_figures(
     out: &Path,
     report: &Report,
     cv: &CvResult,
-    kb_all: Option<&qftr_core::rule::KnowledgeBase>,
+    kb_all: Option<&qftr_core::method::KnowledgeBase>,
     data: &Dataset,
     perception: &qftr_core::perception::PerceptionParams,
 ) -> anyhow::Result<Vec<String>> {
     // Each knowledge base records the perception settings of its patterns (eval and detect
     // use them).
-    let with_perception = |kb: &qftr_core::rule::KnowledgeBase| {
+    let with_perception = |kb: &qftr_core::method::KnowledgeBase| {
         kb.clone().with_perception(perception.clone()).to_json()
     };
     std::fs::create_dir_all(out)

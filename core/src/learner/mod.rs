@@ -5,7 +5,7 @@
 //! - [`Ga`] is the algorithm's state: [`Ga::init`] builds the examples population,
 //!   [`Ga::next_iter`] runs one iteration (crossover and mutation without selection,
 //!   evaluation, token competition, resize and refill), [`Ga::finish`] selects the rules of
-//!   the final [`KnowledgeBase`](crate::rule::KnowledgeBase).
+//!   the final [`KnowledgeBase`](crate::method::KnowledgeBase).
 //! - [`learn`] runs it all, calling an observer after each iteration.
 //! - [`synthetic`]: labelled patterns drawn from a seed, for tests and benches.
 //! - [`fitness`]: the evaluation of rules on the training patterns and Eq. (11)-(14).

@@ -9,12 +9,11 @@
 //! parallel and the model is the same bytes whatever the thread count. A pattern's score is the
 //! fraction of trees voting *moving object*; the model's threshold is 0.5 (majority vote).
 
-use super::{Method, MethodName};
+use super::{KnowledgeBase, Method, MethodName};
 use crate::dataset::LabeledPattern;
 use crate::features::{N_GEOMETRIC, geometric};
 use crate::learner::{IterStats, LearnerError, ValidGaParams};
 use crate::pattern::Pattern;
-use crate::rule::KnowledgeBase;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use smartcore::ensemble::random_forest_classifier::{

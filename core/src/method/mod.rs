@@ -9,18 +9,20 @@
 //! - [`geometric_rf`]: a random forest on the ROS leg detectors' cluster features
 //!   (`geometric-rf`), and on those and `P_new` statistics (`geometric-rf-pnew`).
 //!
-//! The model of every method is a [`KnowledgeBase`] that names its method
+//! The model of every method is a [`KnowledgeBase`] ([`model`]) that names its method
 //! ([`KnowledgeBase::method`]); a knowledge base file without the field is `qftr`.
 
 pub mod geometric_rf;
+pub mod model;
 pub mod no_temporal;
 pub mod pnew_threshold;
 pub mod qftr;
 
+pub use model::{DEFAULT_THRESHOLD, KnowledgeBase};
+
 use crate::dataset::LabeledPattern;
 use crate::learner::{IterStats, LearnerError, ValidGaParams};
 use crate::pattern::Pattern;
-use crate::rule::KnowledgeBase;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;

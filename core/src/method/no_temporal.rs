@@ -3,11 +3,11 @@
 //! classification, so the quantifier `Q_t` over `S_t` (Eq. 7-9) can only read the present
 //! instant; what `qftr` gains over this method is what the temporal rules add.
 
-use super::{Method, MethodName};
+use super::{KnowledgeBase, Method, MethodName};
 use crate::dataset::LabeledPattern;
 use crate::learner::{IterStats, LearnerError, ValidGaParams, learn};
 use crate::pattern::{Pattern, PnewView};
-use crate::rule::{KnowledgeBase, Rule};
+use crate::rule::Rule;
 
 /// The paper's rules on the current scan only.
 #[derive(Clone, Copy, Debug, Default)]

@@ -4,11 +4,10 @@
 //! training patterns, decides: a moving object when the score reaches it. The threshold
 //! minimises the paper's error count `fp + fn` on training (ties: the larger threshold).
 
-use super::{Method, MethodName};
+use super::{KnowledgeBase, Method, MethodName};
 use crate::dataset::LabeledPattern;
 use crate::learner::{IterStats, LearnerError, ValidGaParams};
 use crate::pattern::Pattern;
-use crate::rule::KnowledgeBase;
 
 /// One threshold on the mean `P_new`.
 #[derive(Clone, Copy, Debug, Default)]

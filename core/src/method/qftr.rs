@@ -2,11 +2,10 @@
 //! cooperative-competitive GA (Sec. IV); a pattern is a moving object when the best DOF of the
 //! rules reaches the threshold.
 
-use super::{Method, MethodName};
+use super::{KnowledgeBase, Method, MethodName};
 use crate::dataset::LabeledPattern;
 use crate::learner::{IterStats, LearnerError, ValidGaParams, learn};
 use crate::pattern::Pattern;
-use crate::rule::KnowledgeBase;
 
 /// The paper's rules and GA.
 #[derive(Clone, Copy, Debug, Default)]
