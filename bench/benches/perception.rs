@@ -22,12 +22,18 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use qftr_core::grid::{OccupancyGrid, Ray};
 use qftr_core::icp::{IcpParams, IcpReference, align};
-use qftr_core::perception::synthetic::{Scene, paper_rig, paper_scans};
 use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::pnew::{PnewScratch, pnew_block};
-use qftr_core::scan::{LaserMount, LaserScan, Pose2};
+// `scan` by name too: the shared synthetic scene below reads its types as `crate::scan::*`.
+use qftr_core::scan::{self, LaserMount, LaserScan, Pose2};
 use qftr_core::segment::Histogram;
 use std::hint::black_box;
+use synthetic::{Scene, paper_rig, paper_scans};
+
+/// The synthetic scenes of core's tests (test-only there, not library API), shared by path.
+#[allow(dead_code)]
+#[path = "../../core/src/perception/synthetic.rs"]
+mod synthetic;
 
 const FRAMES: usize = 64;
 
