@@ -217,6 +217,169 @@ fn normalize(v: [f64; 2]) -> [f64; 2] {
     }
 }
 
+/// A group's centroid: the mean position of its walkers, the mean of their formation slots,
+/// and how many walkers it has.
+type Centroid = ([f64; 2], [f64; 2], usize);
+
+/// What a walker's social forces read in one step besides the people.
+struct Surroundings<'a> {
+    /// Per group: its centroid.
+    centroid: &'a [Centroid],
+    /// Per group: its heading.
+    heading: &'a [[f64; 2]],
+    /// Trolleys and cases with the index of their person ([`Crowd::carried_obstacles`]).
+    carried: &'a [(usize, Shape2)],
+    /// Walls and clutter.
+    obstacles: &'a crate::spatial::Obstacles,
+    /// The robot's position and velocity.
+    robot: ([f64; 2], [f64; 2]),
+}
+
+/// The index in `groups` of the group `id`.
+fn group_index(groups: &[Group], id: u32) -> Option<usize> {
+    groups.iter().position(|g| g.id == id)
+}
+
+/// `acc` plus the anticipatory avoidance of something at `r` from the walker (heading `e`)
+/// moving at `u` relative to it (`uu = |u|^2`): steer away from where it will be at the
+/// closest approach when that comes within `reach`.
+fn avoid_closest_approach(
+    r: [f64; 2],
+    u: [f64; 2],
+    uu: f64,
+    reach: f64,
+    e: [f64; 2],
+    mut acc: [f64; 2],
+) -> [f64; 2] {
+    let t = (-dot(r, u) / uu).clamp(0.0, 3.0);
+    let closest = add(r, scale(u, t));
+    let dmin = norm(closest);
+    if t > 0.0 && dmin < reach {
+        let away = if dmin > 1e-3 {
+            scale(closest, -1.0 / dmin)
+        } else {
+            [e[1], -e[0]]
+        };
+        let k = A_AVOID * (1.0 - dmin / reach) * (-t / T_AVOID).exp();
+        acc = add(acc, scale(away, k));
+    }
+    acc
+}
+
+/// `acc` plus the forces of the other people on walker `i` (`p`, heading `e`): repulsion
+/// (weaker from those behind) and body contact, going around those in the way, and
+/// anticipation of where they will be.
+fn people_forces(
+    people: &[Person],
+    i: usize,
+    p: &Person,
+    e: [f64; 2],
+    mut acc: [f64; 2],
+) -> [f64; 2] {
+    for (j, q) in people.iter().enumerate() {
+        if j == i {
+            continue;
+        }
+        let d = sub(p.pos, q.pos);
+        let dist = norm(d);
+        if !(1e-9..=3.0).contains(&dist) {
+            continue;
+        }
+        let nij = scale(d, 1.0 / dist);
+        let cos_phi = -dot(nij, e);
+        let w = LAMBDA + (1.0 - LAMBDA) * (1.0 + cos_phi) / 2.0;
+        let mut f = A_PEOPLE * ((2.0 * BODY_RADIUS - dist) / B_PEOPLE).exp() * w;
+        // Body force: bodies in contact push back hard (Helbing's k (r_ij - d_ij)).
+        let contact = 2.0 * BODY_RADIUS + CONTACT_MARGIN - dist;
+        if contact > 0.0 {
+            f += K_BODY * contact;
+        }
+        acc = add(acc, scale(nij, f));
+        // Going around a person who is in the way and not walking on ahead.
+        if dot(q.vel, e) < SLOW_AHEAD * p.speed {
+            acc = add(acc, around(e, p.vel, nij, dist - 2.0 * BODY_RADIUS));
+        }
+        // Anticipation: steer away from where the other will be at the closest
+        // approach (people sidestep a head-on encounter well before contact).
+        let r = scale(d, -1.0);
+        let u = sub(q.vel, p.vel);
+        let uu = dot(u, u);
+        if uu > 1e-6 {
+            let reach = 2.0 * BODY_RADIUS + AVOID_CLEARANCE;
+            acc = avoid_closest_approach(r, u, uu, reach, e, acc);
+        }
+    }
+    acc
+}
+
+/// `acc` plus the anticipation of the robot (position and velocity `robot`), a moving
+/// obstacle, by walker `p` heading `e`.
+fn robot_avoidance(
+    p: &Person,
+    e: [f64; 2],
+    robot: ([f64; 2], [f64; 2]),
+    acc: [f64; 2],
+) -> [f64; 2] {
+    let r = sub(robot.0, p.pos);
+    let u = sub(robot.1, p.vel);
+    let uu = dot(u, u);
+    let reach = BODY_RADIUS + norm(ROBOT_HALF) + AVOID_CLEARANCE;
+    if uu > 1e-6 && norm(r) < 4.0 {
+        avoid_closest_approach(r, u, uu, reach, e, acc)
+    } else {
+        acc
+    }
+}
+
+/// `acc` plus the repulsion of walls, clutter, the robot and other people's trolleys and
+/// cases on walker `i` (`p`, heading `e`), going around them and braking towards them.
+fn obstacle_forces(
+    i: usize,
+    p: &Person,
+    e: [f64; 2],
+    s: &Surroundings,
+    mut acc: [f64; 2],
+) -> [f64; 2] {
+    let others_carried = s.carried.iter().filter(|(j, _)| *j != i).map(|(_, s)| s);
+    for o in s.obstacles.near(p.pos).chain(others_carried) {
+        let (dist, nrm) = o.distance(p.pos);
+        if dist < OBSTACLE_RANGE {
+            let mut f = A_OBST * ((BODY_RADIUS - dist) / B_OBST).exp();
+            let contact = BODY_RADIUS + CONTACT_MARGIN - dist;
+            if contact > 0.0 {
+                f += K_BODY * contact;
+            }
+            acc = add(acc, scale(nrm, f.min(50.0)));
+            acc = add(acc, around(e, p.vel, nrm, dist - BODY_RADIUS));
+            // Walking towards it: slow the approach (people do not bump into
+            // furniture or walls head-on).
+            let closing = -dot(p.vel, nrm);
+            if closing > 0.0 && dist < 1.0 {
+                let brake = closing * (1.0 - dist.max(0.0)) / TAU_RELAX;
+                acc = add(acc, scale(nrm, brake));
+            }
+        }
+    }
+    acc
+}
+
+/// `acc` plus group coherence: the pull of walker `p` (of group `g`) towards its place in
+/// the formation, capped at `MAX_GROUP_ACC`.
+fn group_pull(p: &Person, g: Option<usize>, s: &Surroundings, acc: [f64; 2]) -> [f64; 2] {
+    let Some(g) = g.filter(|&g| s.centroid[g].2 > 1) else {
+        return acc;
+    };
+    let (centroid, heading) = (s.centroid[g], s.heading[g]);
+    let angle = heading[1].atan2(heading[0]);
+    let slot = add(centroid.0, rotate(sub(p.slot, centroid.1), angle));
+    let mut pull = scale(sub(slot, p.pos), K_GROUP);
+    let m = norm(pull);
+    if m > MAX_GROUP_ACC {
+        pull = scale(pull, MAX_GROUP_ACC / m);
+    }
+    add(acc, pull)
+}
+
 /// Formation offsets of a group of `size` (x forward, y left): sub-groups of 2-3 walking
 /// abreast one behind another; with rising density a row of 3 bends into a V (the middle one
 /// walks behind) and tightens.
@@ -546,6 +709,32 @@ impl Crowd {
         dt: f64,
         world: &mut World,
     ) {
+        self.read_bodies(world);
+        self.remove_leavers(scene, world);
+        self.spawn(scene, robot.0, world);
+        let (centroid, heading) = self.group_headings();
+        self.update_stops(&centroid, &heading, robot.0, scene, dt);
+        let carried = self.carried_obstacles();
+        let surroundings = Surroundings {
+            centroid: &centroid,
+            heading: &heading,
+            carried: &carried,
+            obstacles,
+            robot,
+        };
+        let mut new_vel = vec![[0.0; 2]; self.people.len()];
+        for (i, p) in self.people.iter().enumerate() {
+            if p.standing {
+                continue;
+            }
+            new_vel[i] = self.velocity(i, p, &surroundings, dt);
+        }
+        self.apply_velocities(new_vel, sync_legs, dt, world);
+    }
+
+    /// Reads every body's position and velocity back from rapier (a non-finite state is
+    /// ignored).
+    fn read_bodies(&mut self, world: &World) {
         for p in &mut self.people {
             let (pos, vel) = world.body_state(&p.handles);
             if pos[0].is_finite() && pos[1].is_finite() {
@@ -553,15 +742,15 @@ impl Crowd {
                 p.vel = vel;
             }
         }
-        self.remove_leavers(scene, world);
-        self.spawn(scene, robot.0, world);
+    }
 
-        // Group centroids and headings.
-        let mut centroid: Vec<([f64; 2], [f64; 2], usize)> =
-            vec![([0.0; 2], [0.0; 2], 0); self.groups.len()];
-        let index_of = |groups: &[Group], id: u32| groups.iter().position(|g| g.id == id);
+    /// Every group's centroid (of its walkers' positions and of their formation slots, and
+    /// their count) and heading towards its waypoint; moves each group on to its next
+    /// waypoint once it has passed the current one (and, on a floor plan, draws its next trip).
+    fn group_headings(&mut self) -> (Vec<Centroid>, Vec<[f64; 2]>) {
+        let mut centroid: Vec<Centroid> = vec![([0.0; 2], [0.0; 2], 0); self.groups.len()];
         for p in self.people.iter().filter(|p| !p.standing) {
-            if let Some(g) = index_of(&self.groups, p.group) {
+            if let Some(g) = group_index(&self.groups, p.group) {
                 centroid[g].0 = add(centroid[g].0, p.pos);
                 centroid[g].1 = add(centroid[g].1, p.slot);
                 centroid[g].2 += 1;
@@ -585,10 +774,13 @@ impl Crowd {
             let e = normalize(sub(group.waypoints[group.wp], c));
             heading[g] = if norm(e) > 0.0 { e } else { [group.dir, 0.0] };
         }
-        self.update_stops(&centroid, &heading, robot.0, scene, dt);
-        // Trolleys and cases: obstacles to everybody but their own person.
-        let carried: Vec<(usize, Shape2)> = self
-            .people
+        (centroid, heading)
+    }
+
+    /// Trolleys and cases: obstacles to everybody but their own person (the person's index
+    /// and the object's cross-section at the bottom of its height band).
+    fn carried_obstacles(&self) -> Vec<(usize, Shape2)> {
+        self.people
             .iter()
             .enumerate()
             .filter_map(|(j, q)| {
@@ -597,139 +789,52 @@ impl Crowd {
                     carried_shape(c, q.pos, q.heading, z).map(|s| (j, s))
                 })
             })
-            .collect();
+            .collect()
+    }
 
-        let mut new_vel = vec![[0.0; 2]; self.people.len()];
-        for (i, p) in self.people.iter().enumerate() {
-            if p.standing {
-                continue;
-            }
-            // Stopped on purpose: to one's place (in the ring), then still.
-            if p.stop.is_some() {
-                let d = sub(p.stop_place, p.pos);
-                let dist = norm(d);
-                new_vel[i] = if dist < 0.03 {
-                    [0.0, 0.0]
-                } else {
-                    scale(d, (dist / TO_PLACE_S).min(TO_PLACE_MPS) / dist)
-                };
-                continue;
-            }
-            let g = index_of(&self.groups, p.group);
-            let mut e = g.map_or([1.0, 0.0], |g| heading[g]);
-            if p.detour_s > 0.0 {
-                e = rotate(e, p.detour_side * DETOUR_ANGLE);
-            }
-            // Driving force towards the goal at the desired speed.
-            let mut acc = scale(sub(scale(e, p.speed), p.vel), 1.0 / TAU_RELAX);
-            // Repulsion from the other people, weaker from those behind.
-            for (j, q) in self.people.iter().enumerate() {
-                if j == i {
-                    continue;
-                }
-                let d = sub(p.pos, q.pos);
-                let dist = norm(d);
-                if !(1e-9..=3.0).contains(&dist) {
-                    continue;
-                }
-                let nij = scale(d, 1.0 / dist);
-                let cos_phi = -dot(nij, e);
-                let w = LAMBDA + (1.0 - LAMBDA) * (1.0 + cos_phi) / 2.0;
-                let mut f = A_PEOPLE * ((2.0 * BODY_RADIUS - dist) / B_PEOPLE).exp() * w;
-                // Body force: bodies in contact push back hard (Helbing's k (r_ij - d_ij)).
-                let contact = 2.0 * BODY_RADIUS + CONTACT_MARGIN - dist;
-                if contact > 0.0 {
-                    f += K_BODY * contact;
-                }
-                acc = add(acc, scale(nij, f));
-                // Going around a person who is in the way and not walking on ahead.
-                if dot(q.vel, e) < SLOW_AHEAD * p.speed {
-                    acc = add(acc, around(e, p.vel, nij, dist - 2.0 * BODY_RADIUS));
-                }
-                // Anticipation: steer away from where the other will be at the closest
-                // approach (people sidestep a head-on encounter well before contact).
-                let r = scale(d, -1.0);
-                let u = sub(q.vel, p.vel);
-                let uu = dot(u, u);
-                if uu > 1e-6 {
-                    let t = (-dot(r, u) / uu).clamp(0.0, 3.0);
-                    let closest = add(r, scale(u, t));
-                    let dmin = norm(closest);
-                    let reach = 2.0 * BODY_RADIUS + AVOID_CLEARANCE;
-                    if t > 0.0 && dmin < reach {
-                        let away = if dmin > 1e-3 {
-                            scale(closest, -1.0 / dmin)
-                        } else {
-                            [e[1], -e[0]]
-                        };
-                        let k = A_AVOID * (1.0 - dmin / reach) * (-t / T_AVOID).exp();
-                        acc = add(acc, scale(away, k));
-                    }
-                }
-            }
-            // Anticipation of the robot, a moving obstacle.
-            {
-                let r = sub(robot.0, p.pos);
-                let u = sub(robot.1, p.vel);
-                let uu = dot(u, u);
-                let reach = BODY_RADIUS + norm(ROBOT_HALF) + AVOID_CLEARANCE;
-                if uu > 1e-6 && norm(r) < 4.0 {
-                    let t = (-dot(r, u) / uu).clamp(0.0, 3.0);
-                    let closest = add(r, scale(u, t));
-                    let dmin = norm(closest);
-                    if t > 0.0 && dmin < reach {
-                        let away = if dmin > 1e-3 {
-                            scale(closest, -1.0 / dmin)
-                        } else {
-                            [e[1], -e[0]]
-                        };
-                        let k = A_AVOID * (1.0 - dmin / reach) * (-t / T_AVOID).exp();
-                        acc = add(acc, scale(away, k));
-                    }
-                }
-            }
-            // Repulsion from walls, clutter, the robot and other people's trolleys and cases.
-            let others_carried = carried.iter().filter(|(j, _)| *j != i).map(|(_, s)| s);
-            for o in obstacles.near(p.pos).chain(others_carried) {
-                let (dist, nrm) = o.distance(p.pos);
-                if dist < OBSTACLE_RANGE {
-                    let mut f = A_OBST * ((BODY_RADIUS - dist) / B_OBST).exp();
-                    let contact = BODY_RADIUS + CONTACT_MARGIN - dist;
-                    if contact > 0.0 {
-                        f += K_BODY * contact;
-                    }
-                    acc = add(acc, scale(nrm, f.min(50.0)));
-                    acc = add(acc, around(e, p.vel, nrm, dist - BODY_RADIUS));
-                    // Walking towards it: slow the approach (people do not bump into
-                    // furniture or walls head-on).
-                    let closing = -dot(p.vel, nrm);
-                    if closing > 0.0 && dist < 1.0 {
-                        let brake = closing * (1.0 - dist.max(0.0)) / TAU_RELAX;
-                        acc = add(acc, scale(nrm, brake));
-                    }
-                }
-            }
-            // Group coherence: the pull towards one's place in the formation.
-            if let Some(g) = g
-                && centroid[g].2 > 1
-            {
-                let angle = heading[g][1].atan2(heading[g][0]);
-                let slot = add(centroid[g].0, rotate(sub(p.slot, centroid[g].1), angle));
-                let mut pull = scale(sub(slot, p.pos), K_GROUP);
-                let m = norm(pull);
-                if m > MAX_GROUP_ACC {
-                    pull = scale(pull, MAX_GROUP_ACC / m);
-                }
-                acc = add(acc, pull);
-            }
-            let mut v = add(p.vel, scale(acc, dt));
-            let vmax = 1.3 * p.speed;
-            let s = norm(v);
-            if s > vmax {
-                v = scale(v, vmax / s);
-            }
-            new_vel[i] = v;
+    /// The new velocity of walker `i` (`p`, not standing): to its place when stopped on
+    /// purpose; otherwise its velocity accelerated for `dt` by the social forces (goal,
+    /// people, robot, obstacles, group), capped at 1.3 times its desired speed.
+    fn velocity(&self, i: usize, p: &Person, s: &Surroundings, dt: f64) -> [f64; 2] {
+        // Stopped on purpose: to one's place (in the ring), then still.
+        if p.stop.is_some() {
+            let d = sub(p.stop_place, p.pos);
+            let dist = norm(d);
+            return if dist < 0.03 {
+                [0.0, 0.0]
+            } else {
+                scale(d, (dist / TO_PLACE_S).min(TO_PLACE_MPS) / dist)
+            };
         }
+        let g = group_index(&self.groups, p.group);
+        let mut e = g.map_or([1.0, 0.0], |g| s.heading[g]);
+        if p.detour_s > 0.0 {
+            e = rotate(e, p.detour_side * DETOUR_ANGLE);
+        }
+        // Driving force towards the goal at the desired speed.
+        let mut acc = scale(sub(scale(e, p.speed), p.vel), 1.0 / TAU_RELAX);
+        acc = people_forces(&self.people, i, p, e, acc);
+        acc = robot_avoidance(p, e, s.robot, acc);
+        acc = obstacle_forces(i, p, e, s, acc);
+        acc = group_pull(p, g, s, acc);
+        let mut v = add(p.vel, scale(acc, dt));
+        let vmax = 1.3 * p.speed;
+        let s = norm(v);
+        if s > vmax {
+            v = scale(v, vmax / s);
+        }
+        v
+    }
+
+    /// Sets the walkers' new velocities in rapier and places their legs for the end of the
+    /// step, at the body's predicted place (standing still on purpose, or walking).
+    fn apply_velocities(
+        &mut self,
+        new_vel: Vec<[f64; 2]>,
+        sync_legs: bool,
+        dt: f64,
+        world: &mut World,
+    ) {
         for (p, v) in self.people.iter_mut().zip(new_vel) {
             if p.standing {
                 continue;
@@ -756,7 +861,7 @@ impl Crowd {
     /// end.
     fn update_stops(
         &mut self,
-        centroid: &[([f64; 2], [f64; 2], usize)],
+        centroid: &[Centroid],
         heading: &[[f64; 2]],
         robot: [f64; 2],
         scene: &Scene,
