@@ -362,7 +362,7 @@ mod ros_map_seeds {
     //! `fuzz/seeds/ros_map.py`, every PNG row filter) reads to the pixels it was written with.
     use qftr_sim::Cell;
 
-    fn read_seed(name: &str) -> qftr_sim::OccupancyGrid {
+    fn read_seed(name: &str) -> qftr_sim::MapRaster {
         let data = std::fs::read(super::fuzz_dir().join("corpus/ros_map").join(name)).unwrap();
         let nul = data.iter().position(|&b| b == 0).unwrap();
         let dir = tempfile::tempdir().unwrap();

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use qftr_sim::{Cell, OccupancyGrid};
+use qftr_sim::{Cell, MapRaster};
 use serde::Deserialize;
 
 /// Why a map could not be read: the file and the field at fault.
@@ -42,7 +42,7 @@ struct MapYaml {
 const MAX_PIXELS: u64 = 4_000_000_000 / 1000;
 
 /// Reads the ROS map whose YAML is `yaml`.
-pub fn read_map(yaml: &Path) -> Result<OccupancyGrid, MapError> {
+pub fn read_map(yaml: &Path) -> Result<MapRaster, MapError> {
     let err = |file: &Path, field: &str, reason: String| MapError {
         file: file.to_path_buf(),
         field: field.into(),
@@ -154,7 +154,7 @@ pub fn read_map(yaml: &Path) -> Result<OccupancyGrid, MapError> {
             });
         }
     }
-    Ok(OccupancyGrid {
+    Ok(MapRaster {
         resolution: m.resolution,
         origin: [m.origin[0], m.origin[1]],
         width: w,

@@ -13,32 +13,10 @@
 
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 use crate::config::CrowdConfig;
-use crate::error::SimError;
+use crate::frame::{CarriedKind, Stop};
 use crate::geom::{Shape2, add, norm, rotate, scale, sub};
-
-/// Why a walker stands still on purpose (`PersonTruth::stop`): such a stillness is behaviour,
-/// not a stall.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Stop {
-    /// Standing in a ring with the group, talking.
-    Talking,
-    /// Stopped alone: standing, shifting weight, turning.
-    Pausing,
-}
-
-/// What a person pushes or pulls.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum CarriedKind {
-    /// A luggage or shopping trolley pushed ahead: 0.45 m x 0.7 m, from 0.1 to 1.0 m.
-    Trolley,
-    /// A wheeled case pulled behind and to the right: 0.4 m x 0.25 m, from 0.05 to 0.65 m.
-    Case,
-}
 
 /// Half extents (along the walking direction, across), height band, and centre offset from
 /// the body (forward, left) of a carried object, metres.
@@ -240,35 +218,6 @@ pub(crate) fn weight_shift(t: f64, period: f64, reach: f64) -> (usize, f64) {
     let leg = (k as i64).rem_euclid(2) as usize;
     let u = t / period - k;
     (leg, reach * (std::f64::consts::PI * u).sin().powi(2))
-}
-
-/// Checks the behaviour keys of `[crowd]`.
-pub(crate) fn check(c: &CrowdConfig) -> Result<(), SimError> {
-    for (v, f) in [
-        (c.children_share, "crowd.children_share"),
-        (c.coat_share, "crowd.coat_share"),
-        (c.trolley_share, "crowd.trolley_share"),
-        (c.talk_share, "crowd.talk_share"),
-        (c.pause_share, "crowd.pause_share"),
-    ] {
-        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
-            return Err(SimError::config(f, format!("must be in [0, 1], got {v}")));
-        }
-    }
-    for (lo, hi, f) in [
-        (c.talk_min_s, c.talk_max_s, "crowd.talk"),
-        (c.pause_min_s, c.pause_max_s, "crowd.pause"),
-    ] {
-        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi && hi <= 600.0) {
-            return Err(SimError::config(
-                format!("{f}_max_s"),
-                format!(
-                    "{f}_min_s and {f}_max_s must satisfy 0 < min <= max <= 600 s, got {lo} and {hi}"
-                ),
-            ));
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

@@ -18,10 +18,11 @@
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use crate::clutter::ClutterStyle;
+use crate::config::ClutterStyle;
 use crate::config::HallConfig;
+use crate::config::{BuildingKind, WaypointConfig};
 use crate::geom::{Shape2, add, norm, rotate, sub};
-use crate::plan::{BuildingKind, PlanGeometry, WaypointConfig, rect};
+use crate::plan::{PlanGeometry, rect};
 use crate::scene::{Part, StaticKind, StaticObject};
 
 /// Thickness of outer and inner walls, metres.

@@ -11,48 +11,13 @@
 //! hall the clutter of a style (`[hall] clutter = "office"`), after everything else the hall
 //! draws, so the rest of the scene is the one it was without the key.
 
-use rand::RngExt;
-use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
-
 use crate::geom::{Shape2, add, norm, rotate, sub};
 use crate::scene::{Part, Scene, StaticKind, StaticObject};
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
 
-/// Which room's clutter a hall gets (`[hall] clutter`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ClutterStyle {
-    /// None beyond `clutter_per_100m2` (the default).
-    #[default]
-    None,
-    /// Desks with side chairs, bins, bags, coat stands.
-    Office,
-    /// IV poles, visitor chairs, bins, a railing, plant pots.
-    Ward,
-    /// Plant pots, benches, poles, railings, bins.
-    Atrium,
-    /// Queue stanchions in rows, bins, bags, railings, benches.
-    Station,
-    /// Small tables with stools and side chairs, bags, plant pots.
-    Cafe,
-}
-
-impl ClutterStyle {
-    /// The key's values, in `--keys` order.
-    pub const NAMES: [&'static str; 6] = ["none", "office", "ward", "atrium", "station", "cafe"];
-
-    /// Placement groups (a desk and its chairs count as one) per 100 m^2 of free floor.
-    pub fn per_100m2(self) -> f64 {
-        match self {
-            ClutterStyle::None => 0.0,
-            ClutterStyle::Office => 6.0,
-            ClutterStyle::Ward => 6.0,
-            ClutterStyle::Atrium => 5.0,
-            ClutterStyle::Station => 6.0,
-            ClutterStyle::Cafe => 8.0,
-        }
-    }
-}
+/// The room styles (a configuration key, defined with the configuration).
+pub use crate::config::ClutterStyle;
 
 /// An axis-aligned rectangle of floor, metres.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -12,11 +12,11 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use crate::behaviour::{
-    self as bh, Build, CarriedKind, StopPlan, carried_shape, coat_blob, draw_stop, draw_traits,
-    ring_places, weight_shift,
+    self as bh, Build, StopPlan, carried_shape, coat_blob, draw_stop, draw_traits, ring_places,
+    weight_shift,
 };
 use crate::config::CrowdConfig;
-use crate::frame::{Carried, LegTruth, PersonTruth};
+use crate::frame::{Carried, CarriedKind, LegTruth, PersonTruth, Stop};
 use crate::geom::{Shape2, add, dot, norm, rotate, scale, sub};
 use crate::scene::Scene;
 use crate::world::{BODY_RADIUS, PersonHandles, ROBOT_HALF, World};
@@ -105,7 +105,7 @@ pub(crate) struct Person {
     carried: Option<CarriedKind>,
     /// Why this walker stands still on purpose now, its place there, the direction it faces
     /// and the seconds since it stopped.
-    stop: Option<bh::Stop>,
+    stop: Option<Stop>,
     stop_place: [f64; 2],
     face: [f64; 2],
     stop_t: f64,
@@ -873,7 +873,7 @@ impl Crowd {
             let Some(plan) = group.plan.clone() else {
                 continue;
             };
-            let talking = plan.kind == bh::Stop::Talking;
+            let talking = plan.kind == Stop::Talking;
             if let Some(left) = group.stopped_s {
                 let after = left - dt;
                 if !talking && left > TURN_S && after <= TURN_S {

@@ -60,7 +60,7 @@ pub struct PersonTruth {
     pub legs: Vec<LegTruth>,
     /// Why a walker stands still on purpose (talking in a ring, pausing), if it does now.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub stop: Option<crate::behaviour::Stop>,
+    pub stop: Option<Stop>,
     /// The trolley or case the person pushes or pulls.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub carried: Option<Carried>,
@@ -70,7 +70,7 @@ pub struct PersonTruth {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Carried {
     /// What it is.
-    pub kind: crate::behaviour::CarriedKind,
+    pub kind: CarriedKind,
     /// Its footprint, world frame (laser planes cut it over its height band).
     pub shape: crate::geom::Shape2,
 }
@@ -86,4 +86,25 @@ pub struct LegTruth {
     pub position: [f64; 2],
     /// Radius, metres.
     pub radius: f64,
+}
+
+/// Why a walker stands still on purpose (`PersonTruth::stop`): such a stillness is behaviour,
+/// not a stall.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stop {
+    /// Standing in a ring with the group, talking.
+    Talking,
+    /// Stopped alone: standing, shifting weight, turning.
+    Pausing,
+}
+
+/// What a person pushes or pulls.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CarriedKind {
+    /// A luggage or shopping trolley pushed ahead: 0.45 m x 0.7 m, from 0.1 to 1.0 m.
+    Trolley,
+    /// A wheeled case pulled behind and to the right: 0.4 m x 0.25 m, from 0.05 to 0.65 m.
+    Case,
 }

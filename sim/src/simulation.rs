@@ -111,7 +111,10 @@ impl Simulation {
         let lasers = cfg.laser_specs();
         let heights: Vec<f64> = lasers.iter().map(|l| l.mount.height).collect();
         let mut plan_rng = stream(seed, STREAM_PLAN);
-        let plan = crate::plan::PlanGeometry::of(cfg, &mut plan_rng)?;
+        // Generated buildings draw from the plan's stream; maps and hand walls draw nothing.
+        let generated = (cfg.building.kind != crate::config::BuildingKind::None)
+            .then(|| crate::building::generate(cfg.building.kind, &cfg.hall, &mut plan_rng));
+        let plan = crate::plan::PlanGeometry::of(cfg, generated)?;
         let start = match &plan {
             Some(p) => p.start(),
             None => Robot::start_pose(&cfg.phase, cfg.hall.length_m, cfg.hall.width_m),

@@ -5,10 +5,12 @@
 
 use serde::{Deserialize, Serialize};
 
+mod plan_keys;
+
 use crate::error::SimError;
-pub use crate::plan::{
-    BuildingConfig, BuildingKind, Cell, MapConfig, OccupancyGrid, RouteConfig, RouteEnd,
-    WallConfig, WaypointConfig,
+pub use crate::map::{Cell, MapRaster};
+pub use plan_keys::{
+    BuildingConfig, BuildingKind, MapConfig, RouteConfig, RouteEnd, WallConfig, WaypointConfig,
 };
 use qftr_core::scan::LaserMount;
 
@@ -16,6 +18,42 @@ use qftr_core::scan::LaserMount;
 pub const MAX_CLUTTER: usize = 5_000;
 /// Most people (walking and standing) in one hall (social forces are quadratic in them).
 pub const MAX_PEOPLE: u64 = 1_000;
+
+/// Which room's clutter a hall gets (`[hall] clutter`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ClutterStyle {
+    /// None beyond `clutter_per_100m2` (the default).
+    #[default]
+    None,
+    /// Desks with side chairs, bins, bags, coat stands.
+    Office,
+    /// IV poles, visitor chairs, bins, a railing, plant pots.
+    Ward,
+    /// Plant pots, benches, poles, railings, bins.
+    Atrium,
+    /// Queue stanchions in rows, bins, bags, railings, benches.
+    Station,
+    /// Small tables with stools and side chairs, bags, plant pots.
+    Cafe,
+}
+
+impl ClutterStyle {
+    /// The key's values, in `--keys` order.
+    pub const NAMES: [&'static str; 6] = ["none", "office", "ward", "atrium", "station", "cafe"];
+
+    /// Placement groups (a desk and its chairs count as one) per 100 m^2 of free floor.
+    pub fn per_100m2(self) -> f64 {
+        match self {
+            ClutterStyle::None => 0.0,
+            ClutterStyle::Office => 6.0,
+            ClutterStyle::Ward => 6.0,
+            ClutterStyle::Atrium => 5.0,
+            ClutterStyle::Station => 6.0,
+            ClutterStyle::Cafe => 8.0,
+        }
+    }
+}
 
 /// Everything the simulator needs to build and run a world.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -37,7 +75,7 @@ pub struct SimConfig {
     pub physics: PhysicsConfig,
     /// Laser artefacts: materials, intermittent returns, invalid readings, timing.
     pub artefacts: crate::artefacts::ArtefactsConfig,
-    /// A ROS map as the static world (`[map]`; see [`crate::plan`]).
+    /// A ROS map as the static world (`[map]`; see [`crate::map`]).
     pub map: MapConfig,
     /// Walls written by hand (`[[wall]]`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -51,7 +89,7 @@ pub struct SimConfig {
     pub building: BuildingConfig,
     /// The cells of `map.file`, read by `qftr-scenarios` (not part of the scenario's text).
     #[serde(skip)]
-    pub occupancy: Option<crate::plan::SharedGrid>,
+    pub occupancy: Option<crate::map::SharedGrid>,
 }
 
 /// The hall: a rectangle with openings at both short ends.
@@ -74,7 +112,7 @@ pub struct HallConfig {
     pub wall_features_per_10m: f64,
     /// A room type's leg-scale clutter added to the hall (chairs, stools, poles, plant pots,
     /// bags, railings, coat stands; [`crate::clutter`]); default none.
-    pub clutter: crate::clutter::ClutterStyle,
+    pub clutter: ClutterStyle,
 }
 
 /// The crowd.
@@ -282,7 +320,7 @@ impl Default for HallConfig {
             opening_m: 3.0,
             clutter_per_100m2: 3.0,
             wall_features_per_10m: 0.0,
-            clutter: crate::clutter::ClutterStyle::None,
+            clutter: ClutterStyle::None,
         }
     }
 }
@@ -466,6 +504,130 @@ impl LaserSpec {
 /// Most lasers a rig may carry (each needs its own collision-group layer).
 pub const MAX_LASERS: usize = 30;
 
+/// Checks the behaviour keys of `[crowd]` (see [`crate::behaviour`]).
+fn check_behaviour(c: &CrowdConfig) -> Result<(), SimError> {
+    for (v, f) in [
+        (c.children_share, "crowd.children_share"),
+        (c.coat_share, "crowd.coat_share"),
+        (c.trolley_share, "crowd.trolley_share"),
+        (c.talk_share, "crowd.talk_share"),
+        (c.pause_share, "crowd.pause_share"),
+    ] {
+        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+            return Err(SimError::config(f, format!("must be in [0, 1], got {v}")));
+        }
+    }
+    for (lo, hi, f) in [
+        (c.talk_min_s, c.talk_max_s, "crowd.talk"),
+        (c.pause_min_s, c.pause_max_s, "crowd.pause"),
+    ] {
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi && hi <= 600.0) {
+            return Err(SimError::config(
+                format!("{f}_max_s"),
+                format!(
+                    "{f}_min_s and {f}_max_s must satisfy 0 < min <= max <= 600 s, got {lo} and {hi}"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks the plan keys of `cfg`; the error names the key at fault.
+fn check_plan(cfg: &SimConfig) -> Result<(), SimError> {
+    let bad = |f: String, r: String| Err(SimError::config(f, r));
+    if !cfg.map.file.is_empty() && cfg.occupancy.is_none() {
+        return bad(
+            "map.file".into(),
+            format!(
+                "`{}` was not read (qftr-scenarios reads map files)",
+                cfg.map.file
+            ),
+        );
+    }
+    if !(cfg.map.speck_m2.is_finite() && (0.0..=100.0).contains(&cfg.map.speck_m2)) {
+        return bad("map.speck_m2".into(), "must be in [0, 100] m^2".into());
+    }
+    if !(cfg.map.close_m.is_finite() && (0.0..=2.0).contains(&cfg.map.close_m)) {
+        return bad("map.close_m".into(), "must be in [0, 2] m".into());
+    }
+    if let Some(g) = &cfg.occupancy
+        && (g.cells.len() != g.width * g.height
+            || g.width == 0
+            || g.height == 0
+            || !(g.resolution.is_finite() && g.resolution > 0.0))
+    {
+        return bad(
+            "map.file".into(),
+            "the map has no cells or a bad resolution".into(),
+        );
+    }
+    for (i, w) in cfg.wall.iter().enumerate() {
+        if w.points.len() < 2 {
+            return bad(
+                format!("wall[{i}].points"),
+                format!("a wall needs at least 2 points, got {}", w.points.len()),
+            );
+        }
+        if w.points
+            .iter()
+            .flatten()
+            .any(|v| !v.is_finite() || v.abs() > 1.0e4)
+        {
+            return bad(
+                format!("wall[{i}].points"),
+                "points must be finite, within 10 km".into(),
+            );
+        }
+        if !(w.thickness_m.is_finite() && w.thickness_m > 0.0 && w.thickness_m <= 5.0) {
+            return bad(
+                format!("wall[{i}].thickness_m"),
+                format!("must be in (0, 5] m, got {}", w.thickness_m),
+            );
+        }
+    }
+    for (i, p) in cfg.waypoint.iter().enumerate() {
+        if !(p.x_m.is_finite() && p.y_m.is_finite()) {
+            return bad(format!("waypoint[{i}].x_m"), "must be finite".into());
+        }
+        if let Some(s) = p.speed_mps
+            && !(s.is_finite() && s > 0.0 && s <= 3.0)
+        {
+            return bad(
+                format!("waypoint[{i}].speed_mps"),
+                format!("must be in (0, 3] m/s, got {s}"),
+            );
+        }
+        if !(p.pause_s.is_finite() && (0.0..=1.0e4).contains(&p.pause_s)) {
+            return bad(
+                format!("waypoint[{i}].pause_s"),
+                format!("must be in [0, 10000] s, got {}", p.pause_s),
+            );
+        }
+    }
+    if !cfg.waypoint.is_empty()
+        && cfg.building.kind == BuildingKind::None
+        && cfg.occupancy.is_none()
+        && cfg.wall.is_empty()
+    {
+        return bad(
+            "waypoint".into(),
+            "a route needs a plan: [map] file, [[wall]]s or [building] kind".into(),
+        );
+    }
+    let r = &cfg.route;
+    for (v, f, max) in [
+        (r.max_accel_mps2, "route.max_accel_mps2", 10.0),
+        (r.max_turn_rate_dps, "route.max_turn_rate_dps", 720.0),
+        (r.max_turn_accel_dps2, "route.max_turn_accel_dps2", 7200.0),
+    ] {
+        if !(v.is_finite() && v > 0.0 && v <= max) {
+            return bad(f.into(), format!("must be in (0, {max}], got {v}"));
+        }
+    }
+    Ok(())
+}
+
 fn need(ok: bool, field: impl Into<String>, reason: impl Into<String>) -> Result<(), SimError> {
     if ok {
         Ok(())
@@ -582,7 +744,7 @@ impl SimConfig {
             "crowd.speed_sd_mps",
             format!("must be at most 1 m/s, got {}", c.speed_sd_mps),
         )?;
-        crate::behaviour::check(c)?;
+        check_behaviour(c)?;
 
         need(!self.phase.is_empty(), "phase", "needs at least one phase")?;
         for (i, p) in self.phase.iter().enumerate() {
@@ -651,7 +813,7 @@ impl SimConfig {
         self.artefacts
             .check()
             .map_err(|(f, reason)| SimError::config(f, reason))?;
-        crate::plan::check(self)?;
+        check_plan(self)?;
         Ok(())
     }
 
