@@ -9,9 +9,9 @@ use crate::protocol::{fresh_seed, protocol_figures};
 use crate::report::{FreshSeed, PersonLevels, PersonStats, ProtocolFigures, ScenarioFigures, Stat};
 use qftr_core::dataset::Dataset;
 use qftr_core::learner::ValidGaParams;
+use qftr_core::method::KnowledgeBase;
 use qftr_core::method::MethodName;
 use qftr_core::metrics::{detection, table_figures};
-use qftr_core::rule::KnowledgeBase;
 use qftr_scenarios::{Scenario, build_dataset};
 use rayon::prelude::*;
 

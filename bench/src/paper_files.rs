@@ -10,8 +10,8 @@ use crate::paper::PaperError;
 use crate::plots::{membership_png, pr_png};
 use crate::report::Report;
 use qftr_core::dataset::Dataset;
+use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::PerceptionParams;
-use qftr_core::rule::KnowledgeBase;
 use std::path::Path;
 
 /// Writes the run's models and figures into `out`: `kb-fold-K.json` (and `kb-all.json` from

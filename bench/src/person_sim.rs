@@ -7,8 +7,8 @@
 use crate::person::{Window, score};
 use crate::report::{DetectionFigures, PersonLevels};
 use crate::visible::visible_people;
+use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::Perception;
-use qftr_core::rule::KnowledgeBase;
 use qftr_scenarios::dataset::person_moves;
 use qftr_scenarios::{Scenario, ScenarioError};
 use qftr_sim::Simulation;

@@ -4,8 +4,8 @@
 
 use super::InputError;
 use qftr_bench::progress;
+use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::PerceptionParams;
-use qftr_core::rule::KnowledgeBase;
 use qftr_scenarios::expected_frames;
 use qftr_scenarios::{BuiltDataset, DatasetBuilder, Scenario, ScenarioError};
 use std::io::Write;

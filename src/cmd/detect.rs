@@ -6,8 +6,8 @@
 
 use super::common::{flush, perception_for, r3, read_kb};
 use super::{CmdResult, InputError, Outcome};
+use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::{Perception, PerceptionParams};
-use qftr_core::rule::KnowledgeBase;
 use qftr_core::scan::LaserMount;
 use qftr_scenarios::recordings::carmen_stream::{CarmenStream, InstantStream, Message};
 use qftr_scenarios::recordings::{Instant, LaserLog, LaserMessage};

@@ -5,8 +5,8 @@
 use super::common::{flush, perception_for, r3, read_kb};
 use super::detect::{ScanOut, detect_log_with, stream_log};
 use super::{CmdResult, InputError, Outcome};
+use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::{Perception, PerceptionParams};
-use qftr_core::rule::KnowledgeBase;
 use qftr_core::track::occupancy::leg_detections;
 use qftr_core::track::{Tracker, TrackerParams};
 use qftr_scenarios::recordings::LaserLog;

@@ -12,7 +12,7 @@ use qftr_bench::clear_mot::{ClearMot, ClearMotScorer, Labelled};
 use qftr_bench::moving_people::{MOVING_MPS, classify};
 use qftr_bench::person::Window;
 use qftr_bench::truth::parse_truth_ids;
-use qftr_core::rule::KnowledgeBase;
+use qftr_core::method::KnowledgeBase;
 use qftr_core::track::TrackerParams;
 use serde::Serialize;
 
