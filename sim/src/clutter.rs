@@ -480,8 +480,8 @@ mod tests {
             clutter: ClutterStyle::Station,
             ..plain.clone()
         };
-        let a = Scene::generate(&plain, 5.0, &mut ChaCha8Rng::seed_from_u64(8));
-        let b = Scene::generate(&styled, 5.0, &mut ChaCha8Rng::seed_from_u64(8));
+        let a = crate::hall::generate(&plain, 5.0, &mut ChaCha8Rng::seed_from_u64(8));
+        let b = crate::hall::generate(&styled, 5.0, &mut ChaCha8Rng::seed_from_u64(8));
         assert_eq!(b.objects[..a.objects.len()], a.objects[..]);
         let added = &b.objects[a.objects.len()..];
         assert!(added.len() >= 4, "{}", added.len());

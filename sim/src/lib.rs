@@ -40,6 +40,7 @@ mod crowd;
 mod error;
 mod frame;
 pub mod geom;
+mod hall;
 pub mod map;
 pub mod material;
 mod mix;

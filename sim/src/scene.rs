@@ -167,49 +167,6 @@ impl Scene {
             .map(|w| Shape2::Segment { a: w[0], b: w[1] })
     }
 
-    /// Builds the walls and draws the clutter; `robot_y` is the robot's lane (kept clear).
-    pub(crate) fn generate(cfg: &HallConfig, robot_y: f64, rng: &mut ChaCha8Rng) -> Scene {
-        let (l, w) = (cfg.length_m, cfg.width_m);
-        let mut scene = Scene {
-            length_m: l,
-            width_m: w,
-            opening_m: cfg.opening_m,
-            walls: vec![[[0.0, 0.0], [l, 0.0]], [[0.0, w], [l, w]]],
-            objects: Vec::new(),
-        };
-        let (y_lo, y_hi) = scene.opening_y();
-        for x in [0.0, l] {
-            if y_lo > 1e-9 {
-                scene.walls.push([[x, 0.0], [x, y_lo]]);
-                scene.walls.push([[x, y_hi], [x, w]]);
-            }
-        }
-        let wanted = cfg.clutter_wanted();
-        let mut id = 0u32;
-        for _ in 0..wanted {
-            let kind = match rng.random_range(0..9u32) {
-                0 | 1 => StaticKind::Pillar,
-                2 | 3 => StaticKind::Table,
-                4..=6 => StaticKind::Chair,
-                7 => StaticKind::Bin,
-                _ => StaticKind::Bench,
-            };
-            for _attempt in 0..200 {
-                let Some(obj) = make_object(id, kind, rng, &scene) else {
-                    break;
-                };
-                if scene.placement_ok(&obj, robot_y) {
-                    scene.objects.push(obj);
-                    id += 1;
-                    break;
-                }
-            }
-        }
-        scene.add_wall_features(cfg, robot_y, rng);
-        crate::clutter::add_to_hall(&mut scene, cfg.clutter, robot_y, rng);
-        scene
-    }
-
     /// How much of the clutter and wall structure `hall` (the configuration this scene was
     /// generated from) asks for is in the scene.
     pub fn placement(&self, hall: &HallConfig) -> Placement {
@@ -231,7 +188,12 @@ impl Scene {
     /// features are those of before the key existed). A feature leaves the robot's lane,
     /// the ends of the hall and the clutter free; one that does not fit in
     /// [`FEATURE_ATTEMPTS`] tries is left out.
-    fn add_wall_features(&mut self, hall: &HallConfig, robot_y: f64, rng: &mut ChaCha8Rng) {
+    pub(crate) fn add_wall_features(
+        &mut self,
+        hall: &HallConfig,
+        robot_y: f64,
+        rng: &mut ChaCha8Rng,
+    ) {
         let per_wall = hall.wall_features_wanted_per_wall();
         if per_wall == 0 {
             return;
@@ -429,7 +391,7 @@ fn make_wall_feature(
 
 /// Draws one object of `kind` at a random place in the hall (placement is checked after); a
 /// wall feature goes on the long wall nearest that place (`None` if it does not fit there).
-fn make_object(
+pub(crate) fn make_object(
     id: u32,
     kind: StaticKind,
     rng: &mut ChaCha8Rng,
@@ -587,7 +549,7 @@ mod tests {
             ..HallConfig::default()
         };
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let s = Scene::generate(&cfg, 5.0, &mut rng);
+        let s = crate::hall::generate(&cfg, 5.0, &mut rng);
         assert_eq!(s.walls.len(), 6);
         let (lo, hi) = s.opening_y();
         assert!((hi - lo - cfg.opening_m).abs() < 1e-12);
@@ -600,7 +562,7 @@ mod tests {
             );
             assert!(c[0] > 0.3 && c[0] < cfg.length_m - 0.3);
         }
-        let again = Scene::generate(&cfg, 5.0, &mut ChaCha8Rng::seed_from_u64(3));
+        let again = crate::hall::generate(&cfg, 5.0, &mut ChaCha8Rng::seed_from_u64(3));
         assert_eq!(s, again);
     }
 
@@ -676,7 +638,7 @@ mod tests {
     #[test]
     fn a_corridor_has_no_room_for_clutter_and_says_so() {
         let cfg = corridor_hall(0.0);
-        let s = Scene::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
+        let s = crate::hall::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
         let p = s.placement(&cfg);
         // 2 per 100 m^2 of 90 m^2, rounded; the lane and the wall margins fill the width.
         assert_eq!(p.clutter_wanted, 2);
@@ -692,7 +654,7 @@ mod tests {
     #[test]
     fn wall_features_line_both_walls_of_a_corridor() {
         let cfg = corridor_hall(3.0);
-        let s = Scene::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
+        let s = crate::hall::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
         let p = s.placement(&cfg);
         // 3 per 10 m of each 30 m wall.
         assert_eq!(p.wall_features_wanted, 18);
@@ -710,9 +672,9 @@ mod tests {
         let kinds: std::collections::BTreeSet<String> =
             s.objects.iter().map(|o| format!("{:?}", o.kind)).collect();
         assert!(kinds.len() >= 3, "{kinds:?}");
-        let again = Scene::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
+        let again = crate::hall::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(1));
         assert_eq!(s, again);
-        let other = Scene::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(2));
+        let other = crate::hall::generate(&cfg, 1.5, &mut ChaCha8Rng::seed_from_u64(2));
         assert_ne!(s, other);
     }
 
@@ -756,8 +718,8 @@ mod tests {
             ..base.clone()
         };
         let mut r0 = ChaCha8Rng::seed_from_u64(11);
-        let s0 = Scene::generate(&base, 5.0, &mut r0);
-        let s1 = Scene::generate(&with, 5.0, &mut ChaCha8Rng::seed_from_u64(11));
+        let s0 = crate::hall::generate(&base, 5.0, &mut r0);
+        let s1 = crate::hall::generate(&with, 5.0, &mut ChaCha8Rng::seed_from_u64(11));
         let p0 = s0.placement(&base);
         assert_eq!((p0.clutter_wanted, p0.wall_features_wanted), (6, 0));
         assert!(p0.is_complete(), "{p0}");
@@ -767,7 +729,7 @@ mod tests {
         check_wall_features(&s1, 5.0);
         // Features draw after the clutter, from the same stream.
         let mut r1 = ChaCha8Rng::seed_from_u64(11);
-        let _ = Scene::generate(&with, 5.0, &mut r1);
+        let _ = crate::hall::generate(&with, 5.0, &mut r1);
         assert!(r1.get_word_pos() > r0.get_word_pos());
     }
 
@@ -783,7 +745,7 @@ mod tests {
         };
         // The robot's lane 0.78 m from the low wall leaves it 3 cm: less than the
         // shallowest feature, so they all go on the high wall.
-        let s = Scene::generate(&cfg, 0.78, &mut ChaCha8Rng::seed_from_u64(4));
+        let s = crate::hall::generate(&cfg, 0.78, &mut ChaCha8Rng::seed_from_u64(4));
         let p = s.placement(&cfg);
         assert_eq!(p.wall_features_wanted, 10);
         assert_eq!(p.wall_features_placed, check_wall_features(&s, 0.78));
@@ -940,7 +902,7 @@ mod tests {
                 wall_features_per_10m: features,
                 ..HallConfig::default()
             };
-            let s = Scene::generate(&cfg, width / 2.0, &mut ChaCha8Rng::seed_from_u64(seed));
+            let s = crate::hall::generate(&cfg, width / 2.0, &mut ChaCha8Rng::seed_from_u64(seed));
             let n = check_wall_features(&s, width / 2.0);
             let p = s.placement(&cfg);
             proptest::prop_assert_eq!(p.wall_features_placed, n);

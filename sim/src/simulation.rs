@@ -121,7 +121,7 @@ impl Simulation {
         };
         let generated = match &plan {
             Some(p) => p.scene(cfg.hall.opening_m),
-            None => Scene::generate(&cfg.hall, start.y, &mut stream(seed, STREAM_HALL)),
+            None => crate::hall::generate(&cfg.hall, start.y, &mut stream(seed, STREAM_HALL)),
         };
         let scene = scene.unwrap_or(generated);
         let dt = 1.0 / cfg.physics.rate_hz;

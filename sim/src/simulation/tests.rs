@@ -206,7 +206,7 @@ fn object(id: u32, center: [f64; 2], z: (f64, f64)) -> StaticObject {
 fn each_laser_sees_only_its_own_height() {
     let cfg = empty_cfg(0.3);
     let start = Robot::start_pose(&cfg.phase, cfg.hall.length_m, cfg.hall.width_m);
-    let mut scene = Scene::generate(&cfg.hall, start.y, &mut stream(0, STREAM_HALL));
+    let mut scene = crate::hall::generate(&cfg.hall, start.y, &mut stream(0, STREAM_HALL));
     let (x, y) = (start.x, start.y);
     scene.objects = vec![
         object(0, [x + 2.0, y + 0.5], (0.5, 0.7)), // 60 cm only, ahead
