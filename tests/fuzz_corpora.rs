@@ -122,7 +122,8 @@ mod round_trips {
             0f64..1e9,
             -3.2f64..0.0,
             1e-4f64..0.1,
-            0.01f32..100.0,
+            // Above the 0.03 m range_min below: a scan whose range_max is not is refused.
+            0.05f32..100.0,
             proptest::collection::vec(range(), 2..40),
         )
             .prop_map(|(laser, t, min, inc, max, ranges)| {
