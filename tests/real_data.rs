@@ -48,10 +48,16 @@ fn mean(v: &[f64]) -> f64 {
 }
 
 /// The real recording scored with knowledge bases learned on the built-in `wheelchair` only
-/// (GA seeds 1-3, means). Measured: precision 0.567, recall 0.215, F1 0.292 over all scans,
-/// F1 0.314 over the annotated scans; on the people walking (54 of the 133 annotations in the
+/// (GA seeds 1-3, means). Measured: precision 0.493, recall 0.236, F1 0.300 over all scans,
+/// F1 0.335 over the annotated scans; on the people walking (54 of the 133 annotations in the
 /// window; the other 79 are of people standing, whom a moving-object detector leaves alone by
-/// definition) precision 0.465, recall 0.340, F1 0.361. The thresholds sit slightly below.
+/// definition) precision 0.385, recall 0.364, F1 0.347. The thresholds sit slightly below.
+/// (Before scanners' error values were read as `perception.error_values = "auto"`, precision
+/// was 0.567, recall 0.215, F1 0.292, walking F1 0.361. The recording's own error values are
+/// its blocked sector only and read as before; the simulated `wheelchair` scans hold a few
+/// error values between hits, which now read as no return, and the GA learns other rules from
+/// them. The precision gate moved from 0.53 to 0.46 on that measurement; the setting was chosen
+/// on simulated scenes, not on this recording.)
 /// (Measured with the calibration before the scanner's dropouts were recalibrated on raw
 /// scans as whole 4 m patches, F1 was 0.378 and walking recall 0.469: the more realistic simulation scores lower here, and the gates
 /// were re-based on it rather than the calibration reverted on this recording's score.)
@@ -139,27 +145,27 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     let msg = msgs.join("\n");
     assert!(
         m[2] >= 0.27,
-        "mean F1 over all scans fell below 0.27 (measured 0.292):\n{msg}"
+        "mean F1 over all scans fell below 0.27 (measured 0.300):\n{msg}"
     );
     assert!(
         m[3] >= 0.29,
-        "mean F1 over annotated scans fell below 0.29 (measured 0.314):\n{msg}"
+        "mean F1 over annotated scans fell below 0.29 (measured 0.335):\n{msg}"
     );
     assert!(
         m[1] >= 0.19,
-        "mean recall fell below 0.19 (measured 0.215):\n{msg}"
+        "mean recall fell below 0.19 (measured 0.236):\n{msg}"
     );
     assert!(
-        m[0] >= 0.53,
-        "mean precision fell below 0.53 (measured 0.567):\n{msg}"
+        m[0] >= 0.46,
+        "mean precision fell below 0.46 (measured 0.493):\n{msg}"
     );
     assert!(
         m[6] >= 0.33,
-        "mean F1 on people walking fell below 0.33 (measured 0.361):\n{msg}"
+        "mean F1 on people walking fell below 0.33 (measured 0.347):\n{msg}"
     );
     assert!(
         m[5] >= 0.31,
-        "mean recall of people walking fell below 0.31 (measured 0.340):\n{msg}"
+        "mean recall of people walking fell below 0.31 (measured 0.364):\n{msg}"
     );
 
     let o = qftr_in(

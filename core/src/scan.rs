@@ -97,6 +97,74 @@ pub enum Reading {
     Invalid,
 }
 
+/// What a reading below `range_min` means: a scanner's error value. REP 117 reads it as
+/// invalid; many drivers (the Hokuyo UHG-08LX of leg_tracker's recordings) report 0 or a few
+/// millimetres where a beam got no usable echo, most often looking into open space or at a dark
+/// or shiny surface, and the robot's own body blocks whole sectors at the ends of a wide field
+/// of view. Only finite readings in `[0, range_min)` are error values: NaN, infinities and
+/// negative ranges keep their REP 117 meaning.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ErrorValues {
+    /// Tells nothing (REP 117's invalid reading): neither an obstacle nor free space.
+    Unknown,
+    /// No usable echo: free space along the beam, as a no return.
+    NoReturn,
+    /// Decided from the scan (default): a run of error values that reaches an end of the field
+    /// of view is the robot's body or the scanner's mount blocking those beams (unknown); every
+    /// other error value is a beam with no usable echo (no return).
+    #[default]
+    Auto,
+}
+
+impl ErrorValues {
+    /// The name as written in scenario files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ErrorValues::Unknown => "unknown",
+            ErrorValues::NoReturn => "no-return",
+            ErrorValues::Auto => "auto",
+        }
+    }
+
+    /// `scan` with its error values written as this meaning reads them: those that mean no
+    /// return become `+inf` (REP 117's no return), the others stay as they are (invalid).
+    /// `None` when nothing changes, so callers keep the scan they have.
+    pub fn apply(self, scan: &LaserScan) -> Option<LaserScan> {
+        if self == ErrorValues::Unknown {
+            return None;
+        }
+        let is_error = |r: f32| is_error_value(r, scan.range_min);
+        if !scan.ranges.iter().any(|&r| is_error(r)) {
+            return None;
+        }
+        let n = scan.ranges.len();
+        let mut out = scan.clone();
+        let mut i = 0;
+        while i < n {
+            if !is_error(scan.ranges[i]) {
+                i += 1;
+                continue;
+            }
+            let start = i;
+            while i < n && is_error(scan.ranges[i]) {
+                i += 1;
+            }
+            let blocked = self == ErrorValues::Auto && (start == 0 || i == n);
+            if !blocked {
+                out.ranges[start..i].fill(f32::INFINITY);
+            }
+        }
+        Some(out)
+    }
+}
+
+/// Whether `r` is a scanner's error value (see [`ErrorValues`]): finite, `>= 0`, and below
+/// `range_min` (or exactly 0, which is never a range).
+pub fn is_error_value(r: f32, range_min: f32) -> bool {
+    r.is_finite() && r >= 0.0 && (r < range_min || r == 0.0)
+}
+
 /// One scan of one laser, in the laser's own frame (x forward, y left).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LaserScan {
@@ -256,6 +324,60 @@ pub fn classify_range(r: f32, range_min: f32, range_max: f32) -> Reading {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn scan_of(ranges: Vec<f32>) -> LaserScan {
+        LaserScan {
+            laser: 0,
+            timestamp: 0.0,
+            angle_min: -1.0,
+            angle_increment: 0.1,
+            range_min: 0.03,
+            range_max: 10.0,
+            ranges,
+        }
+    }
+
+    #[test]
+    fn error_values_mean_what_the_setting_says() {
+        // Beams 0-1: a run at the start of the field of view (the robot's body); beam 3: an
+        // error value between hits (0.01 m); beams 5-6: zeros before the last hit; NaN, -inf
+        // and a negative range keep their REP 117 meaning.
+        let inf = f32::INFINITY;
+        let raw = vec![
+            0.0,
+            0.0,
+            2.0,
+            0.01,
+            2.5,
+            0.0,
+            0.0,
+            f32::NAN,
+            -inf,
+            -1.0,
+            3.0,
+        ];
+        let s = scan_of(raw.clone());
+        assert_eq!(ErrorValues::Unknown.apply(&s), None);
+        let auto = ErrorValues::Auto.apply(&s).unwrap().ranges;
+        let want = [0.0, 0.0, 2.0, inf, 2.5, inf, inf];
+        assert_eq!(&auto[..7], &want);
+        assert!(auto[7].is_nan() && auto[8] == -inf && auto[9] == -1.0 && auto[10] == 3.0);
+        let no_return = ErrorValues::NoReturn.apply(&s).unwrap().ranges;
+        assert_eq!(&no_return[..7], &[inf, inf, 2.0, inf, 2.5, inf, inf]);
+        // A run that reaches the last beam is blocked too; a scan without error values is
+        // left alone.
+        let end = ErrorValues::Auto
+            .apply(&scan_of(vec![1.0, 0.0, 1.0, 0.005, 0.0]))
+            .unwrap();
+        assert_eq!(end.ranges, vec![1.0, inf, 1.0, 0.005, 0.0]);
+        assert_eq!(
+            ErrorValues::Auto.apply(&scan_of(vec![1.0, 11.0, f32::NAN])),
+            None
+        );
+        // As read: the no-return beams are no return, the blocked ones invalid.
+        assert_eq!(end.reading(1), Reading::NoReturn);
+        assert_eq!(end.reading(3), Reading::Invalid);
+    }
 
     #[test]
     fn pose_compose_and_inverse() {

@@ -3,7 +3,7 @@
 
 use crate::candidates::Candidates;
 use crate::icp::IcpParams;
-use crate::scan::{Pose2, ScanError};
+use crate::scan::{ErrorValues, Pose2, ScanError};
 use crate::segment::SegmentParams;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -95,6 +95,11 @@ pub struct PerceptionParams {
     /// (every jump-distance segment of plausible width; see [`crate::candidates`]).
     #[serde(skip_serializing_if = "Candidates::is_minima")]
     pub candidates: Candidates,
+    /// What a reading below a laser's `range_min` means (a scanner's error value, see
+    /// [`ErrorValues`]): `unknown` (REP 117), `no-return`, or `auto` (default: decided from
+    /// each scan, a run at an end of the field of view is the robot's body). Every reader keeps
+    /// the log's raw ranges; the front end applies this one meaning to all of them.
+    pub error_values: ErrorValues,
 }
 
 impl Default for PerceptionParams {
@@ -128,6 +133,7 @@ impl Default for PerceptionParams {
             unseen_not_free: false,
             no_return_free_m: 0.0,
             candidates: Candidates::Minima,
+            error_values: ErrorValues::Auto,
         }
     }
 }

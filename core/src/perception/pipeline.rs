@@ -138,6 +138,19 @@ impl Perception {
     pub fn update(&mut self, scans: &[LaserScan], odom: Pose2) -> Result<(), PerceptionError> {
         self.ready = false;
         self.validate(scans, odom)?;
+        // One meaning of the scanners' error values for every reader and format.
+        let applied: Vec<Option<LaserScan>> = scans
+            .iter()
+            .map(|s| self.params.error_values.apply(s))
+            .collect();
+        let read: Option<Vec<LaserScan>> = applied.iter().any(Option::is_some).then(|| {
+            applied
+                .into_iter()
+                .zip(scans)
+                .map(|(a, s)| a.unwrap_or_else(|| s.clone()))
+                .collect()
+        });
+        let scans: &[LaserScan] = read.as_deref().unwrap_or(scans);
         let mut ordered: Vec<&LaserScan> = scans.iter().collect();
         ordered.sort_by_key(|s| s.laser);
 

@@ -75,6 +75,9 @@ fn perception_doc(key: &str) -> &'static str {
         "perception.no_return_free_m" => {
             "a no-return beam clears only its first metres (0: the whole max range)"
         }
+        "perception.error_values" => {
+            "a reading below range_min (a scanner's error value): unknown, no-return, or auto (a run at an end of the field of view is the robot's body, the rest no return)"
+        }
         _ => "perception setting (see qftr_core::perception::PerceptionParams)",
     }
 }
