@@ -1,5 +1,6 @@
 //! ROS 1 bags and MCAP files as inputs (issue 14): the shared bag gives the detections and the
-//! `eval` figures of its CARMEN conversion, `qftr convert` rebuilds that conversion's truth.csv,
+//! `eval` figures of its CARMEN conversion and the two still bags without odometry the
+//! detections of theirs, `qftr convert` rebuilds the shared conversions (truth.csv, readings),
 //! our own MCAP export detects as its CARMEN log does, and broken files exit 2.
 
 use crate::util::{qftr_in, shared_bag, shared_dir, text};
@@ -116,6 +117,120 @@ fn the_shared_bag_detects_as_its_carmen_conversion() {
         a["all"], a["annotated"], rep117["all"], rep117["annotated"]
     );
     assert_eq!(rep117["all"]["tp"].as_u64().map(|t| t > 0), Some(true));
+}
+
+/// The fields of a CARMEN log's `ROBOTLASER1` lines: per line, its readings and the six pose
+/// values after them (laser x y theta, robot x y theta).
+fn laser_lines(clf: &str) -> Vec<(Vec<f64>, Vec<f64>)> {
+    clf.lines()
+        .filter(|l| l.starts_with("ROBOTLASER1 "))
+        .map(|l| {
+            let f: Vec<f64> = l
+                .split_whitespace()
+                .skip(1)
+                .take_while(|w| w.parse::<f64>().is_ok())
+                .map(|w| w.parse().expect("a number"))
+                .collect();
+            let n = f[7] as usize;
+            (f[8..8 + n].to_vec(), f[9 + n..15 + n].to_vec())
+        })
+        .collect()
+}
+
+/// The two still recordings of leg_tracker (`leigh-still-7`, `leigh-still-demo`) have no
+/// odometry and no tf: `qftr convert` writes their scans with the fixed pose 0 0 0 and no
+/// `ODOM` lines, and `qftr detect` finds on the CARMEN log what it finds on the bag, message by
+/// message, every position within 1e-9 m: the writer prints each range as the shortest text that
+/// reads back as the same f32 and the angles and timestamps in full, so nothing is rounded
+/// (measured: the two `--json` outputs are byte for byte the same; 510 messages with 273
+/// detections, 1265 with 5143, knowledge base of `quick`). The readings are the shared
+/// `scans.clf`'s: equal within its 3 decimals, or invalid in both (below 0.03 m: the shared log
+/// keeps the driver's error values 0.006-0.015 m, convert writes 0). Only NaN differs: the
+/// demo bag holds 4413 NaN readings, which convert writes as invalid (REP 117, the default) and
+/// the shared log as no return (5.600), so the shared log is matched by
+/// `convert --nan-is-no-return`, and the default differs from that exactly at those readings.
+#[test]
+fn a_bag_without_odometry_detects_as_its_carmen_conversion() {
+    let real = shared_dir().join("data/real");
+    let tmp = crate::util::quick_kb();
+    let dir = tmp.path();
+    for (folder, bag, scans, nans) in [
+        ("leigh-still-7", "positive_7.bag", 510, 0),
+        (
+            "leigh-still-demo",
+            "demo_stationary_simple_environment.bag",
+            1265,
+            4413,
+        ),
+    ] {
+        let bag = real.join(folder).join(bag);
+        let o = qftr_in(dir, &["convert", s(&bag), "--out", "x.clf"]);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(
+            text(&o).contains(&format!("{scans} scans, 0 odometry messages")),
+            "{}",
+            text(&o)
+        );
+        let clf = std::fs::read_to_string(dir.join("x.clf")).expect("x.clf");
+        assert_eq!(clf.lines().filter(|l| l.starts_with("ODOM ")).count(), 0);
+        let ours = laser_lines(&clf);
+        assert_eq!(ours.len(), scans, "{folder}");
+        assert!(ours.iter().all(|(_, pose)| pose == &[0.0; 6]), "{folder}");
+
+        let from_bag = detections(dir, &["--log", s(&bag)]);
+        let from_clf = detections(dir, &["--log", "x.clf"]);
+        assert_eq!(from_bag.len(), scans, "{folder}");
+        assert_eq!(
+            same_detections(&from_bag, &from_clf, 1e-9),
+            scans,
+            "{folder}"
+        );
+        for (a, b) in from_bag.iter().zip(&from_clf) {
+            assert_eq!(
+                (&a["scan"], &a["laser"], a["timestamp"].as_f64()),
+                (&b["scan"], &b["laser"], b["timestamp"].as_f64()),
+                "{folder}"
+            );
+        }
+        let found: usize = from_bag
+            .iter()
+            .map(|m| m["detections"].as_array().expect("detections").len())
+            .sum();
+        println!("{folder}: {scans} messages, {found} detections from the bag and from x.clf");
+        assert!(found > 0, "{folder}: no detection, so nothing was compared");
+
+        // Against the shared conversion: NaN as no return, as it was made.
+        let o = qftr_in(
+            dir,
+            &["convert", s(&bag), "--out", "n.clf", "--nan-is-no-return"],
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        let nan_as_no_return =
+            laser_lines(&std::fs::read_to_string(dir.join("n.clf")).expect("n.clf"));
+        let shared = laser_lines(
+            &std::fs::read_to_string(real.join(folder).join("scans.clf")).expect("scans.clf"),
+        );
+        assert_eq!(shared.len(), scans, "{folder}");
+        let mut nan = 0;
+        for (k, ((a, _), ((b, _), (c, _)))) in ours
+            .iter()
+            .zip(nan_as_no_return.iter().zip(&shared))
+            .enumerate()
+        {
+            assert_eq!((a.len(), b.len()), (c.len(), c.len()), "{folder} scan {k}");
+            for (i, ((&x, &y), &z)) in a.iter().zip(b).zip(c).enumerate() {
+                assert!(
+                    (y - z).abs() <= 0.0005 || (y < 0.03 && z < 0.03),
+                    "{folder} scan {k} beam {i}: {y} converted, {z} in scans.clf"
+                );
+                if x != y {
+                    assert!(x == 0.0 && y > 0.0, "{folder} scan {k} beam {i}: {x}, {y}");
+                    nan += 1;
+                }
+            }
+        }
+        assert_eq!(nan, nans, "{folder}: NaN readings");
+    }
 }
 
 /// `qftr convert --truth-topic` rebuilds the shared truth.csv from the bag's annotations, and
