@@ -11,7 +11,9 @@
 //! - [`report`]: `report.json` (the contract's schema) and its parts; [`markdown`] writes
 //!   `report.md`, [`table`] prints Table I beside the paper's row.
 //! - [`person`]: person-level scoring on real logs (DROW convention); [`truth`]: their
-//!   `truth.csv` annotations; [`person_sim`]: the same scoring on a simulation.
+//!   `truth.csv` annotations; [`person_sim`]: the same scoring on a simulation; [`legs`]:
+//!   leg-level scoring of a still-scanner log in a wedge, with "don't care" legs; [`funnel`]:
+//!   the last stage each annotation reaches, from the wedge to a matched detection.
 //! - [`clear_mot`]: CLEAR-MOT tracking figures with the Leigh et al. benchmark's protocol.
 //! - [`plots`]: PNG figures with a shipped font ([`membership`]: what the rules' figure
 //!   draws); [`atomic`]: files written by temp + rename.
@@ -47,8 +49,10 @@ pub mod clear_mot;
 pub mod cv;
 pub mod folds;
 pub mod fresh;
+pub mod funnel;
 pub mod gate;
 pub mod junit;
+pub mod legs;
 pub mod markdown;
 pub mod measure;
 pub mod membership;
