@@ -7,6 +7,7 @@
 use super::common::{flush, perception_for, r3, read_kb};
 use super::{CmdResult, InputError, Outcome};
 use qftr_core::method::KnowledgeBase;
+use qftr_core::pattern::Pattern;
 use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::scan::LaserMount;
 use qftr_scenarios::recordings::carmen_stream::{CarmenStream, InstantStream, Message};
@@ -114,6 +115,19 @@ pub fn detect_log_with(
     params: PerceptionParams,
     mut after: impl FnMut(&Perception, &[ScanOut], bool),
 ) -> anyhow::Result<DetectRun> {
+    detect_log_patterns(kb, log, path, params, |p, _, msgs, ok| after(p, msgs, ok))
+}
+
+/// [`detect_log_with`], also handing `after` the instant's patterns (the candidates the
+/// knowledge base was given; empty when perception refused the instant or is not ready):
+/// `Perception::patterns` needs `&mut`, so they are passed on rather than built again.
+pub fn detect_log_patterns(
+    kb: &KnowledgeBase,
+    log: &LaserLog,
+    path: &std::path::Path,
+    params: PerceptionParams,
+    mut after: impl FnMut(&Perception, &[Pattern], &[ScanOut], bool),
+) -> anyhow::Result<DetectRun> {
     let mut rig = RigSurvey::default();
     for m in &log.lasers {
         rig.see(m, path)?;
@@ -125,10 +139,24 @@ pub fn detect_log_with(
         first_failure: None,
         last_failed: None,
     };
+    let mut patterns = Vec::new();
     for inst in log.instants() {
         let line = log.lasers.get(inst.first_message).map_or(0, |m| m.line);
-        let per_msg = detect_instant(kb, &mut perception, &inst, path, line, &mut run);
-        after(&perception, &per_msg, per_msg_ok(&run, inst.first_message));
+        let per_msg = detect_instant(
+            kb,
+            &mut perception,
+            &inst,
+            path,
+            line,
+            &mut run,
+            &mut patterns,
+        );
+        after(
+            &perception,
+            &patterns,
+            &per_msg,
+            per_msg_ok(&run, inst.first_message),
+        );
         run.scans.extend(per_msg);
     }
     Ok(run)
@@ -203,7 +231,8 @@ fn per_msg_ok(run: &DetectRun, first: usize) -> bool {
 }
 
 /// Runs perception and `kb` over one instant; a refusal is counted in `run` (the first with
-/// its file and `line`).
+/// its file and `line`). `patterns` is left holding the instant's patterns (empty on a
+/// refusal).
 fn detect_instant(
     kb: &KnowledgeBase,
     perception: &mut Perception,
@@ -211,7 +240,9 @@ fn detect_instant(
     path: &std::path::Path,
     line: usize,
     run: &mut DetectRun,
+    patterns: &mut Vec<Pattern>,
 ) -> Vec<ScanOut> {
+    patterns.clear();
     let mut per_msg: Vec<ScanOut> = inst
         .scans
         .iter()
@@ -225,8 +256,9 @@ fn detect_instant(
         .collect();
     match perception.update(&inst.scans, inst.odom) {
         Ok(()) => {
-            for p in perception.patterns() {
-                let (dof, rule) = kb.best(&p);
+            *patterns = perception.patterns();
+            for p in patterns.iter() {
+                let (dof, rule) = kb.best(p);
                 if dof < kb.threshold || dof <= 0.0 {
                     continue;
                 }
@@ -371,9 +403,18 @@ pub fn stream_log(
     };
     let mut instants = InstantStream::new(CarmenStream::open(path, opts).map_err(input)?);
     let mut stopped = false;
+    let mut patterns = Vec::new();
     for inst in instants.by_ref() {
         let (inst, line) = inst.map_err(input)?;
-        let msgs = detect_instant(kb, &mut perception, &inst, path, line, &mut run);
+        let msgs = detect_instant(
+            kb,
+            &mut perception,
+            &inst,
+            path,
+            line,
+            &mut run,
+            &mut patterns,
+        );
         if !each(&perception, &msgs)? {
             stopped = true;
             break;
