@@ -14,7 +14,8 @@
 //!    largest mean over its cells, over every `(n_neighbors, t_b)`) is at least [`PNEW_MIN`];
 //! 5. [`Stage::RuleFires`]: the knowledge base gives that candidate a DOF above 0;
 //! 6. [`Stage::Matched`]: a detection is matched to `a` by the scoring's one-to-one matching
-//!    (legs: [`crate::legs`]; people: [`crate::person`], detections merged into people first).
+//!    (legs: [`crate::legs`]; people: [`crate::person`], the detections within the range limit
+//!    merged into people first).
 //!
 //! Stages 2 to 6 are judged one by one on an annotation inside the wedge, and the furthest one
 //! met is its last stage (every stage before it counts as reached): so `matched` is the scoring's
@@ -147,10 +148,19 @@ pub fn last_stages(scan: &FunnelScan, unit: Unit, wedge: Wedge) -> Vec<Option<St
         .filter(|&i| wedge.contains(scan.annotations[i]))
         .collect();
     let gt: Vec<[f64; 2]> = inside.iter().map(|&i| scan.annotations[i]).collect();
-    // The scoring's matching, as `legs::score_legs` and `person::score` do it.
+    // The scoring's matching, as `legs::score_legs` and `person::score` do it (people: the
+    // detections in range merged, then those in the window).
     let found: Vec<[f64; 2]> = match unit {
         Unit::Leg => scan.detections.to_vec(),
-        Unit::Person => merge_people(scan.detections, MERGE_M),
+        Unit::Person => {
+            let in_range: Vec<[f64; 2]> = scan
+                .detections
+                .iter()
+                .copied()
+                .filter(|p| p[0].hypot(p[1]) < wedge.max_range_m)
+                .collect();
+            merge_people(&in_range, MERGE_M)
+        }
     }
     .into_iter()
     .filter(|p| wedge.contains(*p))

@@ -1,13 +1,18 @@
 //! `qftr eval`: evaluate a knowledge base on a data folder or a simulated scenario (Table-I
-//! figures and detection metrics), or at person level on a real log against its annotations;
-//! `qftr eval --track` is [`track`].
+//! figures and detection metrics), or at person level on a real log against its annotations
+//! (at leg level with `--legs`: [`legs`]; the funnel of the annotations with `--funnel`:
+//! [`funnel`]); `qftr eval --track` is [`track`].
 
+mod funnel;
+mod legs;
 mod track;
 
 use super::common::warn_if_other_perception;
 use super::common::{Loaded, load, perception_for, read_kb, resolve_scenario, scenario_error};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::cv::{detection_figures, dofs, figures, pr_curve, pr_thresholds};
+use qftr_bench::funnel::{FunnelReport, Unit};
+use qftr_bench::legs::{LegLevel, score_legs, without_dont_care};
 use qftr_bench::moving_people::{MovingLevel, classify, score_moving};
 use qftr_bench::person::{PersonLevel, Window, score};
 use qftr_bench::report::{Examples, Report, ScanCounts, Stat, TableStats, Timing};
@@ -48,9 +53,27 @@ pub struct Args {
     /// (`qftr train` and `qftr paper` record them; without them, the built-in defaults).
     #[arg(long, value_name = "S", requires = "log")]
     pub perception: Option<String>,
-    /// Bearing window scored with `--log`, degrees (default: the benchmark's -80,12).
-    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', allow_hyphen_values = true, default_values_t = [-80.0, 12.0])]
+    /// Bearing window scored with `--log`, degrees (default: the benchmark's -80,12). Also
+    /// spelled `--window`.
+    #[arg(long, visible_alias = "window", value_name = "MIN,MAX", value_delimiter = ',', allow_hyphen_values = true, default_values_t = [-80.0, 12.0])]
     pub window_deg: Vec<f64>,
+    /// With `--log`: labels and detections at or beyond this range (metres) are not scored
+    /// (default: no limit).
+    #[arg(long, value_name = "M", requires = "log", allow_hyphen_values = true)]
+    pub max_range: Option<f64>,
+    /// With `--log`: `--truth` labels legs, not people: score legs one-to-one within 0.3 m
+    /// (no merging into people), as a still-scanner log's README says (`leg_level`).
+    #[arg(long, requires = "truth")]
+    pub legs: bool,
+    /// With `--legs`: annotations that are "don't care" (the columns of `--truth`): their rows
+    /// leave the truth, and a detection left unmatched within 0.3 m of one is not a false
+    /// positive.
+    #[arg(long, value_name = "FILE.csv", requires = "legs")]
+    pub dont_care: Option<PathBuf>,
+    /// With `--log --truth`: for every annotated person (or leg, with `--legs`) of every
+    /// scan, the last stage it reaches, from the wedge to a matched detection (`funnel`).
+    #[arg(long, requires = "truth", conflicts_with = "track")]
+    pub funnel: bool,
     /// With `--log`: ego-motion from the log's odometry or by scan matching (default: the
     /// log's, scan matching when the log has none).
     #[arg(long, value_enum, requires = "log")]
@@ -131,6 +154,18 @@ struct PersonReport<'a> {
     /// The same on the people who walk (the paper's moving objects); those standing are
     /// not scored.
     moving_people: &'a MovingLevel,
+    /// `--max-range`, metres.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_range_m: Option<f64>,
+    /// `--dont-care`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dont_care_file: Option<String>,
+    /// With `--legs`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    leg_level: Option<&'a LegLevel>,
+    /// With `--funnel`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    funnel: Option<&'a FunnelReport>,
 }
 
 /// `--window-deg` checked: `(min, max)` degrees, finite, min < max.
@@ -150,11 +185,21 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
         .map_err(|e| InputError(format!("cannot read {}: {e}", truth_path.display())))?;
     let ids = parse_truth_ids(&text, &truth_path.display().to_string())
         .map_err(|e| InputError(e.to_string()))?;
-    let truth: std::collections::BTreeMap<usize, Vec<[f64; 2]>> = ids
+    let mut truth: std::collections::BTreeMap<usize, Vec<[f64; 2]>> = ids
         .iter()
         .map(|(k, people)| (*k, people.iter().map(|p| p.xy).collect()))
         .collect();
     let (lo, hi) = window_deg(args)?;
+    let max_range = legs::max_range(args.max_range)?;
+    let dont_care = match &args.dont_care {
+        Some(p) => Some(legs::read_rows(p, "--dont-care")?),
+        None => None,
+    };
+    let window = Window {
+        min: lo.to_radians(),
+        max: hi.to_radians(),
+    };
+    let wedge = legs::wedge(window, max_range);
     let mut params = perception_for(kb, args.perception.as_deref())?;
     let log = super::recording::read_log(log_path, &args.input)?;
     super::odometry::apply(args.odometry, &log, log_path, &mut params);
@@ -172,16 +217,45 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
             log.lasers.len()
         );
     }
-    let run = super::detect::detect_log(kb, &log, log_path, params)?;
-    let dets: Vec<Vec<[f64; 2]>> = run
+    // The funnel follows every annotation (the wedge is its first stage); at leg level
+    // without the "don't care" rows, as the scoring.
+    let no_dc = std::collections::BTreeMap::new();
+    let dc = dont_care.as_ref().unwrap_or(&no_dc);
+    let followed = if args.legs {
+        without_dont_care(&truth, dc)
+    } else {
+        truth.clone()
+    };
+    let unit = if args.legs { Unit::Leg } else { Unit::Person };
+    let mut fun = args
+        .funnel
+        .then(|| funnel::FunnelRun::new(unit, wedge, &followed));
+    let run =
+        super::detect::detect_log_patterns(kb, &log, log_path, params, |_, pats, msgs, _| {
+            if let Some(f) = fun.as_mut() {
+                f.observe(kb, &log, pats, msgs);
+            }
+        })?;
+    let funnel_report = fun.map(|f| f.funnel.report());
+    let mut dets: Vec<Vec<[f64; 2]>> = run
         .scans
         .iter()
         .map(|s| s.detections.iter().map(|d| d.laser_xy).collect())
         .collect();
-    let window = Window {
-        min: lo.to_radians(),
-        max: hi.to_radians(),
-    };
+    let leg_level = args.legs.then(|| score_legs(&dets, &truth, dc, wedge));
+    // Person level inside the range limit: what lies beyond it is dropped before scoring.
+    let mut ids = ids;
+    if let Some(m) = max_range {
+        for d in &mut dets {
+            legs::in_range(d, m);
+        }
+        for t in truth.values_mut() {
+            legs::in_range(t, m);
+        }
+        for people in ids.values_mut() {
+            people.retain(|p| p.xy[0].hypot(p.xy[1]) < m);
+        }
+    }
     let pl = score(&dets, &truth, window);
     let times: Vec<f64> = log.lasers.iter().map(|m| m.scan.timestamp).collect();
     let poses: Vec<_> = log.lasers.iter().map(|m| m.laser_pose).collect();
@@ -195,6 +269,10 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
             laser_messages: log.lasers.len(),
             person_level: &pl,
             moving_people: &moving,
+            max_range_m: max_range,
+            dont_care_file: args.dont_care.as_ref().map(|p| p.display().to_string()),
+            leg_level: leg_level.as_ref(),
+            funnel: funnel_report.as_ref(),
         };
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
@@ -234,6 +312,12 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
             m.recall,
             m.f1
         );
+        if let Some(l) = &leg_level {
+            println!("{}", legs::line(l));
+        }
+        if let Some(f) = &funnel_report {
+            print!("{}", f.table());
+        }
     }
     Ok(Outcome::Ok)
 }
