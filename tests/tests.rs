@@ -9,6 +9,7 @@ mod fuzz_corpora;
 mod gate_junit;
 mod kill;
 mod learning;
+mod legs;
 mod many_scenes;
 mod motion;
 mod outputs;
