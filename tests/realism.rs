@@ -48,7 +48,7 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
     let r = realism_json(tmp.path(), &["--out", "r"]);
     assert!(tmp.path().join("r/realism.json").is_file());
     assert!(tmp.path().join("r/realism.png").is_file());
-    assert_eq!(r.stats.len(), 17);
+    assert_eq!(r.stats.len(), 20);
     let get = |n: &str| r.stats.iter().find(|s| s.name == n).expect(n);
     let nr = get("no_return");
     assert!((nr.real - 0.460).abs() < 0.005, "{}", nr.real);
@@ -81,6 +81,11 @@ fn realism_compares_the_recording_with_the_wheelchair_scenario() {
     let gaps = get("surface_gaps");
     assert!((gaps.real - 0.541).abs() < 0.01, "{}", gaps.real);
     assert!(gaps.distance < 0.15, "surface gaps KS {}", gaps.distance);
+    // The recording's error values are its blocked sector only (the first 36 beams, which
+    // reach the end of the field of view): no run inside the field of view.
+    let errors = get("error_runs");
+    assert_eq!(errors.real, 0.0, "error runs per scan in the recording");
+    assert!(errors.distance < 0.1, "error runs KS {}", errors.distance);
     // Calibrated: measured 0.137, the detector's inputs 0.107 (the values of before this
     // calibration measure 0.215 and 0.111 over the same 17 statistics, seeds 1-3; the
     // clean-laser wheelchair.toml of before issue 10 0.403 and 0.239 over 16).

@@ -15,6 +15,11 @@
 //! - `surface_gaps`: per scan, how many runs of at most [`SURFACE_GAP_MAX_BEAMS`] no-returns
 //!   lie inside a surface: between two hits within 5.5 m whose ranges differ by less than
 //!   [`SURFACE_GAP_JUMP_M`] (a wall or an object that dropped out for a beam or a few).
+//! - `error_runs`, `error_beams`, `error_beside_hits`: a scanner's error values (readings in
+//!   `[0, range_min)`, see [`qftr_core::scan::ErrorValues`]) in runs that do not reach an end of
+//!   the field of view (those are the robot's body): per scan, how many such runs, the share of
+//!   beams in them, and how many of their ends border a hit (a leg with error values either side
+//!   of it, as a scanner that reports no echo as an error value shows).
 //! - `rehit_k1`, `rehit_k4`: per scan, the share of its end points within 5.5 m whose 0.1 m
 //!   cell (or a neighbour) is hit again 1 and 4 scans later, by odometry.
 //! - `blob_new_1s`: per blob (a leg-sized run of end points within 5.5 m, 0.05-0.5 m wide),
@@ -46,7 +51,7 @@ use plotters::prelude::*;
 use qftr_core::features::dist;
 use qftr_core::icp::{self, IcpParams, IcpReference};
 use qftr_core::perception::{Perception, PerceptionParams};
-use qftr_core::scan::{LaserMount, LaserScan, Pose2, Reading, classify_range};
+use qftr_core::scan::{LaserMount, LaserScan, Pose2, Reading, classify_range, is_error_value};
 use serde::Serialize;
 
 use crate::atomic::produce_atomic;
@@ -228,6 +233,37 @@ pub const SURFACE_GAP_MAX_BEAMS: usize = 5;
 /// (the run lies inside one surface), metres.
 pub const SURFACE_GAP_JUMP_M: f32 = 0.3;
 
+/// The runs of error values of one scan (readings in `[0, range_min)`) that reach neither end
+/// of the field of view: `(runs, beams in them, run ends that border a hit)`.
+pub fn inner_error_runs(ranges: &[f32], range_min: f32, range_max: f32) -> (usize, usize, usize) {
+    let n = ranges.len();
+    let is_error = |i: usize| is_error_value(ranges[i], range_min);
+    let is_hit = |i: usize| {
+        matches!(
+            classify_range(ranges[i], range_min, range_max),
+            Reading::Hit(_)
+        )
+    };
+    let (mut runs, mut beams, mut beside) = (0, 0, 0);
+    let mut i = 0;
+    while i < n {
+        if !is_error(i) {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < n && is_error(i) {
+            i += 1;
+        }
+        if start > 0 && i < n {
+            runs += 1;
+            beams += i - start;
+            beside += usize::from(is_hit(start - 1)) + usize::from(is_hit(i));
+        }
+    }
+    (runs, beams, beside)
+}
+
 /// `surface_gaps` of one scan: the runs of 1 to [`SURFACE_GAP_MAX_BEAMS`] no-returns between
 /// two hits within [`NEAR_M`] whose ranges differ by less than [`SURFACE_GAP_JUMP_M`]. An
 /// invalid reading ends a run without counting it.
@@ -377,6 +413,14 @@ pub fn statistics(rec: &ScanSequence, params: &PerceptionParams) -> Samples {
                 .push(turn.abs().to_degrees() / period);
         }
         s.entry("invalid").or_default().push(inv as f64 / beams);
+        let (runs, in_runs, beside) = inner_error_runs(&sc.ranges, sc.range_min, sc.range_max);
+        s.entry("error_runs").or_default().push(runs as f64);
+        s.entry("error_beams")
+            .or_default()
+            .push(in_runs as f64 / beams);
+        s.entry("error_beside_hits")
+            .or_default()
+            .push(beside as f64);
         let Some(p) = &pts[k] else { continue };
         for (name, d) in [("rehit_k1", 1usize), ("rehit_k4", 4)] {
             if k + d < n && !p.world.is_empty() {
@@ -530,10 +574,13 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 }
 
 /// The names of the statistics, in report order.
-pub const STATS: [&str; 18] = [
+pub const STATS: [&str; 21] = [
     "no_return",
     "surface_gaps",
     "invalid",
+    "error_runs",
+    "error_beams",
+    "error_beside_hits",
     "rehit_k1",
     "rehit_k4",
     "blob_new_1s",
@@ -600,9 +647,9 @@ pub fn realism_png(
     font()?;
     let empty = Vec::new();
     produce_atomic(path, |tmp| {
-        let root = BitMapBackend::new(tmp, (1500, 1000)).into_drawing_area();
+        let root = BitMapBackend::new(tmp, (1500, 1300)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
-        let panels = root.split_evenly((3, 5));
+        let panels = root.split_evenly((4, 5));
         for (row, area) in report.stats.iter().zip(panels.iter()) {
             let a = real.get(row.name.as_str()).unwrap_or(&empty);
             let b = sim.get(row.name.as_str()).unwrap_or(&empty);
@@ -685,6 +732,20 @@ pub fn realism_png(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn inner_error_runs_by_hand() {
+        // Beams 0-1: a run at the start (the robot's body, not counted); beam 3: one error value
+        // between two hits (2 ends beside hits); beams 5-6: two zeros between a hit and a no
+        // return (1 end beside a hit); the last beam: a run at the end, not counted.
+        let inf = f32::INFINITY;
+        let r = [0.0, 0.0, 2.0, 0.01, 2.1, 0.0, 0.0, inf, 3.0, 0.0];
+        assert_eq!(inner_error_runs(&r, 0.03, 10.0), (2, 3, 3));
+        assert_eq!(
+            inner_error_runs(&[1.0, f32::NAN, 1.0], 0.03, 10.0),
+            (0, 0, 0)
+        );
+    }
 
     #[test]
     fn surface_gaps_count_short_dropouts_inside_a_surface() {
