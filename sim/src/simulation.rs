@@ -447,8 +447,9 @@ impl Simulation {
         let mut labels = Vec::with_capacity(due.len());
         for &k in due {
             if self.cfg.artefacts.on() {
-                let (ranges, beam_labels) = self.physical_scan(k, time);
+                let (mut ranges, beam_labels) = self.physical_scan(k, time);
                 let spec = &self.lasers[k];
+                no_echo_reading(spec, &mut ranges);
                 scans.push(LaserScan {
                     laser: k,
                     timestamp: time,
@@ -481,6 +482,7 @@ impl Simulation {
                     }
                 }
             }
+            no_echo_reading(spec, &mut ranges);
             let scan = LaserScan {
                 laser: k,
                 timestamp: time,
@@ -606,6 +608,18 @@ impl Simulation {
             }
         }
         (ranges.into_iter().map(|r| r as f32).collect(), labels)
+    }
+}
+
+/// What `spec`'s scanner reports for a beam without an echo: its maximum range (as cast), or an
+/// error value (0) when it is a scanner that reports them so
+/// ([`crate::config::RigLaserConfig::no_echo_error_value`]). No random draw.
+fn no_echo_reading(spec: &LaserSpec, ranges: &mut [f32]) {
+    if spec.no_echo_error_value {
+        let max = spec.max_range as f32;
+        for r in ranges.iter_mut().filter(|r| **r >= max) {
+            *r = 0.0;
+        }
     }
 }
 

@@ -26,6 +26,11 @@ pub fn keys() -> Vec<KeyDoc> {
             "end of the blocked sector, degrees (with blocked_from_deg)",
         ),
         k(
+            "rig[].no_echo_error_value",
+            KeyKind::Bool,
+            "this scanner reports a beam with no echo (open space beyond its reach, a surface that dropped out) as an error value (0) instead of its maximum range",
+        ),
+        k(
             "odometry.wheel_radius_error",
             f(-0.2, 0.2),
             "wheel-radius calibration error, a fraction: distance reads (1 + this) times the true one",

@@ -12,13 +12,15 @@ use crate::scenario::parse::from_toml_with;
 use crate::scenario::types::{DatasetConfig, Scenario};
 
 /// The names of the built-in scenarios.
-pub const BUILTIN_NAMES: [&str; 11] = [
+pub const BUILTIN_NAMES: [&str; 13] = [
     "paper-hall",
     "empty-hall",
     "corridor",
     "dense-crowd",
     "quick",
     "wheelchair",
+    "still-open",
+    "still-lobby",
     "office-floor",
     "hospital-ward",
     "atrium",
@@ -27,9 +29,12 @@ pub const BUILTIN_NAMES: [&str; 11] = [
 ];
 
 /// The built-ins written as TOML, by name: `wheelchair` (the shared recording's robot,
-/// calibrated with `qftr realism`) and the buildings.
-const TOML_BUILTINS: [(&str, &str); 6] = [
+/// calibrated with `qftr realism`), its laser standing still (`still-open`, `still-lobby`) and
+/// the buildings.
+const TOML_BUILTINS: [(&str, &str); 8] = [
     ("wheelchair", include_str!("builtin/wheelchair.toml")),
+    ("still-open", include_str!("builtin/still-open.toml")),
+    ("still-lobby", include_str!("builtin/still-lobby.toml")),
     ("office-floor", include_str!("builtin/office-floor.toml")),
     ("hospital-ward", include_str!("builtin/hospital-ward.toml")),
     ("atrium", include_str!("builtin/atrium.toml")),

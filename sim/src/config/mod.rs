@@ -225,6 +225,12 @@ pub struct RigLaserConfig {
     pub blocked_from_deg: Option<f64>,
     /// End of the blocked sector, degrees (>= `blocked_from_deg`).
     pub blocked_to_deg: Option<f64>,
+    /// The scanner reports a beam that gets no echo (open space beyond its reach, a dark
+    /// surface that dropped out) as an error value (0, below `min_range_m`) instead of its
+    /// maximum range, as the Hokuyo UHG-08LX of leg_tracker's still recordings does (default
+    /// false: a miss reads `max_range_m`).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub no_echo_error_value: bool,
 }
 
 /// Odometry: a per-run bias plus per-step noise on the true motion.
@@ -384,6 +390,7 @@ impl Default for RigLaserConfig {
             range_noise_sd_m: None,
             blocked_from_deg: None,
             blocked_to_deg: None,
+            no_echo_error_value: false,
         }
     }
 }
@@ -492,6 +499,8 @@ pub struct LaserSpec {
     pub noise_sd: f64,
     /// Blocked sector of bearings in the laser's frame, radians (`None`: none).
     pub blocked: Option<(f64, f64)>,
+    /// A beam without an echo reads 0 (an error value), not `max_range`.
+    pub no_echo_error_value: bool,
 }
 
 impl LaserSpec {
@@ -949,6 +958,7 @@ impl SimConfig {
                         .blocked_from_deg
                         .zip(r.blocked_to_deg)
                         .map(|(a, b)| (a.to_radians(), b.to_radians())),
+                    no_echo_error_value: r.no_echo_error_value,
                 }
             })
             .collect()
