@@ -224,7 +224,8 @@ fn a_bag_without_odometry_detects_as_its_carmen_conversion() {
                     "{folder} scan {k} beam {i}: {y} converted, {z} in scans.clf"
                 );
                 if x != y {
-                    assert!(x == 0.0 && y > 0.0, "{folder} scan {k} beam {i}: {x}, {y}");
+                    // A NaN is written -1 (invalid), apart from the error values' 0.
+                    assert!(x == -1.0 && y > 0.0, "{folder} scan {k} beam {i}: {x}, {y}");
                     nan += 1;
                 }
             }

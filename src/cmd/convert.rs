@@ -6,7 +6,7 @@
 
 use super::recording::LogArgs;
 use super::{CmdResult, InputError, Outcome};
-use qftr_core::scan::LaserScan;
+use qftr_core::scan::{LaserScan, is_error_value};
 use qftr_scenarios::formats::carmen::CarmenWriter;
 use qftr_scenarios::recordings::LaserLog;
 use qftr_scenarios::recordings::{LogFormat, RecordedPerson, format_of};
@@ -31,14 +31,18 @@ pub struct Args {
     pub truth_out: Option<PathBuf>,
 }
 
-/// The scan with CARMEN's conventions for REP 117's special values: a reading that is not
-/// valid (NaN, `-inf`, below `range_min`) is written 0, one that is no return (`+inf`, at or
-/// beyond `range_max`) is written `range_max`; any CARMEN reader gives them the same meaning.
+/// The scan with CARMEN's conventions for REP 117's special values: a scanner's error value
+/// (a finite reading in `[0, range_min)`, see `qftr_core::scan::ErrorValues`) is written 0, a
+/// reading that tells nothing (NaN, `-inf`, a negative range) is written -1, one that is no
+/// return (`+inf`, at or beyond `range_max`) is written `range_max`; read back, each has the
+/// meaning it had in the source, whatever `perception.error_values` says.
 pub fn carmen_ranges(scan: &LaserScan) -> LaserScan {
     let mut s = scan.clone();
     for r in &mut s.ranges {
-        if r.is_nan() || *r < scan.range_min {
+        if is_error_value(*r, scan.range_min) {
             *r = 0.0;
+        } else if r.is_nan() || *r < 0.0 {
+            *r = -1.0;
         } else if *r >= scan.range_max {
             *r = scan.range_max;
         }
@@ -53,8 +57,8 @@ pub fn carmen_text(log: &LaserLog, source: &str) -> std::io::Result<Vec<u8>> {
     w.comment(&format!(
         "CARMEN log converted by qftr convert from {source}\n\
          ROBOTLASER1: laser and robot poses in the odometry frame at the scan's time \
-         (odometry interpolated); a range of 0 is an invalid reading, a range equal to \
-         max_range is no return (REP 117)"
+         (odometry interpolated); a range of 0 is the scanner's error value, a negative range an \
+         invalid reading, a range equal to max_range is no return (REP 117)"
     ))?;
     let (mut i, mut j) = (0, 0);
     while i < log.odom.len() || j < log.lasers.len() {
