@@ -48,6 +48,7 @@ fn print_clear_mot(what: &str, c: &ClearMot) {
     );
 }
 
+/// Prints the one-line CLEAR-MOT summary (MOTA, MOTP and the counts) of `c`.
 fn print_clear_mot_row(c: &ClearMot) {
     println!(
         "CLEAR-MOT: MOTA {:.1} %  MOTP {:.3} m  correct {}  ID switches {}  misses {}  false positives {}  objects {}",
@@ -170,17 +171,7 @@ pub fn eval_track(args: &Args, kb: &KnowledgeBase) -> CmdResult {
             t.frames,
             t.track_recall
         );
-        let c = &t.clear_mot;
-        println!(
-            "CLEAR-MOT: MOTA {:.1} %  MOTP {:.3} m  correct {}  ID switches {}  misses {}  false positives {}  objects {}",
-            100.0 * c.mota,
-            c.motp_m,
-            c.correct,
-            c.id_switches,
-            c.misses,
-            c.fp,
-            c.objects
-        );
+        print_clear_mot_row(&t.clear_mot);
     }
     Ok(Outcome::Ok)
 }
