@@ -18,23 +18,16 @@ pub(crate) enum Seg {
 
 /// The path as a file writes it: `rig[1].fov_deg`.
 pub(crate) fn path_string(path: &[Seg]) -> String {
-    let mut s = String::new();
-    for seg in path {
-        match seg {
-            Seg::Key(k) => {
-                if !s.is_empty() {
-                    s.push('.');
-                }
-                s.push_str(k);
-            }
-            Seg::Index(i) => s.push_str(&format!("[{i}]")),
-        }
-    }
-    s
+    joined(path, |i| format!("[{i}]"))
 }
 
 /// The key-table name of a path: indices become `[]`.
 pub(crate) fn schema_name(path: &[Seg]) -> String {
+    joined(path, |_| "[]".to_string())
+}
+
+/// The keys of `path` joined with `.`, each index written as `index` spells it.
+fn joined(path: &[Seg], index: impl Fn(usize) -> String) -> String {
     let mut s = String::new();
     for seg in path {
         match seg {
@@ -44,7 +37,7 @@ pub(crate) fn schema_name(path: &[Seg]) -> String {
                 }
                 s.push_str(k);
             }
-            Seg::Index(_) => s.push_str("[]"),
+            Seg::Index(i) => s.push_str(&index(*i)),
         }
     }
     s
