@@ -87,6 +87,18 @@ pub struct DetectRun {
     last_failed: Option<usize>,
 }
 
+impl DetectRun {
+    /// A run with nothing detected or refused yet, room for `scans` laser messages.
+    fn with_capacity(scans: usize) -> Self {
+        Self {
+            scans: Vec::with_capacity(scans),
+            failed: 0,
+            first_failure: None,
+            last_failed: None,
+        }
+    }
+}
+
 /// Reads a CARMEN log, a ROS 1 bag or an MCAP file with the default topics; failures are
 /// input errors naming the file (and line or record). Kept for the commands that take no
 /// `--scan-topic` of their own.
@@ -133,12 +145,7 @@ pub fn detect_log_patterns(
         rig.see(m, path)?;
     }
     let mut perception = rig.perception(params, path)?;
-    let mut run = DetectRun {
-        scans: Vec::with_capacity(log.lasers.len()),
-        failed: 0,
-        first_failure: None,
-        last_failed: None,
-    };
+    let mut run = DetectRun::with_capacity(log.lasers.len());
     let mut patterns = Vec::new();
     for inst in log.instants() {
         let line = log.lasers.get(inst.first_message).map_or(0, |m| m.line);
@@ -395,12 +402,7 @@ pub fn stream_log(
     }
     super::odometry::apply_known(odometry, rig.moves, path, &mut params);
     let mut perception = rig.perception(params, path)?;
-    let mut run = DetectRun {
-        scans: Vec::new(),
-        failed: 0,
-        first_failure: None,
-        last_failed: None,
-    };
+    let mut run = DetectRun::with_capacity(0);
     let mut instants = InstantStream::new(CarmenStream::open(path, opts).map_err(input)?);
     let mut stopped = false;
     let mut patterns = Vec::new();
