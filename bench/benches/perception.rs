@@ -26,7 +26,7 @@ use qftr_core::perception::{Perception, PerceptionParams};
 use qftr_core::pnew::{PnewScratch, pnew_block};
 // `scan` by name too: the shared synthetic scene below reads its types as `crate::scan::*`.
 use qftr_core::scan::{self, LaserMount, LaserScan, Pose2};
-use qftr_core::segment::Histogram;
+use qftr_core::segment::{HistBeam, Histogram};
 use std::hint::black_box;
 use synthetic::{Scene, paper_rig, paper_scans};
 
@@ -126,11 +126,7 @@ fn perception(c: &mut Criterion) {
             Histogram::merge(scans, &rig, *pose)
                 .beams
                 .iter()
-                .map(|b| Ray {
-                    origin: b.origin,
-                    end: b.end,
-                    hit: b.hit,
-                })
+                .map(HistBeam::ray)
                 .collect()
         })
         .collect();

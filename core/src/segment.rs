@@ -11,6 +11,7 @@
 //! farther. `beams` = beams in the run; `gap` = the smaller of the two depth jumps; `cells` =
 //! the grid cells of its end points (computed by the caller).
 
+use crate::grid::Ray;
 use crate::pattern::BeamId;
 use crate::scan::{LaserMount, LaserScan, Pose2, Reading};
 use serde::{Deserialize, Serialize};
@@ -31,6 +32,17 @@ pub struct HistBeam {
     pub origin: [f64; 2],
     /// The end point in the odometry frame (at `range_max` for a "no return").
     pub end: [f64; 2],
+}
+
+impl HistBeam {
+    /// The whole beam as the occupancy grid traces it: from the laser to the end point.
+    pub fn ray(&self) -> Ray {
+        Ray {
+            origin: self.origin,
+            end: self.end,
+            hit: self.hit,
+        }
+    }
 }
 
 /// The merged range histogram of one instant.

@@ -8,6 +8,7 @@ use crate::grid::{OccupancyGrid, Ray};
 use crate::pattern::BeamId;
 use crate::pattern::Pattern;
 use crate::scan::{LaserMount, LaserScan, Pose2, ScanError};
+use crate::segment::HistBeam;
 use proptest::prelude::*;
 
 fn front_only() -> Vec<LaserMount> {
@@ -409,16 +410,7 @@ fn fan_starts_leave_the_grid_as_tracing_every_beam_from_the_laser() {
         p.update(&scans, robot).unwrap();
         let fast = p.grid().unwrap();
         let mut full = OccupancyGrid::new(*fast.config(), [robot.x, robot.y]);
-        let rays: Vec<Ray> = p
-            .histogram()
-            .beams
-            .iter()
-            .map(|b| Ray {
-                origin: b.origin,
-                end: b.end,
-                hit: b.hit,
-            })
-            .collect();
+        let rays: Vec<Ray> = p.histogram().beams.iter().map(HistBeam::ray).collect();
         full.integrate([robot.x, robot.y], &rays);
         let (o, side) = full.window();
         let (mut touched, mut differ) = (0, 0);
