@@ -192,6 +192,48 @@ impl<'a> Fields<'a> {
     }
 }
 
+/// What a laser line (`ROBOTLASERk`, `FLASER`, `RLASER`) says, whatever its kind.
+struct LaserLine {
+    laser: usize,
+    timestamp: f64,
+    start_angle: f64,
+    fov: f64,
+    res: f64,
+    max_range: f32,
+    ranges: Vec<f32>,
+    laser_pose: Pose2,
+    robot_pose: Pose2,
+    tv: f64,
+    rv: f64,
+}
+
+impl LaserLine {
+    /// The message of the line `f` read, its scan's readings below `range_min` invalid; a
+    /// geometry [`LaserScan::from_fov`] refuses is an error at `num_readings`.
+    fn message(self, f: &Fields, range_min: f32) -> Result<LaserMessage, CarmenError> {
+        let scan = LaserScan::from_fov(
+            self.laser,
+            self.timestamp,
+            self.start_angle,
+            self.fov,
+            self.res,
+            range_min,
+            self.max_range,
+            self.ranges,
+        )
+        .map_err(|e| f.err("num_readings", e.to_string()))?;
+        Ok(LaserMessage {
+            laser: self.laser,
+            scan,
+            laser_pose: self.laser_pose,
+            robot_pose: self.robot_pose,
+            tv: self.tv,
+            rv: self.rv,
+            line: f.line,
+        })
+    }
+}
+
 /// Parses the text of a CARMEN log (`file` names it in errors).
 pub fn parse_log(text: &str, file: &str, opts: &ReadOptions) -> Result<LaserLog, CarmenError> {
     let mut log = LaserLog::default();
@@ -244,26 +286,20 @@ pub fn parse_log(text: &str, file: &str, opts: &ReadOptions) -> Result<LaserLog,
             let _side = f.f64("side_safety_dist")?;
             let _turn = f.f64("turn_axis")?;
             let timestamp = f.timestamp()?;
-            let scan = LaserScan::from_fov(
+            let said = LaserLine {
                 laser,
                 timestamp,
                 start_angle,
                 fov,
                 res,
-                range_min(laser),
                 max_range,
                 ranges,
-            )
-            .map_err(|e| f.err("num_readings", e.to_string()))?;
-            log.lasers.push(LaserMessage {
-                laser,
-                scan,
                 laser_pose,
                 robot_pose,
                 tv,
                 rv,
-                line,
-            });
+            };
+            log.lasers.push(said.message(&f, range_min(laser))?);
         } else if message == "FLASER" || message == "RLASER" {
             let laser = usize::from(message == "RLASER");
             let n = f.count("num_readings")?;
@@ -276,26 +312,20 @@ pub fn parse_log(text: &str, file: &str, opts: &ReadOptions) -> Result<LaserLog,
             let timestamp = f.timestamp()?;
             let pi = std::f64::consts::PI;
             // Old CARMEN logs carry no angles or maximum range: 180 degrees, 8 m (SICK LMS).
-            let scan = LaserScan::from_fov(
+            let said = LaserLine {
                 laser,
                 timestamp,
-                -pi / 2.0,
-                pi,
-                pi / (n - 1) as f64,
-                range_min(laser),
-                8.0,
+                start_angle: -pi / 2.0,
+                fov: pi,
+                res: pi / (n - 1) as f64,
+                max_range: 8.0,
                 ranges,
-            )
-            .map_err(|e| f.err("num_readings", e.to_string()))?;
-            log.lasers.push(LaserMessage {
-                laser,
-                scan,
                 laser_pose,
                 robot_pose,
                 tv: 0.0,
                 rv: 0.0,
-                line,
-            });
+            };
+            log.lasers.push(said.message(&f, range_min(laser))?);
         } else if message == "ODOM" {
             let pose = f.pose("")?;
             let tv = f.f64("tv")?;
