@@ -11,7 +11,7 @@ use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::Perception;
 use qftr_scenarios::dataset::person_moves;
 use qftr_scenarios::{Scenario, ScenarioError};
-use qftr_sim::Simulation;
+use qftr_sim::{Frame, PersonTruth, Simulation};
 use std::collections::BTreeMap;
 
 /// Why [`person_level`] failed.
@@ -44,17 +44,12 @@ pub fn person_levels(
     seed: u64,
     kb: &KnowledgeBase,
 ) -> Result<PersonLevels, PersonLevelError> {
-    let mut sim = Simulation::new(&s.sim, seed)
-        .map_err(|e| PersonLevelError::Scenario(ScenarioError::from(e)))?;
-    let params = kb
-        .perception
-        .clone()
-        .unwrap_or_else(|| s.perception.clone());
-    let (every, warmup) = (s.dataset.sample_every.max(1), params.t_before);
-    let mut perception = Perception::new(params, &sim.rig())
-        .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
-    let range = sim.lasers().iter().map(|l| l.max_range).fold(0.0, f64::max);
-    let (length, width) = (s.sim.hall.length_m, s.sim.hall.width_m);
+    let SimRun {
+        mut sim,
+        mut perception,
+        scored,
+    } = SimRun::new(s, seed, kb)?;
+    let (every, warmup) = (s.dataset.sample_every.max(1), perception.params().t_before);
     let mut detections: Vec<Vec<[f64; 2]>> = Vec::new();
     let mut truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
     let mut visible_truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
@@ -75,18 +70,10 @@ pub fn person_levels(
                 .map(|p| from_odom.transform_point(p.odom_xy))
                 .collect(),
         );
-        let from_world = f.true_pose.inverse();
         let seen = visible_people(&f.labels);
-        let people: Vec<(bool, [f64; 2])> = f
-            .people
-            .iter()
-            .filter(|p| person_moves(p, s.dataset.moving_speed_mps))
-            .filter(|p| {
-                let [x, y] = p.position;
-                (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
-            })
-            .map(|p| (seen.contains(&p.id), from_world.transform_point(p.position)))
-            .filter(|(_, q)| q[0].hypot(q[1]) <= range)
+        let people: Vec<(bool, [f64; 2])> = scored
+            .people(&f)
+            .map(|(p, q)| (seen.contains(&p.id), q))
             .collect();
         let k = detections.len() - 1;
         if !people.is_empty() {
@@ -105,4 +92,79 @@ pub fn person_levels(
         all: score(&detections, &truth, all).all,
         visible: score(&detections, &visible_truth, all).all,
     })
+}
+
+/// A simulation of a scenario and the front end that reads it, as [`person_levels`] and
+/// [`crate::tracking::track_simulation`] run them.
+pub(crate) struct SimRun {
+    /// The simulation.
+    pub(crate) sim: Simulation,
+    /// The front end, with the knowledge base's perception settings when it has them, else
+    /// the scenario's.
+    pub(crate) perception: Perception,
+    /// Which of the simulated people are scored.
+    pub(crate) scored: ScoredPeople,
+}
+
+impl SimRun {
+    /// Sets up the simulation of `s` with `seed` and the front end of `kb` over its rig.
+    pub(crate) fn new(
+        s: &Scenario,
+        seed: u64,
+        kb: &KnowledgeBase,
+    ) -> Result<Self, PersonLevelError> {
+        let sim = Simulation::new(&s.sim, seed)
+            .map_err(|e| PersonLevelError::Scenario(ScenarioError::from(e)))?;
+        let params = kb
+            .perception
+            .clone()
+            .unwrap_or_else(|| s.perception.clone());
+        let perception = Perception::new(params, &sim.rig())
+            .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+        let scored = ScoredPeople {
+            moving_speed_mps: s.dataset.moving_speed_mps,
+            length: s.sim.hall.length_m,
+            width: s.sim.hall.width_m,
+            range: sim.lasers().iter().map(|l| l.max_range).fold(0.0, f64::max),
+        };
+        Ok(Self {
+            sim,
+            perception,
+            scored,
+        })
+    }
+}
+
+/// The simulated people scored: walking (faster than the data set's moving speed), inside the
+/// hall and within the lasers' longest range of the robot.
+pub(crate) struct ScoredPeople {
+    moving_speed_mps: f64,
+    length: f64,
+    width: f64,
+    range: f64,
+}
+
+impl ScoredPeople {
+    /// The people of `f` scored, each with its position in the robot's frame.
+    pub(crate) fn people<'f>(
+        &self,
+        f: &'f Frame,
+    ) -> impl Iterator<Item = (&'f PersonTruth, [f64; 2])> + 'f {
+        let Self {
+            moving_speed_mps,
+            length,
+            width,
+            range,
+        } = *self;
+        let from_world = f.true_pose.inverse();
+        f.people
+            .iter()
+            .filter(move |p| person_moves(p, moving_speed_mps))
+            .filter(move |p| {
+                let [x, y] = p.position;
+                (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
+            })
+            .map(move |p| (p, from_world.transform_point(p.position)))
+            .filter(move |(_, q)| q[0].hypot(q[1]) <= range)
+    }
 }

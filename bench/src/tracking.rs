@@ -8,14 +8,11 @@
 //! is expected to carry them), both in the robot's frame, with no bearing window.
 
 use crate::clear_mot::{ClearMot, ClearMotScorer, Labelled};
-use crate::person_sim::PersonLevelError;
+use crate::person_sim::{PersonLevelError, SimRun};
 use qftr_core::method::KnowledgeBase;
-use qftr_core::perception::Perception;
 use qftr_core::track::occupancy::leg_detections;
 use qftr_core::track::{TrackParamsError, Tracker, TrackerParams};
-use qftr_scenarios::dataset::person_moves;
-use qftr_scenarios::{Scenario, ScenarioError};
-use qftr_sim::Simulation;
+use qftr_scenarios::Scenario;
 use serde::{Deserialize, Serialize};
 
 /// CLEAR-MOT of the tracker on one simulated run.
@@ -43,18 +40,13 @@ pub fn track_simulation(
     kb: &KnowledgeBase,
     tp: &TrackerParams,
 ) -> Result<SimTracking, PersonLevelError> {
-    let mut sim = Simulation::new(&s.sim, seed)
-        .map_err(|e| PersonLevelError::Scenario(ScenarioError::from(e)))?;
-    let params = kb
-        .perception
-        .clone()
-        .unwrap_or_else(|| s.perception.clone());
-    let warmup = params.t_before;
-    let mut perception = Perception::new(params, &sim.rig())
-        .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+    let SimRun {
+        mut sim,
+        mut perception,
+        scored,
+    } = SimRun::new(s, seed, kb)?;
+    let warmup = perception.params().t_before;
     let mut tracker = Tracker::new(tp.clone())?;
-    let range = sim.lasers().iter().map(|l| l.max_range).fold(0.0, f64::max);
-    let (length, width) = (s.sim.hall.length_m, s.sim.hall.width_m);
     let mut scorer = ClearMotScorer::new();
     let mut frames = 0;
     while let Some(f) = sim.next_frame() {
@@ -82,20 +74,12 @@ pub fn track_simulation(
                 xy: from_odom.transform_point(t.odom_xy),
             })
             .collect();
-        let from_world = f.true_pose.inverse();
-        let people: Vec<Labelled> = f
-            .people
-            .iter()
-            .filter(|p| person_moves(p, s.dataset.moving_speed_mps))
-            .filter(|p| {
-                let [x, y] = p.position;
-                (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
-            })
-            .map(|p| Labelled {
+        let people: Vec<Labelled> = scored
+            .people(&f)
+            .map(|(p, xy)| Labelled {
                 id: u64::from(p.id),
-                xy: from_world.transform_point(p.position),
+                xy,
             })
-            .filter(|q| q.xy[0].hypot(q.xy[1]) <= range)
             .collect();
         scorer.scan(&tracks, &people, None);
     }
