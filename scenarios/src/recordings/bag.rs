@@ -18,12 +18,11 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use qftr_core::scan::Pose2;
 use rosbag::{ChunkRecord, IndexRecord, MessageRecord, RosBag};
 
 use crate::recordings::error::LogError;
 use crate::recordings::recording::{
-    RecordedPerson, RecordedPose, RecordedScan, RecordedTransform, Recording, yaw_of,
+    RecordedPerson, RecordedPose, RecordedScan, RecordedTransform, Recording,
 };
 use crate::recordings::ros_messages::{self, Wire};
 
@@ -109,15 +108,6 @@ impl Wire for Ros1<'_> {
         let stamp = self.time("header.stamp")?;
         let frame = self.string("header.frame_id")?;
         Ok((stamp, frame))
-    }
-
-    fn pose(&mut self, prefix: &str) -> Result<Pose2, String> {
-        // Errors name the group (`pose.pose`): no string is built per field read.
-        let mut v = [0.0; 7];
-        for x in &mut v {
-            *x = self.f64(prefix)?;
-        }
-        Ok(Pose2::new(v[0], v[1], yaw_of(v[3], v[4], v[5], v[6])))
     }
 }
 

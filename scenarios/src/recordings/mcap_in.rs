@@ -146,16 +146,6 @@ impl Wire for Cdr<'_> {
         let frame = self.string("header.frame_id")?;
         Ok((f64::from(sec) + f64::from(ns) * 1e-9, frame))
     }
-
-    /// A Point / Vector3 then a Quaternion, on the ground plane.
-    fn pose(&mut self, prefix: &str) -> Result<Pose2, String> {
-        let mut v = [0.0; 7];
-        // Errors name the group: no string is built per field read.
-        for x in &mut v {
-            *x = self.f64(prefix)?;
-        }
-        Ok(Pose2::new(v[0], v[1], yaw_of(v[3], v[4], v[5], v[6])))
-    }
 }
 
 /// Decodes a ROS 2 `sensor_msgs/msg/LaserScan` (CDR).

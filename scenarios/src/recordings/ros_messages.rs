@@ -8,7 +8,7 @@
 
 use qftr_core::scan::Pose2;
 
-use crate::recordings::recording::{RecordedPose, RecordedScan, RecordedTransform};
+use crate::recordings::recording::{RecordedPose, RecordedScan, RecordedTransform, yaw_of};
 
 /// A reader of one serialised message, field by field. Errors name the field.
 pub(crate) trait Wire {
@@ -30,7 +30,14 @@ pub(crate) trait Wire {
     /// A `std_msgs/Header`: `(stamp, frame_id)`.
     fn header(&mut self) -> Result<(f64, String), String>;
     /// A `geometry_msgs/Pose` (or a Transform: Vector3 + Quaternion) on the ground plane.
-    fn pose(&mut self, prefix: &str) -> Result<Pose2, String>;
+    fn pose(&mut self, prefix: &str) -> Result<Pose2, String> {
+        // Errors name the group (`pose.pose`): no string is built per field read.
+        let mut v = [0.0; 7];
+        for x in &mut v {
+            *x = self.f64(prefix)?;
+        }
+        Ok(Pose2::new(v[0], v[1], yaw_of(v[3], v[4], v[5], v[6])))
+    }
 }
 
 /// Decodes a `sensor_msgs/LaserScan`.
