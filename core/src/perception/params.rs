@@ -215,6 +215,20 @@ fn param(field: &'static str, reason: impl Into<String>) -> PerceptionError {
     }
 }
 
+/// Checks that setting `field` is finite and not negative; the error shows `v` as written
+/// in its own type.
+fn non_negative<T: Copy + Into<f64> + std::fmt::Display>(
+    field: &'static str,
+    v: T,
+) -> Result<(), PerceptionError> {
+    let x: f64 = v.into();
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        Err(param(field, format!("must be finite and >= 0, got {v}")))
+    }
+}
+
 impl PerceptionParams {
     /// Checks every setting.
     pub fn check(&self) -> Result<(), PerceptionError> {
@@ -248,13 +262,7 @@ impl PerceptionParams {
                 return Err(param(field, format!("must be finite and > 0, got {v}")));
             }
         }
-        let g = self.min_gap_m;
-        if !(g.is_finite() && g >= 0.0) {
-            return Err(param(
-                "min_gap_m",
-                format!("must be finite and >= 0, got {g}"),
-            ));
-        }
+        non_negative("min_gap_m", self.min_gap_m)?;
         let l = self.l_free;
         if !(l.is_finite() && l < 0.0) {
             return Err(param("l_free", format!("must be finite and < 0, got {l}")));
@@ -288,17 +296,9 @@ impl PerceptionParams {
             ("min_width_m", self.min_width_m),
             ("no_return_free_m", self.no_return_free_m),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(param(field, format!("must be finite and >= 0, got {v}")));
-            }
+            non_negative(field, v)?;
         }
-        let w = self.icp_prior_weight;
-        if !(w.is_finite() && w >= 0.0) {
-            return Err(param(
-                "icp_prior_weight",
-                format!("must be finite and >= 0, got {w}"),
-            ));
-        }
+        non_negative("icp_prior_weight", self.icp_prior_weight)?;
         if self.icp_max_iterations == 0 {
             return Err(param("icp_max_iterations", "must be > 0"));
         }
