@@ -29,6 +29,15 @@ pub fn scenario_error(e: ScenarioError) -> anyhow::Error {
     }
 }
 
+/// The error of a run on a simulation: the scenario's as [`scenario_error`] has it, the
+/// front end's refusal as it says it.
+pub fn person_sim_error(e: qftr_bench::person_sim::PersonLevelError) -> anyhow::Error {
+    match e {
+        qftr_bench::person_sim::PersonLevelError::Scenario(e) => scenario_error(e),
+        qftr_bench::person_sim::PersonLevelError::Perception(r) => anyhow::anyhow!(r),
+    }
+}
+
 /// Resolves a built-in name or a TOML file.
 pub fn resolve_scenario(name_or_path: &str) -> anyhow::Result<Scenario> {
     qftr_scenarios::resolve(name_or_path).map_err(scenario_error)

@@ -8,7 +8,7 @@ mod legs;
 mod track;
 
 use super::common::warn_if_other_perception;
-use super::common::{Loaded, load, perception_for, read_kb, resolve_scenario, scenario_error};
+use super::common::{Loaded, load, perception_for, person_sim_error, read_kb, resolve_scenario};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::cv::{detection_figures, dofs, figures, pr_curve, pr_thresholds};
 use qftr_bench::funnel::{FunnelReport, Unit};
@@ -344,12 +344,8 @@ pub fn run(args: Args) -> CmdResult {
         // Person level needs the simulation's people: a scenario, not a data folder.
         let scen = resolve_scenario(name)?;
         report.person = Some(
-            qftr_bench::person_sim::person_levels(&scen, loaded.seed, &kb).map_err(
-                |e| match e {
-                    qftr_bench::person_sim::PersonLevelError::Scenario(e) => scenario_error(e),
-                    qftr_bench::person_sim::PersonLevelError::Perception(r) => anyhow::anyhow!(r),
-                },
-            )?,
+            qftr_bench::person_sim::person_levels(&scen, loaded.seed, &kb)
+                .map_err(person_sim_error)?,
         );
     }
     if args.json {

@@ -4,7 +4,7 @@
 
 use super::Args;
 use crate::cmd::common::{
-    perception_for, resolve_scenario, scenario_error, warn_if_other_perception,
+    perception_for, person_sim_error, resolve_scenario, warn_if_other_perception,
 };
 use crate::cmd::track::{read_tracker, track_log};
 use crate::cmd::{CmdResult, InputError, Outcome};
@@ -145,10 +145,8 @@ pub fn eval_track(args: &Args, kb: &KnowledgeBase) -> CmdResult {
     let scen = resolve_scenario(name)?;
     let seed = args.seed.unwrap_or(scen.seed);
     warn_if_other_perception(kb, &scen.perception, &format!("`{}`", scen.name));
-    let t = qftr_bench::tracking::track_simulation(&scen, seed, kb, &tp).map_err(|e| match e {
-        qftr_bench::person_sim::PersonLevelError::Scenario(e) => scenario_error(e),
-        qftr_bench::person_sim::PersonLevelError::Perception(r) => anyhow::anyhow!(r),
-    })?;
+    let t =
+        qftr_bench::tracking::track_simulation(&scen, seed, kb, &tp).map_err(person_sim_error)?;
     if args.json {
         let r = TrackReport {
             kb: args.kb.display().to_string(),
