@@ -362,17 +362,7 @@ impl FunnelReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::person::Window;
-
-    fn wedge() -> Wedge {
-        Wedge {
-            window: Window {
-                min: (-15.0f64).to_radians(),
-                max: 15.0f64.to_radians(),
-            },
-            max_range_m: 5.0,
-        }
-    }
+    use crate::legs::tests::wedge;
 
     fn cand(x: f64, y: f64, best_pnew: f32, dof: f32) -> Candidate {
         Candidate {

@@ -178,10 +178,11 @@ pub fn score_legs(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn wedge() -> Wedge {
+    /// leigh-still-7's wedge: -15..15 degrees, below 5 m.
+    pub(crate) fn wedge() -> Wedge {
         Wedge {
             window: Window {
                 min: (-15.0f64).to_radians(),
@@ -236,23 +237,8 @@ mod tests {
         let dets = vec![vec![[1.0, 0.0]]];
         let s = score_legs(&dets, &truth, &BTreeMap::new(), w);
         let v = serde_json::to_value(s).unwrap();
-        let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-        let mut want = [
-            "scans",
-            "legs",
-            "dont_care",
-            "ignored",
-            "tp",
-            "fp",
-            "fn",
-            "precision",
-            "recall",
-            "f1",
-        ];
-        want.sort_unstable();
-        let mut keys = keys;
-        keys.sort_unstable();
-        assert_eq!(keys, want);
+        // The full key list is the contract, checked through the command in tests/legs.rs.
+        assert_eq!(v.as_object().map(|o| o.len()), Some(10));
         assert_eq!((v["tp"].as_u64(), v["fn"].as_u64()), (Some(1), Some(1)));
         assert_eq!(serde_json::from_value::<LegLevel>(v).unwrap(), s);
     }

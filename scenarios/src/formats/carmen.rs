@@ -101,23 +101,8 @@ impl<W: Write> CarmenWriter<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::recordings::carmen::tests::scan;
     use crate::recordings::carmen::{ReadOptions, parse_log};
-
-    fn scan(laser: usize, t: f64, ranges: Vec<f32>) -> LaserScan {
-        let inc = 0.5f64.to_radians();
-        let n = ranges.len();
-        LaserScan::from_fov(
-            laser,
-            t,
-            -inc * (n - 1) as f64 / 2.0,
-            inc * (n - 1) as f64,
-            inc,
-            0.02,
-            8.0,
-            ranges,
-        )
-        .unwrap()
-    }
 
     #[test]
     fn write_then_read_gives_the_same_values() {

@@ -358,11 +358,12 @@ pub fn parse_log(text: &str, file: &str, opts: &ReadOptions) -> Result<LaserLog,
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::formats::carmen::CarmenWriter;
 
-    fn scan(laser: usize, t: f64, ranges: Vec<f32>) -> LaserScan {
+    /// A scan of `laser` at `t` with 0.5-degree beams centred on the heading, 0.02-8 m.
+    pub(crate) fn scan(laser: usize, t: f64, ranges: Vec<f32>) -> LaserScan {
         let inc = 0.5f64.to_radians();
         let n = ranges.len();
         LaserScan::from_fov(
