@@ -11,7 +11,7 @@ use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::Perception;
 use qftr_scenarios::dataset::person_moves;
 use qftr_scenarios::{Scenario, ScenarioError};
-use qftr_sim::{Frame, PersonTruth, Simulation};
+use qftr_sim::{BuildingKind, Frame, PersonTruth, Simulation};
 use std::collections::BTreeMap;
 
 /// Why [`person_level`] failed.
@@ -121,10 +121,14 @@ impl SimRun {
             .unwrap_or_else(|| s.perception.clone());
         let perception = Perception::new(params, &sim.rig())
             .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+        // Nobody leaves a plan (a building, a map, hand walls): everyone in it is inside. In a
+        // hall, people outside it are passing an opening.
+        let c = &s.sim;
+        let plan =
+            c.building.kind != BuildingKind::None || c.occupancy.is_some() || !c.wall.is_empty();
         let scored = ScoredPeople {
             moving_speed_mps: s.dataset.moving_speed_mps,
-            length: s.sim.hall.length_m,
-            width: s.sim.hall.width_m,
+            hall: (!plan).then_some([c.hall.length_m, c.hall.width_m]),
             range: sim.lasers().iter().map(|l| l.max_range).fold(0.0, f64::max),
         };
         Ok(Self {
@@ -136,11 +140,11 @@ impl SimRun {
 }
 
 /// The simulated people scored: walking (faster than the data set's moving speed), inside the
-/// hall and within the lasers' longest range of the robot.
+/// hall (any of them in a plan) and within the lasers' longest range of the robot.
 pub(crate) struct ScoredPeople {
     moving_speed_mps: f64,
-    length: f64,
-    width: f64,
+    /// The hall's length and width; `None` in a plan.
+    hall: Option<[f64; 2]>,
     range: f64,
 }
 
@@ -152,8 +156,7 @@ impl ScoredPeople {
     ) -> impl Iterator<Item = (&'f PersonTruth, [f64; 2])> + 'f {
         let Self {
             moving_speed_mps,
-            length,
-            width,
+            hall,
             range,
         } = *self;
         let from_world = f.true_pose.inverse();
@@ -162,7 +165,7 @@ impl ScoredPeople {
             .filter(move |p| person_moves(p, moving_speed_mps))
             .filter(move |p| {
                 let [x, y] = p.position;
-                (0.0..=length).contains(&x) && (0.0..=width).contains(&y)
+                hall.is_none_or(|[l, w]| (0.0..=l).contains(&x) && (0.0..=w).contains(&y))
             })
             .map(move |p| (p, from_world.transform_point(p.position)))
             .filter(move |(_, q)| q[0].hypot(q[1]) <= range)

@@ -12,7 +12,7 @@ use crate::scenario::parse::from_toml_with;
 use crate::scenario::types::{DatasetConfig, Scenario};
 
 /// The names of the built-in scenarios.
-pub const BUILTIN_NAMES: [&str; 13] = [
+pub const BUILTIN_NAMES: [&str; 14] = [
     "paper-hall",
     "empty-hall",
     "corridor",
@@ -21,6 +21,7 @@ pub const BUILTIN_NAMES: [&str; 13] = [
     "wheelchair",
     "still-open",
     "still-lobby",
+    "still-doorway",
     "office-floor",
     "hospital-ward",
     "atrium",
@@ -29,12 +30,13 @@ pub const BUILTIN_NAMES: [&str; 13] = [
 ];
 
 /// The built-ins written as TOML, by name: `wheelchair` (the shared recording's robot,
-/// calibrated with `qftr realism`), its laser standing still (`still-open`, `still-lobby`) and
-/// the buildings.
-const TOML_BUILTINS: [(&str, &str); 8] = [
+/// calibrated with `qftr realism`), its laser standing still (`still-open`, `still-lobby`,
+/// `still-doorway`) and the buildings.
+const TOML_BUILTINS: [(&str, &str); 9] = [
     ("wheelchair", include_str!("builtin/wheelchair.toml")),
     ("still-open", include_str!("builtin/still-open.toml")),
     ("still-lobby", include_str!("builtin/still-lobby.toml")),
+    ("still-doorway", include_str!("builtin/still-doorway.toml")),
     ("office-floor", include_str!("builtin/office-floor.toml")),
     ("hospital-ward", include_str!("builtin/hospital-ward.toml")),
     ("atrium", include_str!("builtin/atrium.toml")),
@@ -131,4 +133,57 @@ pub(crate) fn extend_builtin(name: &str, at: &Location) -> Result<Scenario, Scen
             BUILTIN_NAMES.join(", ")
         ),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::builtin;
+    use qftr_sim::{BeamLabel, Simulation};
+
+    /// `still-doorway` shows what it is for: in the laser's front (-15..15 degrees) beams hit
+    /// the partition 1.26 m away, beams through the gap get no echo and read as the driver's
+    /// error value (0), and legs walk past in the gap with such a beam beside them.
+    #[test]
+    fn still_doorway_shows_legs_in_a_gap_beside_error_values() {
+        let s = builtin("still-doorway").expect("built-in");
+        let mut sim = Simulation::new(&s.sim, 1).expect("simulates");
+        let (mut partition, mut errors, mut legs_beyond, mut legs_beside_errors) = (0, 0, 0, 0);
+        // 60 s at 7.5 Hz (seed 1: 3,026 partition beams, 32,003 error values, 2,798 leg beams
+        // through the gap, 2,190 of them within 3 beams of an error value).
+        for _ in 0..450 {
+            let Some(f) = sim.next_frame() else { break };
+            let (scan, labels) = (&f.scans[0], &f.labels[0]);
+            assert_eq!(scan.ranges.len(), labels.len());
+            let front = |i: usize| {
+                (scan.angle_min + i as f64 * scan.angle_increment).abs() <= 15f64.to_radians()
+            };
+            for (i, (&r, l)) in scan.ranges.iter().zip(labels).enumerate() {
+                if !front(i) {
+                    continue;
+                }
+                match l {
+                    BeamLabel::Wall if (1.2..1.45).contains(&r) => partition += 1,
+                    BeamLabel::Nothing if r < scan.range_min => errors += 1,
+                    BeamLabel::Leg { .. } if r > 1.45 => {
+                        legs_beyond += 1;
+                        let near = i.saturating_sub(3)..(i + 4).min(scan.ranges.len());
+                        if near.into_iter().any(|j| scan.ranges[j] < scan.range_min) {
+                            legs_beside_errors += 1;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+        assert!(partition > 2_000, "partition beams {partition}");
+        assert!(errors > 20_000, "error values {errors}");
+        assert!(
+            legs_beyond > 1_000,
+            "leg beams through the gap {legs_beyond}"
+        );
+        assert!(
+            legs_beside_errors > 1_000,
+            "legs beside error values {legs_beside_errors}"
+        );
+    }
 }
