@@ -5,6 +5,7 @@ mod cluster;
 mod determinism;
 mod disk_errors;
 mod exports;
+mod funnel_sim;
 mod fuzz_corpora;
 mod gate_junit;
 mod kill;

@@ -21,17 +21,119 @@
 //! met is its last stage (every stage before it counts as reached): so `matched` is the scoring's
 //! true positives, and a leg found by a detection on fewer than 3 points is not called lost.
 //! An annotation outside the wedge reaches no stage.
+//!
+//! On a simulation ([`crate::funnel_sim`]) every lost annotation also gets a [`Cause`]: the
+//! simulator knows what the laser could not see.
 
 use crate::legs::{LEG_MATCH_M, Wedge};
 use crate::person::{MATCH_M, MERGE_M, match_pairs, merge_people};
 use crate::visible::MIN_LEG_BEAMS;
 use qftr_core::features::dist;
+use qftr_core::scan::{LaserScan, Reading};
 use serde::Serialize;
 
 /// End points an annotation needs nearby to be visible.
 pub const MIN_HITS: usize = MIN_LEG_BEAMS;
 /// A candidate looks new when its best average `P_new` is at least this.
 pub const PNEW_MIN: f32 = 0.5;
+
+/// The valid end points of `scan` (its [`Reading::Hit`] beams), in the laser's frame.
+pub fn scan_hits(scan: &LaserScan) -> Vec<[f64; 2]> {
+    (0..scan.ranges.len())
+        .filter_map(|i| match scan.reading(i) {
+            Reading::Hit(r) => {
+                let (a, r) = (scan.angle(i), f64::from(r));
+                Some([r * a.cos(), r * a.sin()])
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// Why a simulated person is lost before `matched` (the simulator's truth says it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cause {
+    /// Another person stands within [`MERGE_M`] of it: their legs make one blob, or the
+    /// scoring merges their detections into one.
+    Merged,
+    /// Not visible: no leg lies in a laser's field of view outside its blocked sector.
+    OutOfView,
+    /// Not visible: a beam through one of its legs ends on something nearer.
+    Occluded,
+    /// Not visible because no leg spans [`MIN_HITS`] beams at its range or it lies beyond the
+    /// laser's reach; or visible but beyond the perception's `max_range_m`.
+    TooFar,
+    /// Not visible although its legs are in view and span enough beams: the scanner returned
+    /// nothing from them (the physical laser model's dropouts).
+    NoEcho,
+    /// None of these: lost by perception (no candidate, not new) or by the rules.
+    Detector,
+}
+
+impl Cause {
+    /// Every cause, in output order.
+    pub const ALL: [Cause; 6] = [
+        Cause::OutOfView,
+        Cause::Occluded,
+        Cause::TooFar,
+        Cause::NoEcho,
+        Cause::Merged,
+        Cause::Detector,
+    ];
+}
+
+/// Lost annotations of one stage by [`Cause`] (a simulated funnel's `lost_because`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct LostBecause {
+    /// [`Cause::OutOfView`].
+    pub out_of_view: usize,
+    /// [`Cause::Occluded`].
+    pub occluded: usize,
+    /// [`Cause::TooFar`].
+    pub too_far: usize,
+    /// [`Cause::NoEcho`].
+    pub no_echo: usize,
+    /// [`Cause::Merged`].
+    pub merged: usize,
+    /// [`Cause::Detector`].
+    pub detector: usize,
+}
+
+impl LostBecause {
+    fn count(&mut self, c: Cause) {
+        match c {
+            Cause::OutOfView => self.out_of_view += 1,
+            Cause::Occluded => self.occluded += 1,
+            Cause::TooFar => self.too_far += 1,
+            Cause::NoEcho => self.no_echo += 1,
+            Cause::Merged => self.merged += 1,
+            Cause::Detector => self.detector += 1,
+        }
+    }
+
+    fn get(&self, c: Cause) -> usize {
+        match c {
+            Cause::OutOfView => self.out_of_view,
+            Cause::Occluded => self.occluded,
+            Cause::TooFar => self.too_far,
+            Cause::NoEcho => self.no_echo,
+            Cause::Merged => self.merged,
+            Cause::Detector => self.detector,
+        }
+    }
+
+    /// The output name of `c`.
+    pub fn name(c: Cause) -> &'static str {
+        match c {
+            Cause::OutOfView => "out_of_view",
+            Cause::Occluded => "occluded",
+            Cause::TooFar => "too_far",
+            Cause::NoEcho => "no_echo",
+            Cause::Merged => "merged",
+            Cause::Detector => "detector",
+        }
+    }
+}
 
 /// What one annotation is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -216,6 +318,8 @@ pub struct Funnel {
     annotations: usize,
     /// Annotations whose last stage is `Stage::ALL[k]`.
     last: [usize; 6],
+    /// With causes ([`Funnel::add_with_causes`]): those of `last[k]`, by cause.
+    causes: Option<[LostBecause; 6]>,
 }
 
 impl Funnel {
@@ -226,6 +330,7 @@ impl Funnel {
             wedge,
             annotations: 0,
             last: [0; 6],
+            causes: None,
         }
     }
 
@@ -235,6 +340,29 @@ impl Funnel {
             self.annotations += 1;
             if let Some(s) = s {
                 self.last[s as usize] += 1;
+            }
+        }
+    }
+
+    /// Counts the annotations of one scan as [`Funnel::add`] does, and the cause of each one
+    /// lost: `cause(i, last)` for annotation `i` of `scan` whose last stage `last` is not
+    /// [`Stage::Matched`].
+    pub fn add_with_causes(
+        &mut self,
+        scan: &FunnelScan,
+        mut cause: impl FnMut(usize, Stage) -> Cause,
+    ) {
+        let causes = self.causes.get_or_insert_with(Default::default);
+        for (i, s) in last_stages(scan, self.unit, self.wedge)
+            .into_iter()
+            .enumerate()
+        {
+            self.annotations += 1;
+            if let Some(s) = s {
+                self.last[s as usize] += 1;
+                if s != Stage::Matched {
+                    causes[s as usize].count(cause(i, s));
+                }
             }
         }
     }
@@ -255,11 +383,17 @@ impl Funnel {
                 let reached: usize = self.last[s as usize..].iter().sum();
                 let lost = before - reached;
                 before = reached;
+                // Lost at stage k: the annotations whose last stage is k - 1.
+                let lost_because = match (self.causes, s as usize) {
+                    (Some(c), k) if k > 0 => Some(c[k - 1]),
+                    _ => None,
+                };
                 StageCount {
                     name: s.name(),
                     reached,
                     share: share(reached),
                     lost,
+                    lost_because,
                 }
             })
             .collect();
@@ -298,6 +432,9 @@ pub struct StageCount {
     /// Annotations that reached the stage before (every annotation, for the first) but not
     /// this one.
     pub lost: usize,
+    /// On a simulation, `lost` by cause (none for the first stage: outside the window).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lost_because: Option<LostBecause>,
 }
 
 /// The funnel as `qftr eval --funnel --json` prints it (`funnel`).
@@ -325,9 +462,11 @@ pub struct FunnelReport {
 
 impl FunnelReport {
     /// The terminal table: stage, reached, share, lost; and the stage that loses most.
+    /// On a simulation, the lost ones by cause as well.
     pub fn table(&self) -> String {
+        let causes = self.stages.iter().any(|st| st.lost_because.is_some());
         let mut s = format!(
-            "funnel ({} annotated {}):\n{:<12} {:>8} {:>7} {:>8}\n",
+            "funnel ({} annotated {}):\n{:<12} {:>8} {:>7} {:>8}",
             self.annotations,
             self.unit.plural(),
             "stage",
@@ -335,14 +474,28 @@ impl FunnelReport {
             "share",
             "lost"
         );
+        if causes {
+            s += " | lost because:";
+            for c in Cause::ALL {
+                s += &format!(" {:>11}", LostBecause::name(c));
+            }
+        }
+        s.push('\n');
         for st in &self.stages {
             s += &format!(
-                "{:<12} {:>8} {:>6.1}% {:>8}\n",
+                "{:<12} {:>8} {:>6.1}% {:>8}",
                 st.name,
                 st.reached,
                 100.0 * st.share,
                 st.lost
             );
+            if let Some(b) = &st.lost_because {
+                s += &format!(" | {:13}", "");
+                for c in Cause::ALL {
+                    s += &format!(" {:>11}", b.get(c));
+                }
+            }
+            s.push('\n');
         }
         match self.most_lost_at {
             Some(name) => {

@@ -50,6 +50,7 @@ pub mod cv;
 pub mod folds;
 pub mod fresh;
 pub mod funnel;
+pub mod funnel_sim;
 pub mod gate;
 pub mod junit;
 pub mod legs;

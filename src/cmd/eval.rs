@@ -8,7 +8,10 @@ mod legs;
 mod track;
 
 use super::common::warn_if_other_perception;
-use super::common::{Loaded, load, perception_for, person_sim_error, read_kb, resolve_scenario};
+use super::common::{
+    Loaded, load, manifest_scenario_seed, perception_for, person_sim_error, read_kb,
+    resolve_scenario,
+};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::cv::{detection_figures, dofs, figures, pr_curve, pr_thresholds};
 use qftr_bench::funnel::{FunnelReport, Unit};
@@ -71,8 +74,10 @@ pub struct Args {
     #[arg(long, value_name = "FILE.csv", requires = "legs")]
     pub dont_care: Option<PathBuf>,
     /// With `--log --truth`: for every annotated person (or leg, with `--legs`) of every
-    /// scan, the last stage it reaches, from the wedge to a matched detection (`funnel`).
-    #[arg(long, requires = "truth", conflicts_with = "track")]
+    /// scan, the last stage it reaches, from the wedge to a matched detection (`funnel`);
+    /// with `--scenario` or `--data`, every walking person in range, and why each one is lost
+    /// (`--data`: the folder's scenario and seed from its manifest, simulated again).
+    #[arg(long, conflicts_with = "track")]
     pub funnel: bool,
     /// With `--log`: ego-motion from the log's odometry or by scan matching (default: the
     /// log's, scan matching when the log has none).
@@ -340,6 +345,7 @@ pub fn run(args: Args) -> CmdResult {
     )?;
     warn_if_other_perception(&kb, &loaded.perception, &format!("`{}`", loaded.name));
     let mut report = evaluate(&kb, &loaded, started);
+    let mut funnel_report = None;
     if let Some(name) = &args.scenario {
         // Person level needs the simulation's people: a scenario, not a data folder.
         let scen = resolve_scenario(name)?;
@@ -347,9 +353,33 @@ pub fn run(args: Args) -> CmdResult {
             qftr_bench::person_sim::person_levels(&scen, loaded.seed, &kb)
                 .map_err(person_sim_error)?,
         );
+        if args.funnel {
+            funnel_report = Some(
+                qftr_bench::funnel_sim::funnel_simulation(&scen, loaded.seed, &kb)
+                    .map_err(person_sim_error)?,
+            );
+        }
+    } else if let (true, Some(dir)) = (args.funnel, &args.data) {
+        // The folder's scans are its scenario's run with its seed (a run is deterministic):
+        // the simulator's truth for the causes comes from running it again.
+        let (scen, _) = manifest_scenario_seed(dir)?;
+        funnel_report = Some(
+            qftr_bench::funnel_sim::funnel_simulation(&scen, loaded.seed, &kb)
+                .map_err(person_sim_error)?,
+        );
     }
     if args.json {
-        print!("{}", report.to_json());
+        match &funnel_report {
+            // report.json with the funnel beside its keys.
+            Some(f) => {
+                let mut v = serde_json::to_value(&report)?;
+                if let Some(o) = v.as_object_mut() {
+                    o.insert("funnel".into(), serde_json::to_value(f)?);
+                }
+                println!("{}", serde_json::to_string_pretty(&v)?);
+            }
+            None => print!("{}", report.to_json()),
+        }
     } else {
         let t = &report.test;
         println!(
@@ -375,6 +405,9 @@ pub fn run(args: Args) -> CmdResult {
                 "person level: precision {:.4}, recall {:.4} over all walking people in range, {:.4} over visible ones (a leg of >= 3 beams), F1 {:.4}",
                 p.all.precision, p.all.recall, p.visible.recall, p.all.f1
             );
+        }
+        if let Some(f) = &funnel_report {
+            print!("{}", f.table());
         }
     }
     Ok(Outcome::Ok)

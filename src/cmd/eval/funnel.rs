@@ -5,26 +5,12 @@
 //! detections.
 
 use super::super::detect::ScanOut;
-use qftr_bench::funnel::{Candidate, Funnel, FunnelScan, Unit};
+use qftr_bench::funnel::{Candidate, Funnel, FunnelScan, Unit, scan_hits};
 use qftr_bench::legs::Wedge;
 use qftr_core::method::KnowledgeBase;
 use qftr_core::pattern::Pattern;
-use qftr_core::scan::{LaserScan, Reading};
 use qftr_scenarios::recordings::LaserLog;
 use std::collections::BTreeMap;
-
-/// The valid end points of `scan` (its `Reading::Hit` beams), in the laser's frame.
-pub fn hits(scan: &LaserScan) -> Vec<[f64; 2]> {
-    (0..scan.ranges.len())
-        .filter_map(|i| match scan.reading(i) {
-            Reading::Hit(r) => {
-                let (a, r) = (scan.angle(i), f64::from(r));
-                Some([r * a.cos(), r * a.sin()])
-            }
-            _ => None,
-        })
-        .collect()
-}
 
 /// The funnel of a log, filled message by message.
 pub struct FunnelRun<'a> {
@@ -58,7 +44,7 @@ impl<'a> FunnelRun<'a> {
             let hits = log
                 .lasers
                 .get(m.scan)
-                .map(|l| hits(&l.scan))
+                .map(|l| scan_hits(&l.scan))
                 .unwrap_or_default();
             // A pattern belongs to the laser whose beams make most of it, as its detection.
             let candidates: Vec<Candidate> = patterns
