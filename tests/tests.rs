@@ -21,5 +21,6 @@ mod render;
 mod scenarios;
 mod streaming;
 mod sweep;
+mod target;
 mod tracking;
 mod util;

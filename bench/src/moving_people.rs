@@ -121,6 +121,10 @@ pub struct MovingLevel {
     pub standing: usize,
     /// The speed above which an annotated person is moving, m/s.
     pub moving_mps: f64,
+    /// The people standing matched (`ignored`) over those annotated (`standing`; 0 when there
+    /// is none): the recall on people standing.
+    #[serde(default)]
+    pub standing_recall: f64,
 }
 
 /// Scores per-scan detections (laser frame, leg blobs) against classed annotations.
@@ -161,6 +165,11 @@ pub fn score_moving(
         moving,
         standing,
         moving_mps: MOVING_MPS,
+        standing_recall: if standing == 0 {
+            0.0
+        } else {
+            ignored as f64 / standing as f64
+        },
     }
 }
 
@@ -251,5 +260,8 @@ mod tests {
         assert_eq!((m.all.tp, m.all.fp, m.all.fn_), (1, 1, 1));
         assert_eq!((m.ignored, m.moving, m.standing), (1, 2, 2));
         assert!((m.all.precision - 0.5).abs() < 1e-12 && (m.all.recall - 0.5).abs() < 1e-12);
+        // One of the two standers found.
+        assert!((m.standing_recall - 0.5).abs() < 1e-12);
+        assert_eq!(score_moving(&[], &BTreeMap::new(), w).standing_recall, 0.0);
     }
 }

@@ -12,10 +12,12 @@ use crate::report::Report;
 use qftr_core::dataset::Dataset;
 use qftr_core::method::KnowledgeBase;
 use qftr_core::perception::PerceptionParams;
+use qftr_core::target::Target;
 use std::path::Path;
 
 /// Writes the run's models and figures into `out`: `kb-fold-K.json` (and `kb-all.json` from
-/// the fresh-scenes protocol), `rules-fold-K.png`, `pr.png`; returns the figures' names.
+/// the fresh-scenes protocol, each recording `target`), `rules-fold-K.png`, `pr.png`; returns
+/// the figures' names.
 pub fn write_figures(
     out: &Path,
     report: &Report,
@@ -23,11 +25,17 @@ pub fn write_figures(
     kb_all: Option<&KnowledgeBase>,
     data: &Dataset,
     perception: &PerceptionParams,
+    target: Target,
 ) -> Result<Vec<String>, PaperError> {
     // Each knowledge base records the perception settings of its patterns (eval and detect
-    // use them).
-    let with_perception =
-        |kb: &KnowledgeBase| kb.clone().with_perception(perception.clone()).to_json();
+    // use them) and the target it was learned for.
+    let with_perception = |kb: &KnowledgeBase| {
+        KnowledgeBase {
+            target,
+            ..kb.clone().with_perception(perception.clone())
+        }
+        .to_json()
+    };
     std::fs::create_dir_all(out).map_err(|e| PaperError::CreateDir {
         path: out.display().to_string(),
         reason: e.to_string(),

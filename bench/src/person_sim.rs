@@ -36,7 +36,8 @@ pub fn person_level(
 /// Person-level figures of `kb` on a simulation of `s` with `seed`: on the frames the data set
 /// samples (every `sample_every`-th once `T_BEFORE` frames of history exist), the detections
 /// (patterns the knowledge base calls moving, merged into people within 0.5 m) are matched
-/// one-to-one within 0.5 m to the walking people inside the hall within the lasers' range,
+/// one-to-one within 0.5 m to the walking people (with the target `people`, everybody) inside
+/// the hall within the lasers' range,
 /// in the robot's frame, once against all of them and once against the visible ones. The
 /// knowledge base's perception settings are used when it has them.
 pub fn person_levels(
@@ -127,7 +128,11 @@ impl SimRun {
         let plan =
             c.building.kind != BuildingKind::None || c.occupancy.is_some() || !c.wall.is_empty();
         let scored = ScoredPeople {
-            moving_speed_mps: s.dataset.moving_speed_mps,
+            moving_speed_mps: s
+                .dataset
+                .target
+                .is_moving()
+                .then_some(s.dataset.moving_speed_mps),
             hall: (!plan).then_some([c.hall.length_m, c.hall.width_m]),
             range: sim.lasers().iter().map(|l| l.max_range).fold(0.0, f64::max),
         };
@@ -139,10 +144,12 @@ impl SimRun {
     }
 }
 
-/// The simulated people scored: walking (faster than the data set's moving speed), inside the
-/// hall (any of them in a plan) and within the lasers' longest range of the robot.
+/// The simulated people scored: walking (faster than the data set's moving speed; with the
+/// target `people`, standing too), inside the hall (any of them in a plan) and within the
+/// lasers' longest range of the robot.
 pub(crate) struct ScoredPeople {
-    moving_speed_mps: f64,
+    /// `None`: everybody (the target `people`).
+    moving_speed_mps: Option<f64>,
     /// The hall's length and width; `None` in a plan.
     hall: Option<[f64; 2]>,
     range: f64,
@@ -162,7 +169,7 @@ impl ScoredPeople {
         let from_world = f.true_pose.inverse();
         f.people
             .iter()
-            .filter(move |p| person_moves(p, moving_speed_mps))
+            .filter(move |p| moving_speed_mps.is_none_or(|v| person_moves(p, v)))
             .filter(move |p| {
                 let [x, y] = p.position;
                 hall.is_none_or(|[l, w]| (0.0..=l).contains(&x) && (0.0..=w).contains(&y))

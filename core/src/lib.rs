@@ -28,4 +28,5 @@ pub mod qftp;
 pub mod rule;
 pub mod scan;
 pub mod segment;
+pub mod target;
 pub mod track;

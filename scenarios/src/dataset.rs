@@ -5,7 +5,9 @@
 //! `k >= t_before` (the first `T_BEFORE` frames only build the history Eq. (2) needs) are
 //! *sampled*: their patterns are computed and labelled. A pattern is a moving object when more
 //! than half of its beams hit legs of people who are not standing and whose body speed is above
-//! `moving_speed_mps`; every other pattern is static. The same [`DatasetBuilder`] runs on a
+//! `moving_speed_mps`; every other pattern is static. Under `dataset.target = "people"` a
+//! pattern is positive when more than half of its beams hit anyone's legs, walking or standing
+//! ([`is_person`]; what a person pushes or pulls is not a leg). The same [`DatasetBuilder`] runs on a
 //! simulation in memory ([`build_dataset`]) and on a `qftr simulate` folder
 //! ([`dataset_from_dir`]), so both give the same patterns for the same scenario and seed.
 
@@ -16,6 +18,7 @@ use qftr_core::dataset::{Dataset, LabeledPattern};
 use qftr_core::pattern::Pattern;
 use qftr_core::perception::Perception;
 use qftr_core::scan::{LaserMount, LaserScan, Pose2};
+use qftr_core::target::Target;
 use qftr_sim::{BeamLabel, PersonTruth, Simulation};
 
 use crate::error::{ScenarioError, bad_dataset};
@@ -55,6 +58,22 @@ pub fn is_moving(p: &Pattern, labels: &[Vec<BeamLabel>], moving: &dyn Fn(u32) ->
     2 * hits > p.beam_ids.len()
 }
 
+/// Whether `p` is a person's leg (target `people`): more than half of its beams hit the legs of
+/// people, walking or standing, not what they push or pull.
+pub fn is_person(p: &Pattern, labels: &[Vec<BeamLabel>]) -> bool {
+    let hits = p
+        .beam_ids
+        .iter()
+        .filter(|b| {
+            matches!(
+                labels.get(usize::from(b.laser)).and_then(|l| l.get(usize::from(b.beam))),
+                Some(BeamLabel::Leg { leg, .. }) if *leg < 2
+            )
+        })
+        .count();
+    2 * hits > p.beam_ids.len()
+}
+
 /// Whether a person counts as moving: not standing and faster than `threshold` m/s.
 pub fn person_moves(p: &PersonTruth, threshold: f64) -> bool {
     !p.standing && p.velocity[0].hypot(p.velocity[1]) > threshold
@@ -66,6 +85,7 @@ pub struct DatasetBuilder {
     sample_every: usize,
     warmup: usize,
     moving_speed: f64,
+    target: Target,
     dataset: Dataset,
     frames: usize,
     sampled: usize,
@@ -79,6 +99,7 @@ impl DatasetBuilder {
             sample_every: s.dataset.sample_every.max(1),
             warmup: s.perception.t_before,
             moving_speed: s.dataset.moving_speed_mps,
+            target: s.dataset.target,
             dataset: Dataset::default(),
             frames: 0,
             sampled: 0,
@@ -111,7 +132,10 @@ impl DatasetBuilder {
             .collect();
         let moving = |id: u32| speeds.get(&id).copied().unwrap_or(false);
         for pattern in self.perception.patterns() {
-            let m = is_moving(&pattern, labels, &moving);
+            let m = match self.target {
+                Target::Moving => is_moving(&pattern, labels, &moving),
+                Target::People => is_person(&pattern, labels),
+            };
             self.dataset.patterns.push(LabeledPattern {
                 pattern,
                 moving: m,
@@ -326,6 +350,28 @@ mod tests {
         ]];
         assert!(is_moving(&pattern(&[(0, 0), (0, 1)]), &carried, &moving));
         assert!(!is_moving(&pattern(&[(0, 2)]), &carried, &moving));
+    }
+
+    #[test]
+    fn people_label_every_leg_and_no_trolley() {
+        let leg = |person, leg| BeamLabel::Leg { person, leg };
+        let labels = vec![vec![
+            BeamLabel::Wall,
+            leg(1, 0),
+            leg(3, 1),
+            leg(3, 1),
+            leg(1, 2),
+            leg(1, 2),
+            BeamLabel::Static(0),
+        ]];
+        // A standing person's leg (3) is a person; so are two people's legs together.
+        assert!(is_person(&pattern(&[(0, 2), (0, 3)]), &labels));
+        assert!(is_person(&pattern(&[(0, 1), (0, 2), (0, 3)]), &labels));
+        // A trolley (leg 2), a wall beside a leg, a chair leg: not.
+        assert!(!is_person(&pattern(&[(0, 4), (0, 5)]), &labels));
+        assert!(!is_person(&pattern(&[(0, 0), (0, 1)]), &labels));
+        assert!(!is_person(&pattern(&[(0, 6)]), &labels));
+        assert!(!is_person(&pattern(&[(3, 0)]), &labels));
     }
 
     #[test]

@@ -186,18 +186,30 @@ pub struct Loaded {
     pub perception: PerceptionParams,
 }
 
-/// Loads the data of `--data` or `--scenario`.
+/// Loads the data of `--data` or `--scenario`, labelled for `target` (default: the scenario's;
+/// a folder labelled for another target is an error).
 pub fn load(
     data: Option<&Path>,
     scenario: Option<&str>,
     seed: Option<u64>,
     quiet: bool,
+    target: Option<qftr_core::target::Target>,
 ) -> anyhow::Result<Loaded> {
     let t0 = Instant::now();
     match (data, scenario) {
         (Some(dir), _) => {
-            let built = load_dir(dir, quiet)?;
             let (scen, s) = manifest_scenario_seed(dir)?;
+            if let Some(t) = target.filter(|t| *t != scen.dataset.target) {
+                return Err(InputError(format!(
+                    "target `{t}`: {} was labelled for `{}` (its manifest's dataset.target); \
+                     give --target {} or a scenario",
+                    dir.display(),
+                    scen.dataset.target,
+                    scen.dataset.target
+                ))
+                .into());
+            }
+            let built = load_dir(dir, quiet)?;
             Ok(Loaded {
                 name: scen.name,
                 seed: seed.unwrap_or(s),
@@ -207,7 +219,10 @@ pub fn load(
             })
         }
         (None, Some(s)) => {
-            let scen = resolve_scenario(s)?;
+            let mut scen = resolve_scenario(s)?;
+            if let Some(t) = target {
+                scen.dataset.target = t;
+            }
             let seed = seed.unwrap_or(scen.seed);
             let built = build(&scen, seed, quiet)?;
             Ok(Loaded {
@@ -232,5 +247,32 @@ pub fn flush(out: &mut impl Write) -> anyhow::Result<()> {
     match out.flush() {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
         _ => Ok(()),
+    }
+}
+
+/// `--target moving|people` of `paper`, `train`, `sweep` and `eval` (see
+/// [`qftr_core::target::Target`]).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct TargetArg {
+    /// What the detector finds: `moving` (the paper's moving objects) or `people` (anyone's
+    /// legs, walking or standing). Default: the scenario's `dataset.target` (`moving`); for
+    /// `eval`, the knowledge base's.
+    #[arg(long, value_name = "T", value_parser = ["moving", "people"])]
+    pub target: Option<String>,
+}
+
+impl TargetArg {
+    /// The target asked for, if any.
+    pub fn get(&self) -> Option<qftr_core::target::Target> {
+        self.target
+            .as_deref()
+            .and_then(qftr_core::target::Target::parse)
+    }
+
+    /// `s` with the target asked for, if any.
+    pub fn apply(&self, s: &mut Scenario) {
+        if let Some(t) = self.get() {
+            s.dataset.target = t;
+        }
     }
 }

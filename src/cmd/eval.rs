@@ -9,7 +9,7 @@ mod track;
 
 use super::common::warn_if_other_perception;
 use super::common::{
-    Loaded, load, manifest_scenario_seed, perception_for, person_sim_error, read_kb,
+    Loaded, TargetArg, load, manifest_scenario_seed, perception_for, person_sim_error, read_kb,
     resolve_scenario,
 };
 use super::{CmdResult, InputError, Outcome};
@@ -96,6 +96,10 @@ pub struct Args {
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// The target scored (default: the knowledge base's): with `people`, the simulated people
+    /// standing are scored too.
+    #[command(flatten)]
+    pub target: TargetArg,
 }
 
 fn one(x: f64) -> Stat {
@@ -151,6 +155,8 @@ pub fn evaluate(kb: &KnowledgeBase, loaded: &Loaded, started: Instant) -> Report
 #[derive(Serialize)]
 struct PersonReport<'a> {
     kb: String,
+    /// The knowledge base's target (`moving`, `people`).
+    target: &'static str,
     log: String,
     truth: String,
     window_deg: [f64; 2],
@@ -268,6 +274,7 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
     if args.json {
         let r = PersonReport {
             kb: args.kb.display().to_string(),
+            target: kb.target.as_str(),
             log: log_path.display().to_string(),
             truth: truth_path.display().to_string(),
             window_deg: [lo, hi],
@@ -317,6 +324,10 @@ fn eval_log(args: &Args, kb: &KnowledgeBase, log_path: &Path, truth_path: &Path)
             m.recall,
             m.f1
         );
+        println!(
+            "people standing: {} of {} found, recall {:.4}",
+            moving.ignored, moving.standing, moving.standing_recall
+        );
         if let Some(l) = &leg_level {
             println!("{}", legs::line(l));
         }
@@ -337,18 +348,21 @@ pub fn run(args: Args) -> CmdResult {
     if let (Some(log), Some(truth)) = (&args.log, &args.truth) {
         return eval_log(&args, &kb, log, truth);
     }
+    let target = args.target.get().unwrap_or(kb.target);
     let loaded = load(
         args.data.as_deref(),
         args.scenario.as_deref(),
         args.seed,
         args.quiet,
+        Some(target),
     )?;
     warn_if_other_perception(&kb, &loaded.perception, &format!("`{}`", loaded.name));
     let mut report = evaluate(&kb, &loaded, started);
     let mut funnel_report = None;
     if let Some(name) = &args.scenario {
         // Person level needs the simulation's people: a scenario, not a data folder.
-        let scen = resolve_scenario(name)?;
+        let mut scen = resolve_scenario(name)?;
+        scen.dataset.target = target;
         report.person = Some(
             qftr_bench::person_sim::person_levels(&scen, loaded.seed, &kb)
                 .map_err(person_sim_error)?,
@@ -362,7 +376,8 @@ pub fn run(args: Args) -> CmdResult {
     } else if let (true, Some(dir)) = (args.funnel, &args.data) {
         // The folder's scans are its scenario's run with its seed (a run is deterministic):
         // the simulator's truth for the causes comes from running it again.
-        let (scen, _) = manifest_scenario_seed(dir)?;
+        let (mut scen, _) = manifest_scenario_seed(dir)?;
+        scen.dataset.target = target;
         funnel_report = Some(
             qftr_bench::funnel_sim::funnel_simulation(&scen, loaded.seed, &kb)
                 .map_err(person_sim_error)?,
@@ -402,8 +417,16 @@ pub fn run(args: Args) -> CmdResult {
         );
         if let Some(p) = &report.person {
             println!(
-                "person level: precision {:.4}, recall {:.4} over all walking people in range, {:.4} over visible ones (a leg of >= 3 beams), F1 {:.4}",
-                p.all.precision, p.all.recall, p.visible.recall, p.all.f1
+                "person level: precision {:.4}, recall {:.4} over all {} in range, {:.4} over visible ones (a leg of >= 3 beams), F1 {:.4}",
+                p.all.precision,
+                p.all.recall,
+                if target.is_moving() {
+                    "walking people"
+                } else {
+                    "people, walking or standing"
+                },
+                p.visible.recall,
+                p.all.f1
             );
         }
         if let Some(f) = &funnel_report {

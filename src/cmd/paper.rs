@@ -78,6 +78,10 @@ pub struct Args {
     /// `segments` (every jump-distance segment of plausible width, as the ROS leg detectors).
     #[arg(long, value_name = "C", default_value = "minima", value_parser = ["minima", "segments"])]
     pub candidates: String,
+    /// The target (`people`: every person's legs are positive, walking or standing); the
+    /// model files record it.
+    #[command(flatten)]
+    pub target: super::common::TargetArg,
     /// Also run the *measure* table of paper-notes.md (Eq. 11 reading, example values, scan
     /// matching) by cross-validation on each of --measure-scenarios.
     #[arg(long)]
@@ -161,6 +165,7 @@ impl Args {
             measure: false,
             measure_scenarios: vec!["paper-hall".into(), "corridor".into()],
             ga: GaArgs::default(),
+            target: Default::default(),
         }
     }
 
@@ -276,7 +281,7 @@ fn scenes_of(args: &Args) -> anyhow::Result<Scenes> {
     };
     let candidates = candidates_of(&args.candidates)?;
     let seeds = args.seeds.as_ref().map_or(&[][..], |s| &s.0[..]);
-    let list = resolve_scenes(&names, seeds, args.seed, Some(candidates))?;
+    let list = resolve_scenes(&names, seeds, args.seed, Some(candidates), &args.target)?;
     let mut scens: Vec<Scenario> = Vec::new();
     for (s, _) in &list {
         if !scens.iter().any(|x| x.name == s.name) {
@@ -462,6 +467,7 @@ pub fn run(mut args: Args) -> CmdResult {
         kb_all.as_ref(),
         &built.dataset,
         &scen.perception,
+        scen.dataset.target,
     )
     .map_err(paper_error)
     .with_context(|| format!("writing {}", args.out.display()))?;

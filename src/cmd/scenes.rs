@@ -72,13 +72,15 @@ pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
 
 /// The scenes of a run: each scenario of `names` (in order) with each of `seeds` (in
 /// order), or with `seed` (default: the scenario's own) when `seeds` is empty; `candidates`
-/// (when given) applied to each. Every scene must build its patterns with the same perception settings
+/// (when given) applied to each, and `target` (when given). Every scene must label for one
+/// target and build its patterns with the same perception settings
 /// (one knowledge base records one set).
 pub fn resolve_scenes(
     names: &[String],
     seeds: &[u64],
     seed: Option<u64>,
     candidates: Option<Candidates>,
+    target: &super::common::TargetArg,
 ) -> anyhow::Result<Vec<(Scenario, u64)>> {
     let mut scenarios = Vec::with_capacity(names.len());
     for n in names {
@@ -86,6 +88,7 @@ pub fn resolve_scenes(
         if let Some(c) = candidates {
             s.perception.candidates = c;
         }
+        target.apply(&mut s);
         if scenarios
             .iter()
             .any(|(name, _): &(String, Scenario)| *name == s.name)
@@ -98,6 +101,14 @@ pub fn resolve_scenes(
         return Err(InputError("give --scenario S".into()).into());
     };
     for (name, s) in &scenarios[1..] {
+        if s.dataset.target != first.dataset.target {
+            return Err(InputError(format!(
+                "scenarios `{first_name}` and `{name}` label for different targets ({} and {}): \
+                 give --target",
+                first.dataset.target, s.dataset.target
+            ))
+            .into());
+        }
         let diff = perception_diff(&first.perception, &s.perception);
         if !diff.is_empty() {
             return Err(InputError(format!(

@@ -63,6 +63,9 @@ pub struct Args {
     /// The GA's settings.
     #[command(flatten)]
     pub ga: GaArgs,
+    /// The target of every job (`people`: standing people are positives and scored).
+    #[command(flatten)]
+    pub target: super::common::TargetArg,
 }
 
 fn input(e: SweepError) -> anyhow::Error {
@@ -202,7 +205,8 @@ pub fn run(mut args: Args) -> CmdResult {
         .scenario
         .clone()
         .unwrap_or_else(|| if args.quick { "quick" } else { "paper-hall" }.to_owned());
-    let base = resolve_scenario(&name)?;
+    let mut base = resolve_scenario(&name)?;
+    args.target.apply(&mut base);
     let speeds = match &args.robot_speed {
         Some(list) => parse_list_f64("--robot-speed", list).map_err(input)?,
         None => vec![

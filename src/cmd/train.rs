@@ -1,7 +1,7 @@
 //! `qftr train`: learn a knowledge base on every example of a data folder or a simulated
 //! scenario, and write it as JSON.
 
-use super::common::{Loaded, load};
+use super::common::{Loaded, TargetArg, load, manifest_scenario_seed};
 use super::scenes::{Seeds, build_union, describe, resolve_scenes, seeds_arg, union_name};
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::atomic::write_atomic;
@@ -9,7 +9,9 @@ use qftr_bench::cv::figures;
 use qftr_bench::progress;
 use qftr_core::candidates::Candidates;
 use qftr_core::learner::{GaParams, LearnerError};
+use qftr_core::method::KnowledgeBase;
 use qftr_core::metrics::table_figures;
+use qftr_core::target::Target;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -46,6 +48,10 @@ pub struct Args {
     /// How candidates are made (see `qftr paper --candidates`); with --scenario only.
     #[arg(long, value_name = "C", default_value = "minima", value_parser = ["minima", "segments"])]
     pub candidates: String,
+    /// The target; the file records it (a data folder's patterns are labelled for its
+    /// manifest's `dataset.target`).
+    #[command(flatten)]
+    pub target: TargetArg,
 }
 
 /// Runs `qftr train`.
@@ -54,14 +60,30 @@ pub fn run(args: Args) -> CmdResult {
     let params = args.ga.apply(GaParams::default())?;
     let candidates = super::paper::candidates_of(&args.candidates)?;
     let mut scenes = Vec::new();
+    let target: Target;
+    if let (Some(dir), Some(t)) = (&args.data, args.target.get()) {
+        let (scen, _) = manifest_scenario_seed(dir)?;
+        if scen.dataset.target != t {
+            return Err(InputError(format!(
+                "--target {t}: {} was labelled for `{}` (its manifest's dataset.target); give --scenario",
+                dir.display(),
+                scen.dataset.target
+            ))
+            .into());
+        }
+    }
     let loaded = match (&args.data, candidates) {
-        (Some(_), Candidates::Minima) => load(args.data.as_deref(), None, args.seed, args.quiet)?,
+        (Some(dir), Candidates::Minima) => {
+            target = manifest_scenario_seed(dir)?.0.dataset.target;
+            load(args.data.as_deref(), None, args.seed, args.quiet, None)?
+        }
         (None, c) => {
             let t = Instant::now();
             let seeds = args.seeds.as_ref().map_or(&[][..], |s| &s.0[..]);
             // The paper's minima keep a scenario file's own choice, as before.
             let c = (c != Candidates::Minima).then_some(c);
-            let list = resolve_scenes(&args.scenario, seeds, args.seed, c)?;
+            let list = resolve_scenes(&args.scenario, seeds, args.seed, c, &args.target)?;
+            target = list[0].0.dataset.target;
             let union = build_union(&list, args.quiet)?;
             scenes = union.scenes;
             Loaded {
@@ -96,7 +118,10 @@ pub fn run(args: Args) -> CmdResult {
         })?;
     bar.finish_and_clear();
     // The rules judge patterns built with these settings: eval and detect use them.
-    let kb = kb.with_perception(loaded.perception.clone());
+    let kb = KnowledgeBase {
+        target,
+        ..kb.with_perception(loaded.perception.clone())
+    };
     write_atomic(&args.out, kb.to_json().as_bytes())?;
     let f = figures(&table_figures(&kb, &refs));
     let of = if scenes.len() > 1 {
@@ -109,11 +134,16 @@ pub fn run(args: Args) -> CmdResult {
         format!("`{}` (seed {seed})", loaded.name)
     };
     println!(
-        "learned `{}` ({} rules, threshold {}) on {} moving / {} static patterns of {of} in \
+        "learned `{}` ({} rules, threshold {}{}) on {} moving / {} static patterns of {of} in \
          {:.1} s: training fp {} fn {} % correct {:.2}; wrote {}",
         kb.method,
         kb.rules.len(),
         kb.threshold,
+        if target.is_moving() {
+            String::new()
+        } else {
+            format!(", target {target}")
+        },
         loaded.built.dataset.moving(),
         loaded.built.dataset.static_count(),
         t0.elapsed().as_secs_f64(),

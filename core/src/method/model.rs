@@ -13,6 +13,7 @@ use super::geometric_rf::Forest;
 use crate::pattern::Pattern;
 use crate::perception::PerceptionParams;
 use crate::rule::Rule;
+use crate::target::Target;
 use serde::{Deserialize, Serialize};
 
 /// The default classification threshold on the best DOF.
@@ -43,6 +44,10 @@ pub struct KnowledgeBase {
     /// The random forest of the `geometric-rf` methods (None for rule-based methods).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub forest: Option<Forest>,
+    /// What it was learned to find ([`Target`]; `moving`, the default, is left out of the
+    /// JSON, so files written before this field read as `moving`).
+    #[serde(default, skip_serializing_if = "Target::is_moving")]
+    pub target: Target,
 }
 
 impl KnowledgeBase {
@@ -54,6 +59,7 @@ impl KnowledgeBase {
             perception: None,
             method: MethodName::Qftr,
             forest: None,
+            target: Target::Moving,
         }
     }
 
@@ -196,6 +202,7 @@ mod tests {
             perception: None,
             method: MethodName::Qftr,
             forest: None,
+            target: Target::Moving,
         };
         let p0 = pattern(0.0, 5, 4);
         assert_eq!(kb.best(&p0), (0.0, None));
@@ -281,7 +288,7 @@ mod tests {
             rules in prop::collection::vec(rule_strategy(), 0..5),
             threshold in 0.0f32..=1.0,
         ) {
-            let kb = KnowledgeBase { rules, threshold, perception: None, method: MethodName::Qftr, forest: None };
+            let kb = KnowledgeBase { rules, threshold, perception: None, method: MethodName::Qftr, forest: None, target: Target::Moving };
             let text = kb.to_json();
             let back = KnowledgeBase::from_json(&text).unwrap();
             prop_assert_eq!(&back, &kb);

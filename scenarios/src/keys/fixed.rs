@@ -221,5 +221,10 @@ pub fn fixed_keys() -> Vec<KeyDoc> {
             f(0.0, 10.0),
             "a pattern is a moving object when most of its beams hit legs of people faster than this, m/s",
         ),
+        k(
+            "dataset.target",
+            KeyKind::Enum(&qftr_core::target::Target::NAMES),
+            "what a positive pattern is: moving (most of its beams hit legs of people walking, the paper's) or people (anyone's legs, walking or standing; trolleys, cases and clutter are negative)",
+        ),
     ]
 }

@@ -3,6 +3,7 @@
 //! frames a run has, the scenario as a TOML table).
 
 use qftr_core::perception::PerceptionParams;
+use qftr_core::target::Target;
 use qftr_sim::config::{LaserConfig, RigLaserConfig, SimConfig};
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +36,10 @@ pub struct DatasetConfig {
     /// A pattern is a moving object when most of its beams hit legs of people whose body speed
     /// is above this, m/s (paper-notes.md: 0.1).
     pub moving_speed_mps: f64,
+    /// What a positive pattern is: `moving` (the paper's moving objects, the default, left out
+    /// of files) or `people` (anyone's legs, walking or standing; see [`Target`]).
+    #[serde(skip_serializing_if = "Target::is_moving")]
+    pub target: Target,
 }
 
 impl Default for DatasetConfig {
@@ -42,6 +47,7 @@ impl Default for DatasetConfig {
         Self {
             sample_every: PAPER_HALL_SAMPLE_EVERY,
             moving_speed_mps: 0.1,
+            target: Target::Moving,
         }
     }
 }
