@@ -221,14 +221,24 @@ impl ArtefactsConfig {
     /// constant over a slot of `dropout_persist_s` (each patch with its own phase), fresh
     /// in the next.
     pub fn patch_state(&self, key: u64, label: BeamLabel, p: [f64; 2], t: f64) -> f64 {
-        let (a, b) = match label {
+        self.cell_state(key, self.patch_of(label, p), t)
+    }
+
+    /// The patch a beam with `label` hit at `p` lies on (what [`Self::patch_state`] keys on):
+    /// beams on one patch share its state.
+    pub fn patch_of(&self, label: BeamLabel, p: [f64; 2]) -> (i64, i64) {
+        match label {
             BeamLabel::Leg { person, leg } => (i64::from(person) * 2 + i64::from(leg), -1),
             BeamLabel::Static(id) => {
                 let (a, b) = surface_cell(p, self.patch_m);
                 (i64::from(id) << 20 ^ a, b)
             }
             _ => surface_cell(p, self.patch_m),
-        };
+        }
+    }
+
+    /// [`Self::patch_state`] of patch `(a, b)` (from [`Self::patch_of`]) at time `t`.
+    pub fn cell_state(&self, key: u64, (a, b): (i64, i64), t: f64) -> f64 {
         let phase = unit(hash(key, 4, a, b));
         let slot = (t / self.dropout_persist_s + phase).floor() as i64;
         normal(hash(key ^ slot as u64, 5, a, b), hash(key, 6 + slot, a, b))

@@ -544,6 +544,9 @@ impl Simulation {
         let mut ranges = Vec::with_capacity(n);
         let mut labels = Vec::with_capacity(n);
         let mut draws = Vec::with_capacity(n);
+        // Neighbouring beams mostly hit the same patch: its state (a pure function of the
+        // patch and the scan's time) is computed once for a run of them.
+        let mut last_patch: Option<((i64, i64), f64)> = None;
         for i in 0..n {
             // One noise draw per beam whatever happens, so the noise stream stays aligned.
             let z: f64 = self.noise.sample(StandardNormal);
@@ -573,7 +576,16 @@ impl Simulation {
                         .unwrap_or(material::Material::Matte);
                     let cos = art::incidence_cos(&points, j, dirs[j]);
                     let reach = material::effective_reach(mat, a.reach_scale, cos);
-                    let g = rho * a.patch_state(self.art_key, label, p, time) + rest * dr.g;
+                    let cell = a.patch_of(label, p);
+                    let state = match last_patch {
+                        Some((c, st)) if c == cell => st,
+                        _ => {
+                            let st = a.cell_state(self.art_key, cell, time);
+                            last_patch = Some((cell, st));
+                            st
+                        }
+                    };
+                    let g = rho * state + rest * dr.g;
                     if material::no_return(d, reach, a.dropout_spread, g) {
                         None
                     } else {
