@@ -1,6 +1,7 @@
 //! `--target moving|people`: a model file records its target (and leaves the paper's out, so
-//! older files read the same), `people` labels the legs of people standing as positives and
-//! scores them, and a data folder labelled for one target is not scored for the other.
+//! older files read the same), `people` labels the legs of people standing as positives, learns
+//! rules that also read the width and scores the people standing, and a data folder labelled
+//! for one target is not scored for the other.
 
 use crate::util::{qftr_in, text};
 use serde_json::Value;
@@ -46,9 +47,21 @@ fn the_people_target_labels_and_scores_people_standing() {
     let people: Value =
         serde_json::from_slice(&std::fs::read(d.join("people.json")).expect("kb")).expect("json");
     assert_eq!(people["target"], "people");
+    // Its rules also read the width; the paper's do not.
+    let rules = people["rules"].as_array().expect("rules");
+    assert!(!rules.is_empty(), "{people}");
+    assert!(
+        rules.iter().all(|r| r.get("leg_width").is_some()),
+        "{people}"
+    );
     let moving: Value =
         serde_json::from_slice(&std::fs::read(d.join("moving.json")).expect("kb")).expect("json");
     assert!(moving.get("target").is_none(), "{moving}");
+    let rules = moving["rules"].as_array().expect("rules");
+    assert!(
+        rules.iter().all(|r| r.get("leg_width").is_none()),
+        "{moving}"
+    );
 
     // The same patterns, labelled for each target: the people standing add positives, and
     // person level counts them (the knowledge base's target is the default).

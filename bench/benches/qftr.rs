@@ -83,6 +83,7 @@ fn ranges(instants: usize) -> GeneRanges {
         t_before: instants,
         n_max: N_MAX,
         evolve_persistence: true,
+        max_width: None,
     }
 }
 
@@ -98,6 +99,7 @@ fn rule(persistence: Persistence, r: &GeneRanges) -> Rule {
         b_qt: 0.4,
         b_beams: 3,
         persistence,
+        width: None,
     }
     .decode(r)
 }

@@ -12,6 +12,11 @@
 //! | 5 | `b_qt`        | `[0, 1]`               | 0.01            | `Q_t = <b - 0.01, b, 1, 1>`         |
 //! | 6 | `b_beams`     | `1..=max_beams`        | 1               | `high_beams = <b - 1, b, max, max>` |
 //! | 7 | `persistence` | Eq. (7), (8), (9)      | -               | changes only if `evolve_persistence`|
+//! | 8 | `width`       | `0 <= lo <= hi <= max_width` m | `PREC_WIDTH` (0.01 m) | `leg_width = <lo - prec, lo, hi, hi + prec>` |
+//!
+//! The `width` gene (an extension for the target `people`, not the paper's) exists only when
+//! [`GeneRanges::max_width`] is set; without it a chromosome has the paper's 8 genes and the
+//! operators draw exactly the random numbers they always drew.
 //!
 //! The `S_t` step is one instant (a scan): its points stay on the integers `1..=t_before` when
 //! they start there, as [`Chromosome::from_example`] and random mutation make them.
@@ -31,13 +36,19 @@ pub const PREC_BEAMS: u32 = 1;
 pub const STEP_S_T: f32 = 1.0;
 /// Default precision of `b_gap`, metres.
 pub const PREC_GAP: f32 = 0.01;
+/// Precision of the `width` gene's bounds, metres.
+pub const PREC_WIDTH: f32 = 0.01;
+/// The widest `max_width`, metres (wider patterns are walls, not legs).
+pub const MAX_WIDTH_M: f32 = 1.0;
 
 /// Number of genes, in crossover order (`S_t` is one gene): `b_gap`, `n_neighbors`, `b_new`,
 /// `b_qs`, `s_t`, `b_qt`, `b_beams`, `persistence`.
 pub const N_GENES: usize = 8;
 
-/// Index of the `persistence` gene (the last).
+/// Index of the `persistence` gene (the last of the paper's).
 const PERSISTENCE_GENE: usize = 7;
+/// Index of the `width` gene (with [`GeneRanges::max_width`] only).
+const WIDTH_GENE: usize = 8;
 
 /// The ranges and precisions of the genes, from the training data.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -54,6 +65,10 @@ pub struct GeneRanges {
     pub n_max: usize,
     /// Whether the `persistence` gene may change (an extension; the paper learns Eq. (9)).
     pub evolve_persistence: bool,
+    /// With the `width` gene: the upper bound of its band, metres (`None`: the paper's
+    /// chromosome).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_width: Option<f32>,
 }
 
 impl GeneRanges {
@@ -80,6 +95,21 @@ impl GeneRanges {
             t_before,
             n_max,
             evolve_persistence: false,
+            max_width: None,
+        }
+    }
+
+    /// Sets [`GeneRanges::max_width`] to the widest finite width among `patterns`, at most
+    /// [`MAX_WIDTH_M`] (and at least [`PREC_WIDTH`]).
+    pub fn with_width<'a>(self, patterns: impl IntoIterator<Item = &'a Pattern>) -> Self {
+        let widest = patterns
+            .into_iter()
+            .map(Pattern::width)
+            .filter(|w| w.is_finite())
+            .fold(PREC_WIDTH, f32::max);
+        Self {
+            max_width: Some(widest.min(MAX_WIDTH_M)),
+            ..self
         }
     }
 
@@ -99,7 +129,23 @@ impl GeneRanges {
             },
             max_beams: self.max_beams.max(1),
             t_before: self.t_before.max(1),
+            max_width: self.max_width.map(|w| {
+                if w.is_finite() {
+                    w.clamp(PREC_WIDTH, MAX_WIDTH_M)
+                } else {
+                    MAX_WIDTH_M
+                }
+            }),
             ..*self
+        }
+    }
+
+    /// Genes the operators work on: the paper's 8, and `width` with `max_width`.
+    fn genes(&self) -> usize {
+        if self.max_width.is_some() {
+            WIDTH_GENE + 1
+        } else {
+            N_GENES
         }
     }
 
@@ -128,6 +174,9 @@ pub struct Chromosome {
     pub b_beams: u32,
     /// The QFTP's persistence (Eq. 9 unless evolved).
     pub persistence: Persistence,
+    /// `[lo, hi]` of the `width` gene, metres (with [`GeneRanges::max_width`] only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<[f32; 2]>,
 }
 
 /// `x` clamped into `[lo, hi]`; NaN becomes `lo`.
@@ -224,6 +273,12 @@ fn random_persistence<R: rand::Rng + ?Sized>(rng: &mut R) -> Persistence {
     }
 }
 
+/// `[lo, hi]` made finite, ordered and clamped into `[0, max]`.
+fn sane_band([lo, hi]: [f32; 2], max: f32) -> [f32; 2] {
+    let (lo, hi) = (clamp(lo, 0.0, max), clamp(hi, 0.0, max));
+    [lo.min(hi), lo.max(hi)]
+}
+
 /// A right shoulder from genes already made finite (never fails then; a crisp 0 otherwise).
 fn shoulder(b: f32, prec: f32, max: f32) -> Trapezoid {
     Trapezoid::right_shoulder(b, prec, max).unwrap_or_default()
@@ -247,6 +302,26 @@ impl Chromosome {
             b_qt: 0.5,
             b_beams: e.beams.clamp(1, r.max_beams),
             persistence: Persistence::PartialPersistence,
+            width: None,
+        }
+    }
+
+    /// With [`GeneRanges::max_width`], the `width` gene of an example `width` metres wide:
+    /// the band `[width - 0.03, width + 0.03]` clamped into `[0, max_width]` (a NaN width: the
+    /// whole range); without it, `self` unchanged.
+    pub fn with_width(self, width: f32, r: &GeneRanges) -> Self {
+        let r = r.sane();
+        let Some(max) = r.max_width else {
+            return self;
+        };
+        let band = if width.is_finite() {
+            [clamp(width - 0.03, 0.0, max), clamp(width + 0.03, 0.0, max)]
+        } else {
+            [0.0, max]
+        };
+        Self {
+            width: Some(band),
+            ..self
         }
     }
 
@@ -271,6 +346,13 @@ impl Chromosome {
                 PREC_BEAMS as f32,
                 r.max_beams as f32,
             ),
+            leg_width: match (self.width, r.max_width) {
+                (Some(w), Some(max)) => {
+                    let [lo, hi] = sane_band(w, max);
+                    Trapezoid::new((lo - PREC_WIDTH).max(0.0), lo, hi, hi + PREC_WIDTH).ok()
+                }
+                _ => None,
+            },
         }
     }
 
@@ -286,12 +368,14 @@ impl Chromosome {
             5 => swap(&mut x.b_qt, &mut y.b_qt),
             6 => swap(&mut x.b_beams, &mut y.b_beams),
             PERSISTENCE_GENE => swap(&mut x.persistence, &mut y.persistence),
+            WIDTH_GENE => swap(&mut x.width, &mut y.width),
             _ => {}
         }
     }
 
     /// Two-point crossover (Sec. IV): two distinct cut points `i < j` drawn from the
-    /// `N_GENES - 1` inner positions; the children swap genes `i..j`. Each gene keeps its own
+    /// `N_GENES - 1` inner positions (`N_GENES` with the width gene in both); the children
+    /// swap genes `i..j`. Each gene keeps its own
     /// range, so valid parents give valid children.
     pub fn two_point_crossover<R: rand::Rng + ?Sized>(
         &self,
@@ -300,8 +384,14 @@ impl Chromosome {
     ) -> (Self, Self) {
         let mut x = self.clone();
         let mut y = other.clone();
-        let i = rng.random_range(1..N_GENES);
-        let mut j = rng.random_range(1..N_GENES - 1);
+        // The width gene takes part when both parents have one.
+        let n = if self.width.is_some() && other.width.is_some() {
+            WIDTH_GENE + 1
+        } else {
+            N_GENES
+        };
+        let i = rng.random_range(1..n);
+        let mut j = rng.random_range(1..n - 1);
         if j >= i {
             j += 1;
         }
@@ -331,6 +421,12 @@ impl Chromosome {
             5 => self.b_qt = rng.random_range(0.0..=1.0),
             6 => self.b_beams = rng.random_range(1..=r.max_beams),
             PERSISTENCE_GENE if r.evolve_persistence => self.persistence = random_persistence(rng),
+            WIDTH_GENE => {
+                if let Some(max) = r.max_width {
+                    let (a, b) = (rng.random_range(0.0..=max), rng.random_range(0.0..=max));
+                    self.width = Some([a.min(b), a.max(b)]);
+                }
+            }
             _ => {}
         }
     }
@@ -366,20 +462,34 @@ impl Chromosome {
                 };
                 self.persistence = others[usize::from(rng.random_bool(0.5))];
             }
+            WIDTH_GENE => {
+                if let (Some(max), Some(w)) = (r.max_width, self.width) {
+                    let [mut lo, mut hi] = sane_band(w, max);
+                    if rng.random_bool(0.5) {
+                        lo = step(lo, PREC_WIDTH, 0.0, max, rng);
+                    } else {
+                        hi = step(hi, PREC_WIDTH, 0.0, max, rng);
+                    }
+                    self.width = Some([lo.min(hi), lo.max(hi)]);
+                }
+            }
             _ => {}
         }
     }
 
-    /// Mutation (Sec. IV): one gene chosen uniformly (among the first `N_GENES - 1` unless
-    /// `r.evolve_persistence`), mutated at random with probability `p_rm`, else by a step.
+    /// Mutation (Sec. IV): one gene chosen uniformly (among the first `N_GENES - 1`, with
+    /// `persistence` when `r.evolve_persistence` and `width` when `r.max_width` is set),
+    /// mutated at random with probability `p_rm`, else by a step.
     /// `p_rm` is clamped into `[0, 1]` (NaN counts as 0).
     pub fn mutate<R: rand::Rng + ?Sized>(&mut self, p_rm: f64, r: &GeneRanges, rng: &mut R) {
-        let genes = if r.evolve_persistence {
-            N_GENES
-        } else {
-            N_GENES - 1
+        // The paper's first 7, persistence when it evolves, then width when there is one.
+        let extra = usize::from(r.evolve_persistence) + usize::from(r.sane().genes() > N_GENES);
+        let drawn = rng.random_range(0..PERSISTENCE_GENE + extra);
+        let gene = match drawn {
+            g if g < PERSISTENCE_GENE => g,
+            PERSISTENCE_GENE if r.evolve_persistence => PERSISTENCE_GENE,
+            _ => WIDTH_GENE,
         };
-        let gene = rng.random_range(0..genes);
         let p_rm = if p_rm.is_nan() {
             0.0
         } else {
@@ -410,6 +520,11 @@ impl Chromosome {
             && d <= r.t_max()
             && (1..=r.max_beams).contains(&self.b_beams)
             && (r.evolve_persistence || self.persistence == Persistence::PartialPersistence)
+            && match (self.width, r.max_width) {
+                (None, None) => true,
+                (Some([lo, hi]), Some(max)) => 0.0 <= lo && lo <= hi && hi <= max,
+                _ => false,
+            }
     }
 }
 
@@ -428,6 +543,7 @@ mod tests {
             t_before: 10,
             n_max: 5,
             evolve_persistence: false,
+            max_width: None,
         }
     }
 
@@ -456,6 +572,7 @@ mod tests {
                 b_qt: 0.5,
                 b_beams: 3,
                 persistence: Persistence::PartialPersistence,
+                width: None,
             }
         );
         assert!(c.is_valid(&ranges()));
@@ -519,6 +636,7 @@ mod tests {
             b_qt: 0.5,
             b_beams: 0,
             persistence: Persistence::Persistence,
+            width: None,
         };
         let r = bad.decode(&ranges());
         assert_eq!(r.qftp.s_t, Trapezoid::new(1.0, 2.0, 7.0, 10.0).unwrap());
@@ -552,6 +670,7 @@ mod tests {
                 t_before: 10,
                 n_max: 5,
                 evolve_persistence: false,
+                max_width: None,
             }
         );
         let r = GeneRanges::from_patterns(std::iter::empty(), 10, 5);
@@ -571,6 +690,7 @@ mod tests {
             b_qt: 0.9,
             b_beams: 17,
             persistence: Persistence::PartialPersistence,
+            width: None,
         };
         let mut seen_cuts = std::collections::BTreeSet::new();
         for _ in 0..200 {
@@ -724,15 +844,19 @@ mod tests {
             1usize..15,
             0usize..7,
             any::<bool>(),
+            prop::option::of(-0.5f32..2.0),
         )
             .prop_map(
-                |(max_gap, prec_gap, max_beams, t_before, n_max, evolve_persistence)| GeneRanges {
-                    max_gap,
-                    prec_gap,
-                    max_beams,
-                    t_before,
-                    n_max,
-                    evolve_persistence,
+                |(max_gap, prec_gap, max_beams, t_before, n_max, evolve_persistence, max_width)| {
+                    GeneRanges {
+                        max_gap,
+                        prec_gap,
+                        max_beams,
+                        t_before,
+                        n_max,
+                        evolve_persistence,
+                        max_width,
+                    }
                 },
             )
     }
@@ -774,6 +898,8 @@ mod tests {
             && rule.qftp.s_t.a() >= 1.0
             && rule.qftp.s_t.d() <= r.t_before as f32
             && rule.n_neighbors <= r.n_max
+            && rule.leg_width.is_some() == r.max_width.is_some()
+            && rule.leg_width.as_ref().is_none_or(|w| t(w) && w.a() >= 0.0)
     }
 
     proptest! {
@@ -782,10 +908,12 @@ mod tests {
         fn operators_keep_genes_in_range(
             r in ranges_strategy(), e1 in example_strategy(), e2 in example_strategy(),
             seed in any::<u64>(), p_rm in 0.0f64..=1.0, steps in 1usize..60,
+            w1 in prop::option::of(-0.2f32..1.5), w2 in prop::option::of(-0.2f32..1.5),
         ) {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let mut x = Chromosome::from_example(&e1, &r);
-            let mut y = Chromosome::from_example(&e2, &r);
+            // A width of None stands for a pattern without a shape (NaN).
+            let mut x = Chromosome::from_example(&e1, &r).with_width(w1.unwrap_or(f32::NAN), &r);
+            let mut y = Chromosome::from_example(&e2, &r).with_width(w2.unwrap_or(f32::NAN), &r);
             prop_assert!(x.is_valid(&r) && y.is_valid(&r));
             for k in 0..steps {
                 let (c, d) = x.two_point_crossover(&y, &mut rng);
@@ -794,8 +922,8 @@ mod tests {
                 x = c;
                 y = d;
                 x.mutate(p_rm, &r, &mut rng);
-                y.random_mutation(k % N_GENES, &r, &mut rng);
-                x.step_mutation((k + 3) % N_GENES, &r, &mut rng);
+                y.random_mutation(k % (WIDTH_GENE + 1), &r, &mut rng);
+                x.step_mutation((k + 3) % (WIDTH_GENE + 1), &r, &mut rng);
                 prop_assert!(x.is_valid(&r), "{:?}", x);
                 prop_assert!(y.is_valid(&r), "{:?}", y);
                 prop_assert!(rule_is_valid(&x.decode(&r), &r));

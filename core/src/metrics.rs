@@ -283,6 +283,7 @@ mod tests {
                 persistence: Persistence::PartialPersistence,
             },
             high_beams: sh(2.0, 1.0, 30.0),
+            leg_width: None,
         }])
     }
 

@@ -112,6 +112,15 @@ pub struct ExampleSummary {
 }
 
 impl Pattern {
+    /// The pattern's width: the distance between the end points of its first and last beams
+    /// (metres; NaN for a pattern built without its shape). What a rule's `leg_width` reads.
+    pub fn width(&self) -> f32 {
+        match (self.shape.points.first(), self.shape.points.last()) {
+            (Some(a), Some(b)) => (a[0] - b[0]).hypot(a[1] - b[1]),
+            _ => f32::NAN,
+        }
+    }
+
     /// The `P_new` view for window size `n_neighbors` (`<= n_max`), with the instants that
     /// have history.
     pub fn view(&self, n_neighbors: usize) -> PnewView<'_> {

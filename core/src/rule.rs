@@ -23,6 +23,12 @@ pub struct Rule {
     pub qftp: Qftp,
     /// Proposition (5): the label `high_beams` on the pattern's `beams`.
     pub high_beams: Trapezoid,
+    /// An extension for the target `people` (not in the paper): the label `leg_width` on the
+    /// pattern's width ([`Pattern::width`], metres), a band that tells a leg from a chair leg
+    /// or a pillar when newness cannot (a person standing). `None` (the paper's rules): no
+    /// such proposition, and the JSON leaves it out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leg_width: Option<Trapezoid>,
 }
 
 /// `true` when `p`'s `P_new` block has the size its `t_before`, `n_max`, `n_cells` and
@@ -39,7 +45,8 @@ fn well_formed(p: &Pattern) -> bool {
 
 impl Rule {
     /// Degree of fulfilment on a pattern (Fig. 4): `min(mu_big_gap(gap), QFTP DOF on
-    /// P_new(n_neighbors), mu_high_beams(beams))`, in `[0, 1]`. 0 when `n_neighbors >
+    /// P_new(n_neighbors), mu_high_beams(beams))` (and `mu_leg_width(width)` when the rule has
+    /// it), in `[0, 1]`. 0 when `n_neighbors >
     /// p.n_max` or the pattern's `P_new` block is malformed. Does not allocate.
     #[inline]
     pub fn dof(&self, p: &Pattern) -> f32 {
@@ -50,7 +57,10 @@ impl Rule {
         if gap <= 0.0 {
             return 0.0;
         }
-        let beams = gap.min(self.high_beams.label(p.beams as f32));
+        let mut beams = gap.min(self.high_beams.label(p.beams as f32));
+        if let Some(w) = &self.leg_width {
+            beams = beams.min(w.label(p.width()));
+        }
         if beams <= 0.0 {
             return 0.0;
         }
@@ -157,7 +167,14 @@ impl fmt::Display for Rule {
         scans(f, &self.qftp.s_t)?;
         write!(f, " before now AND beams ")?;
         label(f, &self.high_beams, 0, "")?;
-        write!(f, " THEN moving object")
+        match &self.leg_width {
+            Some(w) => {
+                write!(f, " AND width ")?;
+                label(f, w, 2, " m")?;
+                write!(f, " THEN person")
+            }
+            None => write!(f, " THEN moving object"),
+        }
     }
 }
 
@@ -187,6 +204,7 @@ pub(crate) mod tests {
                 persistence: Persistence::PartialPersistence,
             },
             high_beams: shoulder(3.0, 1.0, 20.0),
+            leg_width: None,
         }
     }
 
@@ -213,6 +231,45 @@ pub(crate) mod tests {
 
     pub(crate) fn close(x: f32, y: f32) -> bool {
         (x - y).abs() < 1e-5
+    }
+
+    /// A rule that also reads the width (target `people`): the band `<0.05, 0.08, 0.2,
+    /// 0.25>` m; a pattern without a shape has no width and fulfils none of it.
+    #[test]
+    fn leg_width_by_hand() {
+        let r = Rule {
+            leg_width: Some(t(0.05, 0.08, 0.2, 0.25)),
+            ..rule()
+        };
+        let wide = |w: f32| Pattern {
+            shape: crate::features::Shape {
+                points: vec![[1.0, 0.0], [1.0, w / 2.0], [1.0, w]],
+                occluded: [false; 2],
+            },
+            ..pattern(0.5, 5, 4)
+        };
+        assert!(close(wide(0.12).width(), 0.12));
+        assert_eq!(r.dof(&wide(0.12)), 1.0);
+        // On the slopes: 0.065 -> 0.5, 0.2375 -> 0.25; a chair leg (0.03) and a pillar (0.4)
+        // -> 0.
+        assert!(close(r.dof(&wide(0.065)), 0.5));
+        assert!(close(r.dof(&wide(0.2375)), 0.25));
+        assert_eq!(r.dof(&wide(0.03)), 0.0);
+        assert_eq!(r.dof(&wide(0.4)), 0.0);
+        assert!(pattern(0.5, 5, 4).width().is_nan());
+        assert_eq!(r.dof(&pattern(0.5, 5, 4)), 0.0);
+        // The paper's rule ignores the width.
+        assert_eq!(rule().dof(&wide(0.4)), 1.0);
+        let text = r.to_string();
+        assert!(
+            text.ends_with("AND width is <0.05, 0.08, 0.20, 0.25> m THEN person"),
+            "{text}"
+        );
+        assert!(rule().to_string().ends_with("THEN moving object"));
+        let json = serde_json::to_value(rule()).unwrap();
+        assert!(json.get("leg_width").is_none());
+        let back: Rule = serde_json::from_value(serde_json::to_value(&r).unwrap()).unwrap();
+        assert_eq!(back, r);
     }
 
     #[test]
@@ -330,6 +387,7 @@ pub(crate) mod tests {
                         persistence,
                     },
                     high_beams,
+                    leg_width: None,
                 },
             )
     }

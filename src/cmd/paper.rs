@@ -169,9 +169,13 @@ impl Args {
         }
     }
 
-    /// The GA's parameters: the paper's, reduced with --quick, then the overrides.
+    /// The GA's parameters: the paper's, reduced with --quick, then the overrides; with the
+    /// target `people`, rules that read the width.
     pub fn ga_params(&self) -> anyhow::Result<ValidGaParams> {
-        let mut ga = GaParams::default();
+        let mut ga = GaParams {
+            width: self.target.get().is_some_and(|t| !t.is_moving()),
+            ..GaParams::default()
+        };
         if self.quick {
             ga.max_iterations = 15;
             ga.pop_size = 30;

@@ -217,7 +217,10 @@ pub fn run(mut args: Args) -> CmdResult {
                 .fold(0.0, f64::max),
         ],
     };
-    let mut ga = GaParams::default();
+    let mut ga = GaParams {
+        width: !base.dataset.target.is_moving(),
+        ..GaParams::default()
+    };
     if args.quick {
         ga.max_iterations = 15;
         ga.pop_size = 30;

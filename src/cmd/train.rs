@@ -57,7 +57,6 @@ pub struct Args {
 /// Runs `qftr train`.
 pub fn run(args: Args) -> CmdResult {
     let t0 = Instant::now();
-    let params = args.ga.apply(GaParams::default())?;
     let candidates = super::paper::candidates_of(&args.candidates)?;
     let mut scenes = Vec::new();
     let target: Target;
@@ -102,6 +101,11 @@ pub fn run(args: Args) -> CmdResult {
             .into());
         }
     };
+    // With the target `people`, rules also read the pattern's width.
+    let params = args.ga.apply(GaParams {
+        width: !target.is_moving(),
+        ..GaParams::default()
+    })?;
     let seed = loaded.seed;
     let refs: Vec<_> = loaded.built.dataset.patterns.iter().collect();
     let bar = progress::bar("learn", params.max_iterations as u64, args.quiet);

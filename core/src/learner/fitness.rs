@@ -22,6 +22,8 @@ pub struct PatternTable {
     t_before: usize,
     gap: Vec<f32>,
     beams: Vec<f32>,
+    /// [`crate::pattern::Pattern::width`] (NaN without a shape).
+    width: Vec<f32>,
     cells: Vec<u32>,
     instants: Vec<u32>,
     /// Start of each pattern's block in `values`; block `n` starts at
@@ -65,6 +67,7 @@ impl PatternTable {
             t_before,
             gap: Vec::with_capacity(data.len()),
             beams: Vec::with_capacity(data.len()),
+            width: Vec::with_capacity(data.len()),
             cells: Vec::with_capacity(data.len()),
             instants: Vec::with_capacity(data.len()),
             offset: Vec::with_capacity(data.len()),
@@ -105,6 +108,7 @@ impl PatternTable {
             };
             t.gap.push(p.gap);
             t.beams.push(p.beams as f32);
+            t.width.push(p.width());
             t.cells.push(cells);
             t.instants.push(instants);
             t.offset.push(t.values.len());
@@ -162,7 +166,10 @@ impl PatternTable {
         if g <= 0.0 {
             return 0.0;
         }
-        let b = g.min(rule.high_beams.label(self.beams[i]));
+        let mut b = g.min(rule.high_beams.label(self.beams[i]));
+        if let Some(w) = &rule.leg_width {
+            b = b.min(w.label(self.width[i]));
+        }
         if b <= 0.0 {
             return 0.0;
         }

@@ -120,6 +120,9 @@ impl<'a> Ga<'a> {
             table.n_max(),
         );
         ranges.evolve_persistence = params.evolve_persistence;
+        if params.width {
+            ranges = ranges.with_width(data.iter().map(|p| &p.pattern));
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let chromosomes: Vec<Chromosome> = data
             .iter()
@@ -134,7 +137,7 @@ impl<'a> Ga<'a> {
                     }
                     ExampleValues::BestAveragePnew => p.best_summary(),
                 };
-                Chromosome::from_example(&summary, &ranges)
+                Chromosome::from_example(&summary, &ranges).with_width(p.width(), &ranges)
             })
             .collect();
         let mut ga = Ga {

@@ -50,6 +50,7 @@ fn hand_rule() -> Rule {
             persistence: Persistence::PartialPersistence,
         },
         high_beams: shoulder(2.0, 1.0, 30.0),
+        leg_width: None,
     }
 }
 

@@ -91,6 +91,10 @@ pub struct GaParams {
     pub evolve_persistence: bool,
     /// How the initial population is taken from the examples population.
     pub initial_population: InitialPopulation,
+    /// Whether rules also read the pattern's width (the `width` gene and `leg_width`
+    /// proposition, an extension for the target `people`); the paper's rules do not.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub width: bool,
 }
 
 impl Default for GaParams {
@@ -107,6 +111,7 @@ impl Default for GaParams {
             threshold: 0.5,
             evolve_persistence: false,
             initial_population: InitialPopulation::default(),
+            width: false,
         }
     }
 }

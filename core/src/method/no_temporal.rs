@@ -115,6 +115,7 @@ mod tests {
                 persistence: Persistence::NonPersistence,
             },
             high_beams: t(0.0, 1.0, 100.0, 100.0),
+            leg_width: None,
         };
         let p = pattern();
         let cut = current_only(&p);
