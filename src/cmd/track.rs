@@ -79,10 +79,14 @@ pub struct TrackScanOut {
     pub tracks: Vec<TrackItem>,
 }
 
-/// Reads tracker settings (defaults without a file); errors name the file.
-pub fn read_tracker(path: Option<&Path>) -> anyhow::Result<TrackerParams> {
+/// Reads tracker settings (without a file, the defaults for the knowledge base's `target`:
+/// [`TrackerParams::for_target`]); errors name the file.
+pub fn read_tracker(
+    path: Option<&Path>,
+    target: qftr_core::target::Target,
+) -> anyhow::Result<TrackerParams> {
     let Some(path) = path else {
-        return Ok(TrackerParams::default());
+        return Ok(TrackerParams::for_target(target));
     };
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError(format!("cannot read {}: {e}", path.display())))?;
@@ -299,7 +303,7 @@ fn run_streaming(
 pub fn run(args: Args) -> CmdResult {
     let kb = read_kb(&args.kb)?;
     let mut params = perception_for(&kb, args.scenario.as_deref())?;
-    let tp = read_tracker(args.tracker.as_deref())?;
+    let tp = read_tracker(args.tracker.as_deref(), kb.target)?;
     let format = format_of(&args.log).map_err(|e| InputError(e.to_string()))?;
     // A CARMEN log file is streamed (it is read twice: not a pipe); the MCAP export needs the
     // scans again, so with `--mcap` the log is read whole, as bags and MCAP files are.

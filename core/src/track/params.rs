@@ -96,6 +96,17 @@ pub struct TrackerParams {
     pub occupied_scans: usize,
     /// Time step (s) used when two scans carry the same or decreasing timestamps.
     pub fallback_dt: f64,
+    /// A detection on a long-occupied cell (a person who has stood there, or a static
+    /// object) starts a track when this is above 0, and that track is confirmed only after
+    /// this many hits in a row (it dies at its first miss before): a person standing from
+    /// the start becomes a track, with high confidence. 0 (the default, and the target
+    /// `moving`'s): such a detection starts no track.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub still_start_hits: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Default for TrackerParams {
@@ -116,6 +127,26 @@ impl Default for TrackerParams {
             occupied_p: 0.7,
             occupied_scans: 8,
             fallback_dt: 0.1,
+            still_start_hits: 0,
+        }
+    }
+}
+
+/// [`TrackerParams::still_start_hits`] of the target `people`: 10 scans in a row (1.3 s at
+/// 7.5 Hz, 1 s at 10 Hz).
+pub const PEOPLE_STILL_START_HITS: usize = 10;
+
+impl TrackerParams {
+    /// The defaults for a detector of `target`: with `people`, a person standing on a
+    /// long-occupied cell may start a track ([`PEOPLE_STILL_START_HITS`]).
+    pub fn for_target(target: crate::target::Target) -> Self {
+        Self {
+            still_start_hits: if target.is_moving() {
+                0
+            } else {
+                PEOPLE_STILL_START_HITS
+            },
+            ..Self::default()
         }
     }
 }
@@ -151,6 +182,12 @@ impl TrackerParams {
             return Err(TrackParamsError::NotPositive {
                 name: "confirm_travel_m",
                 value: self.confirm_travel_m,
+            });
+        }
+        if self.still_start_hits > 64 {
+            return Err(TrackParamsError::Window {
+                hits: self.still_start_hits,
+                window: 64,
             });
         }
         if self.confirm_hits > self.confirm_window || self.confirm_window > 64 {

@@ -1,7 +1,8 @@
 //! The people tracker: leg detections paired into people, one constant-velocity Kalman filter
 //! per person in the odometry frame, global nearest-neighbour association on the Mahalanobis
 //! distance, confirmation after M hits in N scans, deletion after misses, and no track
-//! started on long-occupied cells. It follows the structure of Leigh et al.'s leg_tracker
+//! started on long-occupied cells (with `still_start_hits`, a track there is confirmed only
+//! after that many hits in a row: people standing from the start, for the target `people`). It follows the structure of Leigh et al.'s leg_tracker
 //! (ICRA 2015), with a global assignment in place of its greedy one.
 //!
 //! Deterministic: tracks are kept in creation order, ids count up from 1 and are never
@@ -97,6 +98,8 @@ pub struct Track {
     pub confirmed: bool,
     /// Where it started (odometry frame).
     pub start: [f64; 2],
+    /// It started on a long-occupied cell ([`TrackerParams::still_start_hits`]).
+    pub still_start: bool,
 }
 
 impl Track {
@@ -215,7 +218,12 @@ impl Tracker {
                 None => t.misses += 1,
             }
             let window_hits = (t.hit_mask & wmask).count_ones() as usize;
-            if !t.confirmed
+            if t.still_start {
+                // Hits in a row: such a track dies at its first miss before confirmation.
+                if !t.confirmed && t.misses == 0 && t.age >= p.still_start_hits {
+                    t.confirmed = true;
+                }
+            } else if !t.confirmed
                 && window_hits >= p.confirm_hits
                 && t.displacement() >= p.confirm_travel_m
             {
@@ -226,6 +234,8 @@ impl Tracker {
         self.tracks.retain(|t| {
             if t.confirmed {
                 t.misses <= max_misses
+            } else if t.still_start {
+                t.misses == 0
             } else if t.age < n {
                 // Young: it lives while it can still reach M hits in its first N scans.
                 let hits = t.hit_mask.count_ones() as usize;
@@ -236,7 +246,7 @@ impl Tracker {
             }
         });
         for (d, used) in people.iter().zip(used) {
-            if used || d.static_cell {
+            if used || (d.static_cell && p.still_start_hits == 0) {
                 continue;
             }
             let mut t = Track {
@@ -245,8 +255,9 @@ impl Tracker {
                 hit_mask: 1,
                 age: 1,
                 misses: 0,
-                confirmed: m <= 1 && p.confirm_travel_m == 0.0,
+                confirmed: !d.static_cell && m <= 1 && p.confirm_travel_m == 0.0,
                 start: d.odom_xy,
+                still_start: d.static_cell,
             };
             t.kf.clip_speed(p.max_speed);
             self.next_id += 1;
@@ -308,6 +319,47 @@ mod tests {
             report_misses: 2,
             ..Default::default()
         }
+    }
+
+    /// A person standing where the grid has long been occupied: no track by default; with
+    /// `still_start_hits` 5, confirmed on the fifth hit in a row (never reported before), and a
+    /// miss before that ends it; once confirmed it coasts through misses as any track.
+    #[test]
+    fn a_track_starts_on_a_person_standing_only_with_hits_in_a_row() {
+        let still = LegDetection {
+            odom_xy: [2.0, 1.0],
+            static_cell: true,
+        };
+        let run = |p: TrackerParams, pattern: &[bool]| {
+            let mut tr = Tracker::new(p).unwrap();
+            let mut reported = Vec::new();
+            for (k, &seen) in pattern.iter().enumerate() {
+                let dets: &[LegDetection] = if seen { &[still] } else { &[] };
+                tr.update(0.1 * (k + 1) as f64, dets);
+                reported.push(tr.reported().len());
+            }
+            reported
+        };
+        assert_eq!(run(params(), &[true; 8]), vec![0; 8]);
+        let p = TrackerParams {
+            still_start_hits: 5,
+            ..params()
+        };
+        assert_eq!(run(p.clone(), &[true; 6]), vec![0, 0, 0, 0, 1, 1]);
+        // A miss at the fourth scan: that track ends, the next starts over.
+        let seen = [true, true, true, false, true, true, true, true, true];
+        assert_eq!(run(p.clone(), &seen), vec![0, 0, 0, 0, 0, 0, 0, 0, 1]);
+        // Confirmed, then two misses (max_misses 2): still reported.
+        let seen = [true, true, true, true, true, false, false];
+        assert_eq!(run(p, &seen), vec![0, 0, 0, 0, 1, 1, 1]);
+        assert_eq!(
+            TrackerParams::for_target(crate::target::Target::People).still_start_hits,
+            super::super::params::PEOPLE_STILL_START_HITS
+        );
+        assert_eq!(
+            TrackerParams::for_target(crate::target::Target::Moving),
+            TrackerParams::default()
+        );
     }
 
     /// A person walking past: confirmed on the third hit, carried through a one-scan gap,

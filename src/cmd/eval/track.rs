@@ -64,7 +64,7 @@ fn print_clear_mot_row(c: &ClearMot) {
 
 /// `qftr eval --track`: CLEAR-MOT on `--log --truth` or on `--scenario`.
 pub fn eval_track(args: &Args, kb: &KnowledgeBase) -> CmdResult {
-    let tp = read_tracker(args.tracker.as_deref())?;
+    let tp = read_tracker(args.tracker.as_deref(), kb.target)?;
     if let (Some(log_path), Some(truth_path)) = (&args.log, &args.truth) {
         let text = std::fs::read_to_string(truth_path)
             .map_err(|e| InputError(format!("cannot read {}: {e}", truth_path.display())))?;
@@ -142,7 +142,9 @@ pub fn eval_track(args: &Args, kb: &KnowledgeBase) -> CmdResult {
     let Some(name) = args.scenario.as_deref() else {
         return Err(InputError("--track needs --log and --truth, or --scenario".into()).into());
     };
-    let scen = resolve_scenario(name)?;
+    // The people scored are those of the target (with `people`, the people standing too).
+    let mut scen = resolve_scenario(name)?;
+    scen.dataset.target = args.target.get().unwrap_or(kb.target);
     let seed = args.seed.unwrap_or(scen.seed);
     warn_if_other_perception(kb, &scen.perception, &format!("`{}`", scen.name));
     let t =
