@@ -502,6 +502,8 @@ fn eval_and_detect_use_a_learned_knowledge_base() {
         for d in l["detections"].as_array().unwrap() {
             assert!(num(d, "/dof") >= 0.5);
             assert_eq!(d["laser_xy"].as_array().unwrap().len(), 2);
+            // A knowledge base of moving objects detects moving objects only.
+            assert_eq!(d["moving"], true);
         }
     }
 }

@@ -268,6 +268,27 @@ fn tracks_go_into_mcap_as_foxglove_scene_entities() {
                 .iter()
                 .all(|e| e.cylinders.len() == 1 && e.texts.len() == 1)
         );
+        // Each entity says whether its person walks, as --json does; one standing is grey.
+        for (e, t) in u
+            .entities
+            .iter()
+            .zip(l["tracks"].as_array().expect("tracks"))
+        {
+            let moving = t["moving"].as_bool().expect("moving");
+            let meta: Vec<(&str, &str)> = e
+                .metadata
+                .iter()
+                .map(|kv| (kv.key.as_str(), kv.value.as_str()))
+                .collect();
+            assert_eq!(
+                meta,
+                vec![("moving", if moving { "true" } else { "false" })]
+            );
+            let c = e.cylinders[0].color.as_ref().expect("a colour");
+            assert_eq!(!moving, c.r == c.g && c.g == c.b, "{c:?}");
+            let [vx, vy] = [0, 1].map(|k| t["velocity_xy"][k].as_f64().expect("velocity"));
+            assert_eq!(moving, vx.hypot(vy) >= 0.3 - 1e-3, "{t}");
+        }
         shown += got.len();
     }
     assert!(shown > 100, "{shown} track entities");

@@ -42,7 +42,7 @@ pub struct Args {
     pub odometry: Option<super::odometry::OdometryMode>,
 }
 
-/// One detected moving object.
+/// One detection: a moving object, or with the target `people` a person.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DetectionOut {
     /// Centre in the laser's frame (x forward, y left), metres.
@@ -57,6 +57,10 @@ pub struct DetectionOut {
     pub gap: f32,
     /// The pattern's `beams`.
     pub beams: u32,
+    /// Whether it is moving: always for a knowledge base of the target `moving` (it finds
+    /// moving objects only); for `people`, whether its pattern looks new (its best average
+    /// `P_new` at least 0.5, the funnel's `p_new` stage).
+    pub moving: bool,
 }
 
 /// The output line of one laser message.
@@ -278,6 +282,8 @@ fn detect_instant(
                         rule,
                         gap: (p.gap * 1000.0).round() / 1000.0,
                         beams: p.beams,
+                        moving: kb.target.is_moving()
+                            || p.best_summary().average_pnew >= qftr_bench::funnel::PNEW_MIN,
                     });
                 }
             }

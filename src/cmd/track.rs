@@ -64,6 +64,8 @@ pub struct TrackItem {
     pub confidence: f64,
     /// Scans since the track started.
     pub age_scans: usize,
+    /// Whether the person is walking (speed at least 0.3 m/s) or standing.
+    pub moving: bool,
 }
 
 /// The output line of one laser message.
@@ -140,6 +142,7 @@ fn track_instant(
                         velocity_xy: t.velocity_xy.map(r3),
                         confidence: r3(t.confidence),
                         age_scans: t.age_scans,
+                        moving: t.moving,
                     })
                     .collect(),
             }
@@ -363,6 +366,7 @@ fn write_mcap(path: &Path, log: &LaserLog, run: &TrackRun) -> anyhow::Result<()>
                     odom_xy: t.odom_xy,
                     velocity_xy: t.velocity_xy,
                     confidence: t.confidence,
+                    moving: t.moving,
                 })
                 .collect()
         })

@@ -125,7 +125,13 @@ pub struct TrackOut {
     pub age_scans: usize,
     /// Scans in a row without a detection (it is coasting when > 0).
     pub misses: usize,
+    /// Whether the person is walking: its speed is at least [`MOVING_MPS`].
+    pub moving: bool,
 }
+
+/// A track at least this fast (m/s) is moving, as an annotated person is (0.3 m/s over its
+/// 2 s baseline in the scoring of a real log: above the jitter of someone standing).
+pub const MOVING_MPS: f64 = 0.3;
 
 /// The tracker.
 #[derive(Clone, Debug)]
@@ -281,6 +287,10 @@ impl Tracker {
                 confidence: (t.hit_mask & wmask).count_ones() as f64 / n,
                 age_scans: t.age,
                 misses: t.misses,
+                moving: {
+                    let [vx, vy] = t.kf.velocity();
+                    vx.hypot(vy) >= MOVING_MPS
+                },
             })
             .collect()
     }

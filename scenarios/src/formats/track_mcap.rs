@@ -8,8 +8,9 @@
 //!   recording's odometry frame (the tracks' frame when the detector ran on the log's
 //!   odometry);
 //! - `/tracks` (`foxglove.SceneUpdate`, frame `odom`): per confirmed track a translucent
-//!   cylinder coloured by its identity, an arrow along its velocity and its id as text; each
-//!   update replaces the previous one.
+//!   cylinder coloured by its identity when the person walks and grey when it stands, an arrow
+//!   along its velocity, its id as text and `moving: true|false` in the entity's metadata;
+//!   each update replaces the previous one.
 //!
 //! Log times are the messages' timestamps in nanoseconds.
 
@@ -17,8 +18,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use foxglove::schemas::{
-    ArrowPrimitive, FrameTransform, FrameTransforms, LaserScan, SceneEntity, SceneEntityDeletion,
-    SceneUpdate, TextPrimitive, scene_entity_deletion,
+    ArrowPrimitive, FrameTransform, FrameTransforms, KeyValuePair, LaserScan, SceneEntity,
+    SceneEntityDeletion, SceneUpdate, TextPrimitive, scene_entity_deletion,
 };
 use qftr_core::scan::{LaserScan as Scan, Pose2};
 
@@ -36,7 +37,12 @@ pub struct TrackMark {
     pub velocity_xy: [f64; 2],
     /// Confidence in [0, 1] (the cylinder's opacity grows with it).
     pub confidence: f64,
+    /// Whether the person walks (coloured by identity) or stands (grey).
+    pub moving: bool,
 }
+
+/// The grey of a person standing.
+const STANDING_RGB: [f64; 3] = [0.55, 0.55, 0.55];
 
 /// One laser message with the tracks confirmed after it.
 pub struct TrackFrame<'a> {
@@ -67,7 +73,13 @@ fn track_entity(t: f64, m: &TrackMark) -> SceneEntity {
     let [x, y] = m.odom_xy;
     let [vx, vy] = m.velocity_xy;
     let speed = vx.hypot(vy);
-    let rgba = id_color(m.id, 0.25 + 0.5 * m.confidence.clamp(0.0, 1.0));
+    let alpha = 0.25 + 0.5 * m.confidence.clamp(0.0, 1.0);
+    let rgba = if m.moving {
+        id_color(m.id, alpha)
+    } else {
+        let [r, g, b] = STANDING_RGB;
+        [r, g, b, alpha]
+    };
     let arrows = if speed > 0.05 {
         vec![ArrowPrimitive {
             pose: Some(pose(x, y, 1.0, vy.atan2(vx))),
@@ -93,6 +105,10 @@ fn track_entity(t: f64, m: &TrackMark) -> SceneEntity {
             scale_invariant: true,
             color: color([1.0, 1.0, 1.0, 1.0]),
             text: m.id.to_string(),
+        }],
+        metadata: vec![KeyValuePair {
+            key: "moving".into(),
+            value: m.moving.to_string(),
         }],
         ..SceneEntity::default()
     }
