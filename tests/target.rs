@@ -88,6 +88,13 @@ fn the_people_target_labels_and_scores_people_standing() {
     );
     let people_scored = |v: &Value| count(v, "/person/all/tp") + count(v, "/person/all/fn");
     assert!(people_scored(&p) > people_scored(&m));
+    // Under `people` the visible people are also split into walking and standing.
+    let split = &p["person"]["visible_split"];
+    assert!(count(split, "/standing") > 0, "{split}");
+    assert!(count(split, "/moving") > 0, "{split}");
+    let recall = split["standing_recall"].as_f64().expect("standing_recall");
+    assert!((0.0..=1.0).contains(&recall), "{split}");
+    assert!(m["person"].get("visible_split").is_none(), "{m}");
     assert_eq!(run("moving.json", &[])["examples"], m["examples"]);
 
     // A folder labelled for `moving` is not scored for `people`: exit 2, naming the target.

@@ -125,6 +125,11 @@ pub struct MovingLevel {
     /// is none): the recall on people standing.
     #[serde(default)]
     pub standing_recall: f64,
+    /// The people standing matched over the detections not matched with people walking
+    /// (`ignored / (ignored + fp)`; 0 when there is none): how many of the detections that are
+    /// not walkers are people standing (a chair leg is not).
+    #[serde(default)]
+    pub standing_precision: f64,
 }
 
 /// Scores per-scan detections (laser frame, leg blobs) against classed annotations.
@@ -169,6 +174,11 @@ pub fn score_moving(
             0.0
         } else {
             ignored as f64 / standing as f64
+        },
+        standing_precision: if ignored + fp == 0 {
+            0.0
+        } else {
+            ignored as f64 / (ignored + fp) as f64
         },
     }
 }
@@ -260,8 +270,10 @@ mod tests {
         assert_eq!((m.all.tp, m.all.fp, m.all.fn_), (1, 1, 1));
         assert_eq!((m.ignored, m.moving, m.standing), (1, 2, 2));
         assert!((m.all.precision - 0.5).abs() < 1e-12 && (m.all.recall - 0.5).abs() < 1e-12);
-        // One of the two standers found.
+        // One of the two standers found; of the two detections not on walkers, one is a
+        // stander.
         assert!((m.standing_recall - 0.5).abs() < 1e-12);
+        assert!((m.standing_precision - 0.5).abs() < 1e-12);
         assert_eq!(score_moving(&[], &BTreeMap::new(), w).standing_recall, 0.0);
     }
 }

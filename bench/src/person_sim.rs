@@ -4,6 +4,7 @@
 //! ([`crate::person`], the DROW convention), against all walking people in range and against
 //! the visible ones ([`crate::visible`]).
 
+use crate::moving_people::{Classed, score_moving};
 use crate::person::{Window, score};
 use crate::report::{DetectionFigures, PersonLevels};
 use crate::visible::visible_people;
@@ -54,6 +55,9 @@ pub fn person_levels(
     let mut detections: Vec<Vec<[f64; 2]>> = Vec::new();
     let mut truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
     let mut visible_truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
+    // With the target `people`: the visible people classed walking or standing.
+    let split = !s.dataset.target.is_moving();
+    let mut classed: BTreeMap<usize, Vec<Classed>> = BTreeMap::new();
     while let Some(f) = sim.next_frame() {
         perception
             .update(&f.scans, f.odom)
@@ -72,9 +76,10 @@ pub fn person_levels(
                 .collect(),
         );
         let seen = visible_people(&f.labels);
-        let people: Vec<(bool, [f64; 2])> = scored
+        let speed = s.dataset.moving_speed_mps;
+        let people: Vec<(bool, [f64; 2], bool)> = scored
             .people(&f)
-            .map(|(p, q)| (seen.contains(&p.id), q))
+            .map(|(p, q)| (seen.contains(&p.id), q, person_moves(p, speed)))
             .collect();
         let k = detections.len() - 1;
         if !people.is_empty() {
@@ -84,6 +89,19 @@ pub fn person_levels(
         if !visible.is_empty() {
             visible_truth.insert(k, visible);
         }
+        if split {
+            let c: Vec<Classed> = people
+                .iter()
+                .filter(|p| p.0)
+                .map(|&(_, xy, walks)| Classed {
+                    xy,
+                    speed: Some(if walks { f64::INFINITY } else { 0.0 }),
+                })
+                .collect();
+            if !c.is_empty() {
+                classed.insert(k, c);
+            }
+        }
     }
     let all = Window {
         min: -std::f64::consts::PI,
@@ -92,6 +110,7 @@ pub fn person_levels(
     Ok(PersonLevels {
         all: score(&detections, &truth, all).all,
         visible: score(&detections, &visible_truth, all).all,
+        visible_split: split.then(|| score_moving(&detections, &classed, all)),
     })
 }
 

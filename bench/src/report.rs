@@ -251,6 +251,11 @@ pub struct PersonLevels {
     /// Against the visible walking people in range (its recall is the one to read: a
     /// detection of an occluded person counts as a false positive here).
     pub visible: DetectionFigures,
+    /// With the target `people` (where `all` and `visible` count the people standing too):
+    /// the visible people split into walking (`all`, those standing "don't care") and
+    /// standing (`standing_recall`, `standing_precision`), as a real log's `moving_people`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub visible_split: Option<crate::moving_people::MovingLevel>,
 }
 
 /// One evaluation protocol's figures (see [`crate::protocol`]): over its runs (folds, or

@@ -428,6 +428,18 @@ pub fn run(args: Args) -> CmdResult {
                 p.visible.recall,
                 p.all.f1
             );
+            if let Some(v) = &p.visible_split {
+                println!(
+                    "visible people walking ({}): precision {:.4} recall {:.4} F1 {:.4}; standing ({}): recall {:.4}, precision {:.4} (of the detections not on walkers)",
+                    v.moving,
+                    v.all.precision,
+                    v.all.recall,
+                    v.all.f1,
+                    v.standing,
+                    v.standing_recall,
+                    v.standing_precision
+                );
+            }
         }
         if let Some(f) = &funnel_report {
             print!("{}", f.table());
