@@ -28,33 +28,21 @@ pub fn funnel_simulation(
     seed: u64,
     kb: &KnowledgeBase,
 ) -> Result<FunnelReport, PersonLevelError> {
-    let SimRun {
-        mut sim,
-        mut perception,
-        scored,
-    } = SimRun::new(s, seed, kb)?;
+    let run = SimRun::new(s, seed, kb)?;
     let rig = Rig {
-        mounts: sim.rig().iter().map(|m| m.pose()).collect(),
-        reach_m: sim.lasers().iter().map(|l| l.max_range).collect(),
-        blocked: sim.lasers().iter().map(|l| l.blocked).collect(),
-        max_range_m: f64::from(perception.params().max_range_m),
+        mounts: run.sim.rig().iter().map(|m| m.pose()).collect(),
+        reach_m: run.sim.lasers().iter().map(|l| l.max_range).collect(),
+        blocked: run.sim.lasers().iter().map(|l| l.blocked).collect(),
+        max_range_m: f64::from(run.perception.params().max_range_m),
     };
-    let (every, warmup) = (s.dataset.sample_every.max(1), perception.params().t_before);
     let all = Window {
         min: -std::f64::consts::PI,
         max: std::f64::consts::PI,
     };
     let mut funnel = Funnel::new(Unit::Person, Wedge::unlimited(all));
-    while let Some(f) = sim.next_frame() {
-        perception
-            .update(&f.scans, f.odom)
-            .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
-        if f.index < warmup || !f.index.is_multiple_of(every) {
-            continue;
-        }
+    run.each_sampled(s, |f, patterns, scored| {
         // Patterns are in the odometry frame, people in the world: both to the robot's.
         let from_odom = f.odom.inverse();
-        let patterns = perception.patterns();
         let candidates: Vec<Candidate> = patterns
             .iter()
             .map(|p| Candidate {
@@ -78,7 +66,7 @@ pub fn funnel_simulation(
                     .map(move |h| mount.transform_point(h))
             })
             .collect();
-        let people: Vec<(&PersonTruth, [f64; 2])> = scored.people(&f).collect();
+        let people: Vec<(&PersonTruth, [f64; 2])> = scored.people(f).collect();
         let annotations: Vec<[f64; 2]> = people.iter().map(|p| p.1).collect();
         let scan = FunnelScan {
             annotations: &annotations,
@@ -86,8 +74,8 @@ pub fn funnel_simulation(
             candidates: &candidates,
             detections: &detections,
         };
-        funnel.add_with_causes(&scan, |i, last| rig.cause(&f, people[i].0, last));
-    }
+        funnel.add_with_causes(&scan, |i, last| rig.cause(f, people[i].0, last));
+    })?;
     Ok(funnel.report())
 }
 

@@ -9,6 +9,7 @@ use crate::person::{Window, score};
 use crate::report::{DetectionFigures, PersonLevels};
 use crate::visible::visible_people;
 use qftr_core::method::KnowledgeBase;
+use qftr_core::pattern::Pattern;
 use qftr_core::perception::Perception;
 use qftr_scenarios::dataset::person_moves;
 use qftr_scenarios::{Scenario, ScenarioError};
@@ -46,30 +47,17 @@ pub fn person_levels(
     seed: u64,
     kb: &KnowledgeBase,
 ) -> Result<PersonLevels, PersonLevelError> {
-    let SimRun {
-        mut sim,
-        mut perception,
-        scored,
-    } = SimRun::new(s, seed, kb)?;
-    let (every, warmup) = (s.dataset.sample_every.max(1), perception.params().t_before);
     let mut detections: Vec<Vec<[f64; 2]>> = Vec::new();
     let mut truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
     let mut visible_truth: BTreeMap<usize, Vec<[f64; 2]>> = BTreeMap::new();
     // With the target `people`: the visible people classed walking or standing.
     let split = !s.dataset.target.is_moving();
     let mut classed: BTreeMap<usize, Vec<Classed>> = BTreeMap::new();
-    while let Some(f) = sim.next_frame() {
-        perception
-            .update(&f.scans, f.odom)
-            .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
-        if f.index < warmup || !f.index.is_multiple_of(every) {
-            continue;
-        }
+    SimRun::new(s, seed, kb)?.each_sampled(s, |f, patterns, scored| {
         // Detections are in the odometry frame, people in the world: both to the robot's.
         let from_odom = f.odom.inverse();
         detections.push(
-            perception
-                .patterns()
+            patterns
                 .iter()
                 .filter(|p| kb.is_moving(p))
                 .map(|p| from_odom.transform_point(p.odom_xy))
@@ -78,7 +66,7 @@ pub fn person_levels(
         let seen = visible_people(&f.labels);
         let speed = s.dataset.moving_speed_mps;
         let people: Vec<(bool, [f64; 2], bool)> = scored
-            .people(&f)
+            .people(f)
             .map(|(p, q)| (seen.contains(&p.id), q, person_moves(p, speed)))
             .collect();
         let k = detections.len() - 1;
@@ -102,7 +90,7 @@ pub fn person_levels(
                 classed.insert(k, c);
             }
         }
-    }
+    })?;
     let all = Window {
         min: -std::f64::consts::PI,
         max: std::f64::consts::PI,
@@ -160,6 +148,32 @@ impl SimRun {
             perception,
             scored,
         })
+    }
+}
+
+impl SimRun {
+    /// Runs the simulation to its end, every frame through the front end, and hands each
+    /// frame the data set of `s` samples (every `sample_every`-th once `t_before` frames of
+    /// history exist) to `visit` with its patterns and the people scored.
+    pub(crate) fn each_sampled(
+        mut self,
+        s: &Scenario,
+        mut visit: impl FnMut(&Frame, &[Pattern], &ScoredPeople),
+    ) -> Result<(), PersonLevelError> {
+        let (every, warmup) = (
+            s.dataset.sample_every.max(1),
+            self.perception.params().t_before,
+        );
+        while let Some(f) = self.sim.next_frame() {
+            self.perception
+                .update(&f.scans, f.odom)
+                .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
+            if f.index < warmup || !f.index.is_multiple_of(every) {
+                continue;
+            }
+            visit(&f, &self.perception.patterns(), &self.scored);
+        }
+        Ok(())
     }
 }
 

@@ -45,14 +45,24 @@ pub struct BuiltDataset {
 /// `labels[k][b]` is the label of beam `b` of the `k`-th scan of the update (`BeamId::laser`
 /// indexes the scans of the update); `moving` says which person ids move.
 pub fn is_moving(p: &Pattern, labels: &[Vec<BeamLabel>], moving: &dyn Fn(u32) -> bool) -> bool {
+    most_beams(
+        p,
+        labels,
+        |l| matches!(l, BeamLabel::Leg { person, .. } if moving(*person)),
+    )
+}
+
+/// Whether more than half of `p`'s beams have a label for which `hit` holds (a beam outside
+/// `labels` has none).
+fn most_beams(p: &Pattern, labels: &[Vec<BeamLabel>], hit: impl Fn(&BeamLabel) -> bool) -> bool {
     let hits = p
         .beam_ids
         .iter()
         .filter(|b| {
-            matches!(
-                labels.get(usize::from(b.laser)).and_then(|l| l.get(usize::from(b.beam))),
-                Some(BeamLabel::Leg { person, .. }) if moving(*person)
-            )
+            labels
+                .get(usize::from(b.laser))
+                .and_then(|l| l.get(usize::from(b.beam)))
+                .is_some_and(&hit)
         })
         .count();
     2 * hits > p.beam_ids.len()
@@ -61,17 +71,11 @@ pub fn is_moving(p: &Pattern, labels: &[Vec<BeamLabel>], moving: &dyn Fn(u32) ->
 /// Whether `p` is a person's leg (target `people`): more than half of its beams hit the legs of
 /// people, walking or standing, not what they push or pull.
 pub fn is_person(p: &Pattern, labels: &[Vec<BeamLabel>]) -> bool {
-    let hits = p
-        .beam_ids
-        .iter()
-        .filter(|b| {
-            matches!(
-                labels.get(usize::from(b.laser)).and_then(|l| l.get(usize::from(b.beam))),
-                Some(BeamLabel::Leg { leg, .. }) if *leg < 2
-            )
-        })
-        .count();
-    2 * hits > p.beam_ids.len()
+    most_beams(
+        p,
+        labels,
+        |l| matches!(l, BeamLabel::Leg { leg, .. } if *leg < 2),
+    )
 }
 
 /// Whether a person counts as moving: not standing and faster than `threshold` m/s.
