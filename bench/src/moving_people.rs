@@ -16,11 +16,11 @@
 use std::collections::BTreeMap;
 
 use qftr_core::scan::Pose2;
-use serde::{Deserialize, Serialize};
 
 use crate::clear_mot::Labelled;
 use crate::person::{MATCH_M, MERGE_M, Window, match_pairs, merge_people};
 use crate::report::DetectionFigures;
+pub use crate::report::MovingLevel;
 
 /// An annotated person faster than this is moving, m/s. The paper labels a person moving
 /// above 0.1 m/s of body speed; an annotated centre jitters by some centimetres from scan to
@@ -106,30 +106,6 @@ fn speed_at(track: &[(f64, [f64; 2])], t: f64) -> Option<f64> {
         let (a, b) = (before.1, after.1);
         (a[0] - b[0]).hypot(a[1] - b[1]) / dt
     })
-}
-
-/// The figures on the people who walk.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct MovingLevel {
-    /// True positives, false positives, false negatives (people moving), over every scan.
-    pub all: DetectionFigures,
-    /// Detections matched with people standing, not scored.
-    pub ignored: usize,
-    /// Annotations inside the window of people moving.
-    pub moving: usize,
-    /// Annotations inside the window of people standing.
-    pub standing: usize,
-    /// The speed above which an annotated person is moving, m/s.
-    pub moving_mps: f64,
-    /// The people standing matched (`ignored`) over those annotated (`standing`; 0 when there
-    /// is none): the recall on people standing.
-    #[serde(default)]
-    pub standing_recall: f64,
-    /// The people standing matched over the detections not matched with people walking
-    /// (`ignored / (ignored + fp)`; 0 when there is none): how many of the detections that are
-    /// not walkers are people standing (a chair leg is not).
-    #[serde(default)]
-    pub standing_precision: f64,
 }
 
 /// Scores per-scan detections (laser frame, leg blobs) against classed annotations.

@@ -242,6 +242,30 @@ pub struct MeasureRow {
     pub seconds: f64,
 }
 
+/// The figures on the people who walk, those standing apart ([`crate::moving_people`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MovingLevel {
+    /// True positives, false positives, false negatives (people moving), over every scan.
+    pub all: DetectionFigures,
+    /// Detections matched with people standing, not scored.
+    pub ignored: usize,
+    /// Annotations inside the window of people moving.
+    pub moving: usize,
+    /// Annotations inside the window of people standing.
+    pub standing: usize,
+    /// The speed above which an annotated person is moving, m/s.
+    pub moving_mps: f64,
+    /// The people standing matched (`ignored`) over those annotated (`standing`; 0 when there
+    /// is none): the recall on people standing.
+    #[serde(default)]
+    pub standing_recall: f64,
+    /// The people standing matched over the detections not matched with people walking
+    /// (`ignored / (ignored + fp)`; 0 when there is none): how many of the detections that are
+    /// not walkers are people standing (a chair leg is not).
+    #[serde(default)]
+    pub standing_precision: f64,
+}
+
 /// Person-level figures against two sets of people: all the walking people in range, and the
 /// visible ones only ([`crate::visible`]: a leg hit by at least 3 beams).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -255,7 +279,7 @@ pub struct PersonLevels {
     /// the visible people split into walking (`all`, those standing "don't care") and
     /// standing (`standing_recall`, `standing_precision`), as a real log's `moving_people`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub visible_split: Option<crate::moving_people::MovingLevel>,
+    pub visible_split: Option<MovingLevel>,
 }
 
 /// One evaluation protocol's figures (see [`crate::protocol`]): over its runs (folds, or
