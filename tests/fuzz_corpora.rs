@@ -179,7 +179,7 @@ mod round_trips {
             let data = synthetic(&spec, seed);
             let refs: Vec<_> = data.iter().collect();
             let params = GaParams { max_iterations: 2, pop_size: 8, ..Default::default() }.check().unwrap();
-            let mut kb = qftr_core::learner::learn(&refs, &params, seed, &mut |_| {}).unwrap();
+            let mut kb = KnowledgeBase::from(qftr_core::learner::learn(&refs, &params, seed, &mut |_| {}).unwrap());
             kb.threshold = threshold;
             let json = kb.to_json();
             prop_assert_eq!(KnowledgeBase::from_json(&json).unwrap(), kb);

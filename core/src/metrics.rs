@@ -183,6 +183,42 @@ pub fn pr_curve(
 mod tests {
     use super::*;
 
+    /// The GA (Fig. 7) learns a synthetic data set: 30 iterations, each observed, and its
+    /// knowledge base scores above 95 % on the training set and on a fresh one.
+    #[test]
+    fn learns_a_synthetic_data_set() {
+        use crate::learner::synthetic::{SyntheticSpec, synthetic};
+        use crate::learner::{GaParams, learn};
+        let spec = SyntheticSpec {
+            moving: 300,
+            statics: 1200,
+            ..SyntheticSpec::default()
+        };
+        let train = synthetic(&spec, 1);
+        let test = synthetic(&spec, 2);
+        let train: Vec<&LabeledPattern> = train.iter().collect();
+        let test: Vec<&LabeledPattern> = test.iter().collect();
+        let params = GaParams {
+            max_iterations: 30,
+            ..GaParams::default()
+        }
+        .check()
+        .unwrap();
+        let mut seen = Vec::new();
+        let kb = KnowledgeBase::from(
+            learn(&train, &params, 5, &mut |s| seen.push(s.iteration)).unwrap(),
+        );
+        assert_eq!(seen, (1..=30).collect::<Vec<_>>());
+        assert!(!kb.rules.is_empty());
+        for data in [&train, &test] {
+            let t = table_figures(&kb, data);
+            let d = detection(&kb, data);
+            let accuracy = (d.tp + d.tn) as f64 / data.len() as f64;
+            assert!(t.percent_correct > 95.0, "{t:?} {d:?}");
+            assert!(accuracy > 0.95, "{d:?}");
+        }
+    }
+
     #[test]
     fn table1_arithmetic_reproduces_the_papers_row() {
         // Test fold: 246.4 examples, fp 2.2, fn 7.4 => 96.10 %.

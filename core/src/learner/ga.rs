@@ -5,7 +5,6 @@ use super::fitness::{self, Evaluation, PatternTable};
 use super::{Confidence, ExampleValues, InitialPopulation, LearnerError, ValidGaParams};
 use crate::chromosome::{Chromosome, GeneRanges};
 use crate::dataset::LabeledPattern;
-use crate::method::KnowledgeBase;
 use crate::qftp::Persistence;
 use crate::rule::Rule;
 use rand::seq::SliceRandom;
@@ -222,26 +221,27 @@ impl<'a> Ga<'a> {
         self.iteration >= self.params.max_iterations
     }
 
-    /// Step 3 of Fig. 7: the knowledge base of the rules that seized at least one example and
-    /// whose `seized_ex >= fp`, fittest first, with the parameters' threshold.
-    pub fn finish(self) -> KnowledgeBase {
-        self.knowledge_base()
+    /// Step 3 of Fig. 7: the rules that seized at least one example and whose
+    /// `seized_ex >= fp`, fittest first, with the parameters' threshold (a
+    /// [`KnowledgeBase`](crate::method::KnowledgeBase) is made from them).
+    pub fn finish(self) -> Learned {
+        self.learned()
     }
 
-    /// The knowledge base [`Ga::finish`] would return now.
-    pub fn knowledge_base(&self) -> KnowledgeBase {
-        let rules = self
-            .selected()
-            .into_iter()
-            .map(|i| i.rule.clone())
-            .collect();
-        let mut kb = KnowledgeBase::new(rules);
-        kb.threshold = self.params.threshold;
-        kb
+    /// What [`Ga::finish`] would return now.
+    pub fn learned(&self) -> Learned {
+        Learned {
+            rules: self
+                .selected()
+                .into_iter()
+                .map(|i| i.rule.clone())
+                .collect(),
+            threshold: self.params.threshold,
+        }
     }
 
     /// The individuals the final selection keeps now (their rules are
-    /// [`Ga::knowledge_base`]'s, in the same order), with their tp, fp and tokens.
+    /// [`Ga::learned`]'s, in the same order), with their tp, fp and tokens.
     pub fn selected(&self) -> Vec<&Individual> {
         self.population.iter().filter(|i| i.is_selected()).collect()
     }
@@ -453,6 +453,24 @@ fn sort_by_fitness(pop: &mut [Individual]) {
     pop.sort_by(|a, b| b.fitness.total_cmp(&a.fitness));
 }
 
+/// The rules the GA learned and the classification threshold they go with.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Learned {
+    /// The selected rules, fittest first.
+    pub rules: Vec<Rule>,
+    /// A pattern is positive when the best DOF is at least this.
+    pub threshold: f32,
+}
+
+impl Learned {
+    /// Whether the rules classify `p` positive: its best DOF is above 0 and at least the
+    /// threshold (as a knowledge base of these rules does).
+    pub fn is_positive(&self, p: &crate::pattern::Pattern) -> bool {
+        let best = self.rules.iter().map(|r| r.dof(p)).fold(0.0f32, f32::max);
+        best > 0.0 && best >= self.threshold
+    }
+}
+
 /// Runs Fig. 7 to the end: [`Ga::init`], then [`Ga::next_iter`] until done (calling
 /// `observer` after each iteration), then [`Ga::finish`].
 pub fn learn(
@@ -460,7 +478,7 @@ pub fn learn(
     params: &ValidGaParams,
     seed: u64,
     observer: &mut dyn FnMut(&IterStats),
-) -> Result<KnowledgeBase, LearnerError> {
+) -> Result<Learned, LearnerError> {
     let mut ga = Ga::init(data, params, seed)?;
     while !ga.is_done() {
         let stats = ga.next_iter();

@@ -5,7 +5,6 @@ use super::*;
 use crate::fuzzy::Trapezoid;
 use crate::learner::synthetic::{SyntheticSpec, synthetic};
 use crate::learner::{Confidence, GaParams, InitialPopulation};
-use crate::metrics::{detection, table_figures};
 use crate::pattern::Pattern;
 use crate::qftp::{Persistence, Qftp};
 use proptest::prelude::*;
@@ -304,37 +303,14 @@ fn same_seed_same_knowledge_base_whatever_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| learn(&refs, &p, 42, &mut |_| {}).unwrap().to_json())
+            .install(|| serde_json::to_string(&learn(&refs, &p, 42, &mut |_| {}).unwrap()).unwrap())
     };
     let one = run(1);
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
-    assert_eq!(one, learn(&refs, &p, 42, &mut |_| {}).unwrap().to_json());
-    assert_ne!(one, learn(&refs, &p, 43, &mut |_| {}).unwrap().to_json());
-}
-
-#[test]
-fn learns_a_synthetic_data_set() {
-    let spec = SyntheticSpec {
-        moving: 300,
-        statics: 1200,
-        ..SyntheticSpec::default()
-    };
-    let train = synthetic(&spec, 1);
-    let test = synthetic(&spec, 2);
-    let train: Vec<&LabeledPattern> = train.iter().collect();
-    let test: Vec<&LabeledPattern> = test.iter().collect();
-    let mut seen = Vec::new();
-    let kb = learn(&train, &params(30), 5, &mut |s| seen.push(s.iteration)).unwrap();
-    assert_eq!(seen, (1..=30).collect::<Vec<_>>());
-    assert!(!kb.rules.is_empty());
-    for data in [&train, &test] {
-        let t = table_figures(&kb, data);
-        let d = detection(&kb, data);
-        let accuracy = (d.tp + d.tn) as f64 / data.len() as f64;
-        assert!(t.percent_correct > 95.0, "{t:?} {d:?}");
-        assert!(accuracy > 0.95, "{d:?}");
-    }
+    let json = |seed| serde_json::to_string(&learn(&refs, &p, seed, &mut |_| {}).unwrap()).unwrap();
+    assert_eq!(one, json(42));
+    assert_ne!(one, json(43));
 }
 
 #[test]
@@ -352,7 +328,7 @@ fn one_example_gives_one_rule_that_detects_it() {
         .unwrap();
         let kb = learn(&refs, &p, 1, &mut |_| {}).unwrap();
         assert!(!kb.rules.is_empty(), "pop_size {pop_size}");
-        assert!(kb.is_moving(&data[0].pattern));
+        assert!(kb.is_positive(&data[0].pattern));
     }
 }
 

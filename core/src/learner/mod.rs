@@ -4,8 +4,8 @@
 //!   [`GaParams::check`]; only valid parameters learn.
 //! - [`Ga`] is the algorithm's state: [`Ga::init`] builds the examples population,
 //!   [`Ga::next_iter`] runs one iteration (crossover and mutation without selection,
-//!   evaluation, token competition, resize and refill), [`Ga::finish`] selects the rules of
-//!   the final [`KnowledgeBase`](crate::method::KnowledgeBase).
+//!   evaluation, token competition, resize and refill), [`Ga::finish`] selects the rules
+//!   ([`Learned`]) of the final [`KnowledgeBase`](crate::method::KnowledgeBase).
 //! - [`learn`] runs it all, calling an observer after each iteration.
 //! - [`synthetic`]: labelled patterns drawn from a seed, for tests and benches.
 //! - [`fitness`]: the evaluation of rules on the training patterns and Eq. (11)-(14).
@@ -21,7 +21,7 @@ mod params;
 pub mod synthetic;
 
 pub use errors::LearnerError;
-pub use ga::{Ga, Individual, IterStats, learn};
+pub use ga::{Ga, Individual, IterStats, Learned, learn};
 pub use params::{
     Confidence, ExampleValues, GaParams, InitialPopulation, MAX_POP_SIZE, ValidGaParams,
 };

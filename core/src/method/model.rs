@@ -50,6 +50,16 @@ pub struct KnowledgeBase {
     pub target: Target,
 }
 
+impl From<crate::learner::Learned> for KnowledgeBase {
+    /// The knowledge base of the GA's rules, with their threshold.
+    fn from(l: crate::learner::Learned) -> Self {
+        Self {
+            threshold: l.threshold,
+            ..Self::new(l.rules)
+        }
+    }
+}
+
 impl KnowledgeBase {
     /// A knowledge base with the default threshold 0.5 and no perception settings.
     pub fn new(rules: Vec<Rule>) -> Self {

@@ -67,7 +67,7 @@ impl Method for QftrNoTemporal {
             })
             .collect();
         let refs: Vec<&LabeledPattern> = cut.iter().collect();
-        let mut kb = learn(&refs, params, seed, observer)?;
+        let mut kb = KnowledgeBase::from(learn(&refs, params, seed, observer)?);
         kb.method = MethodName::QftrNoTemporal;
         Ok(kb)
     }

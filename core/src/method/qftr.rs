@@ -23,7 +23,7 @@ impl Method for Qftr {
         seed: u64,
         observer: &mut dyn FnMut(&IterStats),
     ) -> Result<KnowledgeBase, LearnerError> {
-        learn(train, params, seed, observer)
+        learn(train, params, seed, observer).map(KnowledgeBase::from)
     }
 
     fn score(&self, kb: &KnowledgeBase, p: &Pattern) -> (f32, Option<usize>) {
