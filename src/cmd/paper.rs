@@ -27,6 +27,7 @@ use qftr_core::candidates::Candidates;
 use qftr_core::dataset::Dataset;
 use qftr_core::learner::{Confidence, ExampleValues, GaParams, LearnerError, ValidGaParams};
 use qftr_core::method::MethodName;
+use qftr_core::target::Target;
 use qftr_scenarios::Scenario;
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -169,11 +170,11 @@ impl Args {
         }
     }
 
-    /// The GA's parameters: the paper's, reduced with --quick, then the overrides; with the
+    /// The GA's parameters: the paper's, reduced with --quick, then the overrides; for the
     /// target `people`, rules that read the width.
-    pub fn ga_params(&self) -> anyhow::Result<ValidGaParams> {
+    pub fn ga_params(&self, target: Target) -> anyhow::Result<ValidGaParams> {
         let mut ga = GaParams {
-            width: self.target.get().is_some_and(|t| !t.is_moving()),
+            width: !target.is_moving(),
             ..GaParams::default()
         };
         if self.quick {
@@ -414,9 +415,10 @@ pub fn run(mut args: Args) -> CmdResult {
     if args.folds < 2 {
         return Err(InputError(format!("--folds must be at least 2, got {}", args.folds)).into());
     }
-    let params = args.ga_params()?;
     let scenes = scenes_of(&args)?;
     let scen = scenes.scens[0].clone();
+    // The scenes label for one target (`--target`, else the scenarios' `dataset.target`).
+    let params = args.ga_params(scen.dataset.target)?;
     // Every file goes to a hidden folder beside --out, put in place whole at the end.
     let staged =
         qftr_scenarios::StagedDir::new(&args.out, "report.json").map_err(scenario_error)?;
