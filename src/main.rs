@@ -20,6 +20,8 @@ enum Command {
     Paper(cmd::paper::Args),
     /// Write a ground-truthed dataset (CARMEN log, truth, manifest).
     Simulate(cmd::simulate::Args),
+    /// Write a synthetic DROW dataset in train/val/test splits (DR-SPAAM's layout).
+    Dataset(cmd::dataset::Args),
     /// Learn a knowledge base on all examples.
     Train(cmd::train::Args),
     /// Evaluate a knowledge base: Table-I figures and detection metrics.
@@ -52,6 +54,7 @@ fn main() -> ExitCode {
         None => cmd::paper::run(cmd::paper::Args::default_args()),
         Some(Command::Paper(a)) => cmd::paper::run(a),
         Some(Command::Simulate(a)) => cmd::simulate::run(a),
+        Some(Command::Dataset(a)) => cmd::dataset::run(a),
         Some(Command::Train(a)) => cmd::train::run(a),
         Some(Command::Eval(a)) => cmd::eval::run(a),
         Some(Command::Detect(a)) => cmd::detect::run(a),

@@ -179,7 +179,7 @@ fn drow_export_reads_as_dr_spaam_reads_it() {
         }
     }
     // The rear laser faces backwards: its `.odom2` heading is the base's plus pi.
-    let rear = odom2(&d.join("drow/quick-rear.odom2"));
+    let rear = odom2(&d.join("drow/quick-s3-rear.odom2"));
     let base = &log.odom[0].pose;
     let da = qftr_core::scan::normalize_angle(rear[0].1[3] - base.theta - std::f64::consts::PI);
     assert!(da.abs() < 1e-6, "rear heading {}", rear[0].1[3]);

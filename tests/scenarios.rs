@@ -154,12 +154,12 @@ fn paper_hall_folder_is_deterministic_and_reads_back() {
     // DROW: one line per scan of each laser in every file.
     for laser in ["front", "rear"] {
         for ext in ["csv", "wp", "wc", "wa", "odom2"] {
-            let p = a.join(format!("drow/paper-hall-{laser}.{ext}"));
+            let p = a.join(format!("drow/paper-hall-s1-{laser}.{ext}"));
             let text = std::fs::read_to_string(&p).expect("drow file");
             assert_eq!(text.lines().count(), 670, "{}", p.display());
         }
-        let csv =
-            std::fs::read_to_string(a.join(format!("drow/paper-hall-{laser}.csv"))).expect("csv");
+        let csv = std::fs::read_to_string(a.join(format!("drow/paper-hall-s1-{laser}.csv")))
+            .expect("csv");
         assert_eq!(
             csv.lines().next().expect("line").split(',').count(),
             2 + 361

@@ -2,6 +2,7 @@
 
 mod buildings;
 mod cluster;
+mod dataset;
 mod determinism;
 mod disk_errors;
 mod exports;

@@ -2,6 +2,7 @@
 
 pub mod common;
 pub mod convert;
+pub mod dataset;
 pub mod detect;
 pub mod eval;
 pub mod gate;

@@ -1,25 +1,32 @@
 //! DROW-style export (`qftr simulate --format drow` or `drow-450`), for learned detectors
 //! (DROW, DR-SPAAM), laid out as the DROW data set is and read by DR-SPAAM's `DROWHandle`.
 //!
-//! One sequence per laser of the rig, in `drow/` (or `drow-450/`):
-//! - `<scenario>-<laser>.csv`: one scan per line, `seq,time,range_0,...,range_{n-1}`; a beam
-//!   with no return is [`NO_RETURN`] (29.96 m, what DROW's SICK S300 logs hold), as in DROW;
-//! - `<scenario>-<laser>.wp`: person annotations, one line per scan, `seq,[[r,phi],...]` (JSON
-//!   after the first comma): the centre of every person that at least one beam of the written
-//!   scan hits, in polar coordinates in the laser's frame (`r` metres, `phi` radians, 0 straight
-//!   ahead, positive to the left, DROW's convention);
-//! - `<scenario>-<laser>.wc`, `.wa`: wheelchair and walker annotations (DROW's other classes):
-//!   present with `seq,[]` lines, since the simulator has neither;
-//! - `<scenario>-<laser>.odom2`: `seq,time,x,y,a`, the *scanner's* pose in the odometry frame
-//!   (the robot's odometry pose composed with the laser's mounting), as DROW's `.odom2` files.
+//! One sequence per laser of the rig, in `drow/` (or `drow-450/`, or a split folder of
+//! `qftr dataset`), named `<scenario>-s<seed>-<laser>` ([`NAMING`]) so that the sequences of
+//! runs of different scenarios and seeds can share one folder:
+//! - `<stem>.csv`: one scan per line, `seq,time,range_0,...,range_{n-1}`; a beam with no return
+//!   is [`NO_RETURN`] (29.96 m, what DROW's SICK S300 logs hold), as in DROW;
+//! - `<stem>.wp`: person annotations, `seq,[[r,phi],...]` (JSON after the first comma): the
+//!   centre of every person that at least one beam of the written scan hits, in polar
+//!   coordinates in the laser's frame (`r` metres, `phi` radians, 0 straight ahead, positive to
+//!   the left, DROW's convention). One line per scan, or per `every`-th scan
+//!   ([`DrowOptions::every`]): as in DROW's own data, every scan is in the `.csv` (the temporal
+//!   context DR-SPAAM and DROW-T5 read) and the annotated ones are the training samples;
+//! - `<stem>.wc`, `.wa`: wheelchair and walker annotations (DROW's other classes), on the same
+//!   scans as `.wp`, with `seq,[]` lines, since the simulator has neither;
+//! - `<stem>.odom2`: `seq,time,x,y,a`, the *scanner's* pose in the odometry frame (the robot's
+//!   odometry pose composed with the laser's mounting), as DROW's `.odom2` files.
 //!
 //! **Beam angles.** Beam `i` of a line has bearing `angle_min + i * angle_increment` (radians,
-//! in the laser's frame, counter-clockwise), the values `manifest.json` records for the
-//! sequence under `drow`. `drow` keeps each laser's own beams. DR-SPAAM's loader does not read
-//! angles: it assumes DROW's layout, 450 beams 0.5 degrees apart centred ahead (`-112.25` to
+//! in the laser's frame, counter-clockwise), the values the manifest records for the
+//! sequence. `drow` keeps each laser's own beams: the whole field of view, for any beam count.
+//! A simulated laser is centred ahead, so its bearings are what DR-SPAAM's
+//! `get_laser_phi(angle_inc, num_pts)` (its `Detector.set_laser_spec`) computes from the
+//! manifest's `angle_increment` and `beams` ([`DrowSequence::centred`]). DR-SPAAM's training
+//! loader assumes DROW's layout, 450 beams 0.5 degrees apart centred ahead (`-112.25` to
 //! `+112.25` degrees). `drow-450` ([`DROW_LAYOUT`]) resamples every laser to that layout (each
 //! DROW beam takes the nearest beam of the laser within half a step, otherwise no return), so
-//! DR-SPAAM trains and evaluates on the export unchanged.
+//! DR-SPAAM trains and evaluates on the export unchanged; a wider laser loses its outer beams.
 //!
 //! `seq` is the scan's index among the laser lines of `scans.clf` (and `scan` of
 //! `truth.jsonl`), so the three formats cross-reference.
@@ -65,7 +72,26 @@ pub const DROW_LAYOUT: BeamLayout = BeamLayout {
     angle_increment: 0.5 * std::f64::consts::PI / 180.0,
 };
 
-/// One written sequence, as `manifest.json` records it under `drow`.
+/// How a sequence's files are named: scenario, seed and laser, each with characters other
+/// than ASCII letters, digits, `-` and `_` replaced by `_` (recorded in the manifest).
+pub const NAMING: &str = "<scenario>-s<seed>-<laser>";
+
+/// The files' common name of `laser`'s sequence of a run of `scenario` with `seed` ([`NAMING`]).
+pub fn stem(scenario: &str, seed: u64, laser: &str) -> String {
+    format!("{}-s{seed}-{}", sanitize(scenario), sanitize(laser))
+}
+
+/// How the sequences of a run are written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DrowOptions {
+    /// Resample every laser to [`DROW_LAYOUT`] (`drow-450`); else each laser's own beams.
+    pub resample: bool,
+    /// Annotate every `every`-th scan of a laser (its first scan, then every `every`-th;
+    /// 1: every scan). Every scan is written to the `.csv` and `.odom2` whatever `every`.
+    pub every: usize,
+}
+
+/// One written sequence, as the manifest records it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DrowSequence {
     /// The laser's rig index.
@@ -78,20 +104,52 @@ pub struct DrowSequence {
     pub resampled: bool,
     /// The range written for no return, metres.
     pub no_return_m: f32,
+    /// The scenario simulated.
+    #[serde(default)]
+    pub scenario: String,
+    /// The seed of the run.
+    #[serde(default)]
+    pub seed: u64,
+    /// The laser's name.
+    #[serde(default)]
+    pub laser_name: String,
+    /// The field of view the `.csv` lines span, `(beams - 1) * angle_increment`, degrees.
+    #[serde(default)]
+    pub fov_deg: f64,
+    /// Whether the beams are centred ahead (`angle_min = -fov / 2`): then DR-SPAAM's
+    /// `get_laser_phi(angle_increment, beams)` gives their bearings.
+    #[serde(default)]
+    pub centred: bool,
+    /// Every how many scans one is annotated (1: every scan).
+    #[serde(default = "one")]
+    pub annotated_every: usize,
+    /// Scans written (lines of the `.csv`).
+    #[serde(default)]
+    pub scans: usize,
+    /// Scans annotated (lines of the `.wp`).
+    #[serde(default)]
+    pub annotated_scans: usize,
+    /// People annotated, summed over the annotated scans.
+    #[serde(default)]
+    pub people: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 struct Seq {
     files: [(PathBuf, BufWriter<File>); 5],
     mount: qftr_core::scan::LaserMount,
     layout: BeamLayout,
+    entry: DrowSequence,
 }
 
 /// Writes the DROW-style files of a run.
 pub struct DrowWriter {
     seqs: Vec<Seq>,
     names: Vec<String>,
-    sequences: Vec<DrowSequence>,
-    resample: bool,
+    options: DrowOptions,
 }
 
 const EXT: [&str; 5] = ["csv", "wp", "wc", "wa", "odom2"];
@@ -131,23 +189,36 @@ fn drow_range(r: f32, range_max: f32) -> f32 {
 }
 
 impl DrowWriter {
-    /// Creates `dir` and one sequence of files per laser; `resample` writes every laser in
-    /// [`DROW_LAYOUT`]. `folder` is `dir`'s name inside the dataset folder.
+    /// Creates `dir` and one sequence of files per laser of a run of `scenario` with `seed`.
+    /// `folder` is `dir`'s path inside the dataset folder (the stems' prefix).
     pub fn create(
         dir: &Path,
         folder: &str,
         scenario: &str,
+        seed: u64,
         rig: &[RigEntry],
-        resample: bool,
+        options: DrowOptions,
     ) -> Result<Self, ScenarioError> {
         std::fs::create_dir_all(dir).map_err(werr(dir))?;
+        let options = DrowOptions {
+            every: options.every.max(1),
+            ..options
+        };
         let mut seqs = Vec::new();
         let mut names = Vec::new();
-        let mut sequences = Vec::new();
         for r in rig {
-            let stem = format!("{}-{}", sanitize(scenario), sanitize(&r.name));
+            let stem = stem(scenario, seed, &r.name);
             let mut open = |ext: &str| -> Result<(PathBuf, BufWriter<File>), ScenarioError> {
                 let p = dir.join(format!("{stem}.{ext}"));
+                if p.exists() {
+                    return Err(ScenarioError::Write {
+                        path: p.clone(),
+                        source: std::io::Error::new(
+                            std::io::ErrorKind::AlreadyExists,
+                            "two sequences of the dataset have this name",
+                        ),
+                    });
+                }
                 names.push(format!("{folder}/{stem}.{ext}"));
                 let f = File::create(&p).map_err(werr(&p))?;
                 Ok((p, BufWriter::new(f)))
@@ -164,36 +235,41 @@ impl DrowWriter {
                 angle_min: r.angle_min,
                 angle_increment: r.angle_increment,
             };
-            let layout = if resample { DROW_LAYOUT } else { own };
-            sequences.push(DrowSequence {
+            let layout = if options.resample { DROW_LAYOUT } else { own };
+            let span = layout.beams.saturating_sub(1) as f64 * layout.angle_increment;
+            let entry = DrowSequence {
                 laser: r.index,
                 stem: format!("{folder}/{stem}"),
                 layout,
-                resampled: resample,
+                resampled: options.resample,
                 no_return_m: NO_RETURN,
-            });
+                scenario: scenario.to_string(),
+                seed,
+                laser_name: r.name.clone(),
+                fov_deg: span.to_degrees(),
+                centred: (layout.angle_min + span / 2.0).abs() < 1e-9,
+                annotated_every: options.every,
+                scans: 0,
+                annotated_scans: 0,
+                people: 0,
+            };
             seqs.push(Seq {
                 files,
                 mount: r.mount,
                 layout,
+                entry,
             });
         }
         Ok(Self {
             seqs,
             names,
-            sequences,
-            resample,
+            options,
         })
     }
 
     /// The files, relative to the dataset folder.
     pub fn files(&self) -> Vec<String> {
         self.names.clone()
-    }
-
-    /// The sequences written, for `manifest.json`.
-    pub fn sequences(&self) -> Vec<DrowSequence> {
-        self.sequences.clone()
     }
 
     /// Writes the scans of `frame`; `first_scan` is the index of its first scan in the log.
@@ -209,7 +285,7 @@ impl DrowWriter {
                 angle_increment: scan.angle_increment,
             };
             // Which source beam each written beam shows.
-            let source: Vec<Option<usize>> = if self.resample {
+            let source: Vec<Option<usize>> = if self.options.resample {
                 (0..seq.layout.beams)
                     .map(|j| nearest_beam(&own, &seq.layout, j))
                     .collect()
@@ -220,6 +296,18 @@ impl DrowWriter {
             for i in &source {
                 let r = i.map_or(NO_RETURN, |i| drow_range(scan.ranges[i], scan.range_max));
                 let _ = write!(line, ",{r}");
+            }
+            let o = frame.odom.compose(&seq.mount.pose());
+            let odom = format!("{id},{},{},{},{}", frame.time, o.x, o.y, o.theta);
+            let annotated = seq.entry.scans % self.options.every == 0;
+            seq.entry.scans += 1;
+            let (csv, rest) = seq.files.split_at_mut(1);
+            let (dets, odom2) = rest.split_at_mut(3);
+            for ((path, w), l) in csv.iter_mut().chain(odom2.iter_mut()).zip([line, odom]) {
+                writeln!(w, "{l}").map_err(werr(path))?;
+            }
+            if !annotated {
+                continue;
             }
             let labels = frame.labels.get(k);
             let hit: BTreeSet<u32> = source
@@ -241,30 +329,31 @@ impl DrowWriter {
                     format!("[{},{}]", x.hypot(y), y.atan2(x))
                 })
                 .collect();
-            let o = frame.odom.compose(&seq.mount.pose());
+            seq.entry.annotated_scans += 1;
+            seq.entry.people += people.len();
             let lines = [
-                line,
                 format!("{id},[{}]", people.join(",")),
                 format!("{id},[]"),
                 format!("{id},[]"),
-                format!("{id},{},{},{},{}", frame.time, o.x, o.y, o.theta),
             ];
-            for ((path, w), l) in seq.files.iter_mut().zip(lines) {
+            for ((path, w), l) in dets.iter_mut().zip(lines) {
                 writeln!(w, "{l}").map_err(werr(path))?;
             }
         }
         Ok(())
     }
 
-    /// Flushes every file.
-    pub fn finish(self) -> Result<(), ScenarioError> {
+    /// Flushes every file; returns the sequences written, for the manifest.
+    pub fn finish(self) -> Result<Vec<DrowSequence>, ScenarioError> {
+        let mut out = Vec::new();
         for seq in self.seqs {
             for (path, w) in seq.files {
                 let f = w.into_inner().map_err(|e| werr(&path)(e.into_error()))?;
                 f.sync_all().map_err(werr(&path))?;
             }
+            out.push(seq.entry);
         }
-        Ok(())
+        Ok(out)
     }
 }
 

@@ -29,3 +29,21 @@ pub struct RigEntry {
     #[serde(default)]
     pub range_max: f64,
 }
+
+/// The rig of a simulation, as the manifest records it.
+pub fn rig_of(sim: &qftr_sim::Simulation) -> Vec<RigEntry> {
+    sim.lasers()
+        .iter()
+        .enumerate()
+        .map(|(index, l)| RigEntry {
+            index,
+            name: l.name.clone(),
+            message: format!("ROBOTLASER{}", index + 1),
+            mount: l.mount,
+            beams: l.beams,
+            angle_min: l.angle_min(),
+            angle_increment: l.increment,
+            range_max: l.max_range,
+        })
+        .collect()
+}

@@ -15,9 +15,9 @@ use qftr_sim::Simulation;
 
 use crate::error::{ScenarioError, werr};
 use crate::formats::carmen::CarmenWriter;
-use crate::formats::drow::{DrowSequence, DrowWriter};
+use crate::formats::drow::{DrowOptions, DrowWriter, NAMING};
 use crate::formats::foxglove::McapExporter;
-use crate::formats::rig::RigEntry;
+use crate::formats::rig::rig_of;
 use crate::formats::truth::frame_lines;
 use crate::output::format::Format;
 use crate::output::manifest::{MANIFEST, Manifest};
@@ -61,21 +61,7 @@ fn write_into(
     let start = std::time::Instant::now();
     let mut sim = Simulation::new(&s.sim, seed)?;
     let rig_mounts = sim.rig();
-    let rig: Vec<RigEntry> = sim
-        .lasers()
-        .iter()
-        .enumerate()
-        .map(|(index, l)| RigEntry {
-            index,
-            name: l.name.clone(),
-            message: format!("ROBOTLASER{}", index + 1),
-            mount: l.mount,
-            beams: l.beams,
-            angle_min: l.angle_min(),
-            angle_increment: l.increment,
-            range_max: l.max_range,
-        })
-        .collect();
+    let rig = rig_of(&sim);
     // The configuration simulated: a `mix` scenario draws its sensors per seed, so the rig's
     // heights and noise are the drawn ones, not the file's.
     let drawn = sim.config().clone();
@@ -119,12 +105,12 @@ fn write_into(
         (Format::Drow450, "drow-450", true),
     ] {
         if formats.contains(&format) {
-            let d = DrowWriter::create(&dir.join(folder), folder, &s.name, &rig, resample)?;
+            let options = DrowOptions { resample, every: 1 };
+            let d = DrowWriter::create(&dir.join(folder), folder, &s.name, seed, &rig, options)?;
             files.extend(d.files());
             drow.push(d);
         }
     }
-    let drow_sequences: Vec<DrowSequence> = drow.iter().flat_map(DrowWriter::sequences).collect();
     let mut mcap = if formats.contains(&Format::Mcap) {
         files.push("dataset.mcap".to_string());
         Some(McapExporter::create(
@@ -198,8 +184,9 @@ fn write_into(
             .sync_all()
             .map_err(werr(&truth_path))?;
     }
+    let mut drow_sequences = Vec::new();
     for d in drow {
-        d.finish()?;
+        drow_sequences.extend(d.finish()?);
     }
     if let Some(m) = mcap {
         m.finish()?;
@@ -215,6 +202,7 @@ fn write_into(
         frames,
         rig,
         files,
+        drow_naming: (!drow_sequences.is_empty()).then(|| NAMING.to_string()),
         drow: drow_sequences,
     };
     let path = dir.join(MANIFEST);

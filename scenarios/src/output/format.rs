@@ -13,6 +13,7 @@ pub enum Format {
     Drow,
     /// `drow-450/`: the same, every laser resampled to DROW's 450-beam layout (what DR-SPAAM's
     /// loader assumes).
+    #[serde(rename = "drow-450", alias = "drow450")]
     Drow450,
     /// `dataset.mcap`: Foxglove MCAP with the official Foxglove schemas (protobuf).
     Mcap,

@@ -31,8 +31,11 @@ pub struct Manifest {
     pub rig: Vec<RigEntry>,
     /// The files written, relative to the folder.
     pub files: Vec<String>,
+    /// How the DROW sequences are named ([`crate::formats::drow::NAMING`]), when there are any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drow_naming: Option<String>,
     /// The DROW sequences written (`--format drow` / `drow-450`): each one's files, beam
-    /// layout and no-return value.
+    /// layout, field of view and no-return value.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drow: Vec<DrowSequence>,
 }
@@ -45,5 +48,15 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, ScenarioError> {
     let path = dir.join(MANIFEST);
     let text =
         std::fs::read_to_string(&path).map_err(|e| bad_dataset(&path, None, e.to_string()))?;
+    if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+        && v.get("kind").and_then(|k| k.as_str()) == Some(crate::output::split_dataset::SPLIT_KIND)
+    {
+        return Err(bad_dataset(
+            &path,
+            None,
+            "a split DROW dataset (`qftr dataset`), not a `qftr simulate` folder: give one of \
+             its runs' scenario and seed (--scenario, --seed) instead",
+        ));
+    }
     serde_json::from_str(&text).map_err(|e| bad_dataset(&path, Some(e.line()), e.to_string()))
 }
