@@ -2,6 +2,7 @@
 //! See `../shared/spec/contract.md` for the contract of every command.
 
 mod cmd;
+mod live;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -44,6 +45,10 @@ enum Command {
     Scenarios(cmd::scenarios::Args),
     /// Compare a real log's raw-scan statistics with a simulation of a scenario.
     Realism(cmd::realism::Args),
+    /// Detect and track as scans arrive: a ROS 2 node, or a recording at its own timing.
+    Live(cmd::live::Args),
+    /// Publish a recording as ROS 2 topics at its own timing.
+    Replay(cmd::replay::Args),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +66,8 @@ fn main() -> ExitCode {
         Some(Command::Track(a)) => cmd::track::run(a),
         Some(Command::Convert(a)) => cmd::convert::run(a),
         Some(Command::Sweep(a)) => cmd::sweep::run(a),
+        Some(Command::Live(a)) => cmd::live::run(a),
+        Some(Command::Replay(a)) => cmd::replay::run(a),
         Some(Command::Merge(a)) => cmd::merge::run(a),
         Some(Command::Gate(a)) => cmd::gate::run(a),
         Some(Command::Render(a)) => cmd::render::run(a),

@@ -12,6 +12,7 @@ mod gate_junit;
 mod kill;
 mod learning;
 mod legs;
+mod live;
 mod many_scenes;
 mod motion;
 mod outputs;

@@ -93,7 +93,7 @@ pub struct DetectRun {
 
 impl DetectRun {
     /// A run with nothing detected or refused yet, room for `scans` laser messages.
-    fn with_capacity(scans: usize) -> Self {
+    pub(crate) fn with_capacity(scans: usize) -> Self {
         Self {
             scans: Vec::with_capacity(scans),
             failed: 0,
@@ -176,7 +176,7 @@ pub fn detect_log_patterns(
 /// The rig of a log, from the first message of each laser (its pose relative to the robot's),
 /// and whether the log has odometry (see [`super::odometry::has_odometry`]).
 #[derive(Default)]
-struct RigSurvey {
+pub(crate) struct RigSurvey {
     mounts: Vec<Option<LaserMount>>,
     first_pose: Option<qftr_core::scan::Pose2>,
     moves: bool,
@@ -184,7 +184,8 @@ struct RigSurvey {
 }
 
 impl RigSurvey {
-    fn see(&mut self, m: &LaserMessage, path: &std::path::Path) -> anyhow::Result<()> {
+    /// Takes in one laser message: its laser's mounting (from the first), the pose.
+    pub(crate) fn see(&mut self, m: &LaserMessage, path: &std::path::Path) -> anyhow::Result<()> {
         if m.laser >= MAX_LASERS {
             return Err(InputError(format!(
                 "{}: laser index {} is beyond the {MAX_LASERS} lasers a rig may have",
@@ -217,21 +218,24 @@ impl RigSurvey {
         }
     }
 
+    /// The rig's lasers, in index order (a laser never seen at the origin).
+    pub(crate) fn rig(&self) -> Vec<LaserMount> {
+        if self.mounts.is_empty() {
+            return vec![LaserMount::default()];
+        }
+        self.mounts
+            .iter()
+            .copied()
+            .map(Option::unwrap_or_default)
+            .collect()
+    }
+
     fn perception(
         &self,
         params: PerceptionParams,
         path: &std::path::Path,
     ) -> anyhow::Result<Perception> {
-        let rig: Vec<LaserMount> = if self.mounts.is_empty() {
-            vec![LaserMount::default()]
-        } else {
-            self.mounts
-                .iter()
-                .copied()
-                .map(Option::unwrap_or_default)
-                .collect()
-        };
-        Ok(Perception::new(params, &rig)
+        Ok(Perception::new(params, &self.rig())
             .map_err(|e| InputError(format!("{}: {e}", path.display())))?)
     }
 }
@@ -244,7 +248,7 @@ fn per_msg_ok(run: &DetectRun, first: usize) -> bool {
 /// Runs perception and `kb` over one instant; a refusal is counted in `run` (the first with
 /// its file and `line`). `patterns` is left holding the instant's patterns (empty on a
 /// refusal).
-fn detect_instant(
+pub(crate) fn detect_instant(
     kb: &KnowledgeBase,
     perception: &mut Perception,
     inst: &Instant,

@@ -111,7 +111,7 @@ pub struct TrackRun {
 
 /// Feeds one instant's detections (`msgs`) to `tracker` and returns, per message, the tracks
 /// it reports then.
-fn track_instant(
+pub(crate) fn track_instant(
     perception: &Perception,
     msgs: &[ScanOut],
     tracker: &mut Tracker,
