@@ -42,6 +42,8 @@ enum Command {
     Scenarios(cmd::scenarios::Args),
     /// Compare a real log's raw-scan statistics with a simulation of a scenario.
     Realism(cmd::realism::Args),
+    /// Fit a scenario's free keys to a recording's raw scans (minimising `realism`'s summary).
+    Calibrate(cmd::calibrate::Args),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +65,7 @@ fn main() -> ExitCode {
         Some(Command::Render(a)) => cmd::render::run(a),
         Some(Command::Scenarios(a)) => cmd::scenarios::run(a),
         Some(Command::Realism(a)) => cmd::realism::run(a),
+        Some(Command::Calibrate(a)) => cmd::calibrate::run(a),
     };
     cmd::finish(result)
 }

@@ -1,6 +1,7 @@
 //! End-to-end tests of the whole pipeline, one test binary with a module per area.
 
 mod buildings;
+mod calibrate;
 mod cluster;
 mod determinism;
 mod disk_errors;

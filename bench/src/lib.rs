@@ -22,7 +22,9 @@
 //! - [`sweep`]: density and group-size sweeps (`qftr sweep`, `qftr merge`).
 //! - [`gate`]: the bars of `qftr gate` and the report field it reads; [`junit`]: its JUnit XML.
 //! - [`tracking`]: the tracker in simulation, scored with CLEAR-MOT on true identities.
-//! - [`realism`]: how far a simulation is from a real recording (`qftr realism`);
+//! - [`calibrate`]: a scenario fitted to a recording's raw scans (`qftr calibrate`).
+//! - [`realism`]: how far a simulation is from a real recording (`qftr realism`), and
+//!   [`realism_sim`] the simulation with the recording's rig it compares;
 //!   [`moving_people`]: a real log scored on the people who walk.
 //!
 //! ```
@@ -45,6 +47,7 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
+pub mod calibrate;
 pub mod clear_mot;
 pub mod cv;
 pub mod folds;
@@ -66,6 +69,7 @@ pub mod plots;
 pub mod progress;
 pub mod protocol;
 pub mod realism;
+pub mod realism_sim;
 pub mod report;
 pub mod sweep;
 pub mod table;

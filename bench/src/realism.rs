@@ -636,6 +636,85 @@ pub fn compare(real: &Samples, sim: &Samples) -> RealismReport {
     }
 }
 
+/// The bar colour of a simulation in the histograms (orange).
+pub const SIM_COLOR: RGBColor = RGBColor(230, 120, 20);
+
+/// Draws one histogram panel per row of `rows` into `panels` (in order): the recording's
+/// sample (blue) beside each of `sims` (their colours), bars side by side in 20 bins from the
+/// smallest value to the 99th percentile of all, each sample's shares; `caption` titles a
+/// panel. Errors name `path`.
+pub fn histogram_panels<DB: DrawingBackend>(
+    path: &Path,
+    panels: &[DrawingArea<DB, plotters::coord::Shift>],
+    rows: &[StatRow],
+    real: &Samples,
+    sims: &[(&Samples, RGBColor)],
+    caption: &dyn Fn(&StatRow) -> String,
+) -> Result<(), PlotError> {
+    let empty = Vec::new();
+    for (row, area) in rows.iter().zip(panels.iter()) {
+        let a = real.get(row.name.as_str()).unwrap_or(&empty);
+        let series: Vec<(&Vec<f64>, RGBColor)> = std::iter::once((a, BLUE))
+            .chain(
+                sims.iter()
+                    .map(|(s, c)| (s.get(row.name.as_str()).unwrap_or(&empty), *c)),
+            )
+            .collect();
+        let all: Vec<f64> = series.iter().flat_map(|(v, _)| v.iter().copied()).collect();
+        let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = quantile(&all, 0.99);
+        let (lo, hi) = if lo.is_finite() && hi > lo {
+            (lo, hi)
+        } else {
+            (0.0, 1.0)
+        };
+        let bins = 20usize;
+        let w = (hi - lo) / bins as f64;
+        let hist = |v: &[f64]| -> Vec<f64> {
+            let mut h = vec![0.0; bins];
+            for x in v {
+                let i = (((x - lo) / w).floor().max(0.0) as usize).min(bins - 1);
+                h[i] += 1.0;
+            }
+            let n = v.len().max(1) as f64;
+            h.iter().map(|c| c / n).collect()
+        };
+        let hists: Vec<(Vec<f64>, RGBColor)> = series.iter().map(|(v, c)| (hist(v), *c)).collect();
+        let top = hists
+            .iter()
+            .flat_map(|(h, _)| h.iter().copied())
+            .fold(0.0f64, f64::max)
+            .max(1e-3)
+            * 1.1;
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption(row), ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(25)
+            .y_label_area_size(35)
+            .build_cartesian_2d(lo..hi, 0.0..top)
+            .map_err(|e| draw_err(path, e))?;
+        chart
+            .configure_mesh()
+            .light_line_style(TRANSPARENT)
+            .x_labels(4)
+            .y_labels(3)
+            .label_style(("sans-serif", 11))
+            .draw()
+            .map_err(|e| draw_err(path, e))?;
+        let k = hists.len() as f64;
+        for (j, (h, color)) in hists.iter().enumerate() {
+            let off = j as f64 / k;
+            chart
+                .draw_series(h.iter().enumerate().map(|(i, v)| {
+                    let x0 = lo + (i as f64 + off) * w;
+                    Rectangle::new([(x0, 0.0), (x0 + w / k, *v)], color.mix(0.8).filled())
+                }))
+                .map_err(|e| draw_err(path, e))?;
+        }
+    }
+    Ok(())
+}
+
 /// Histograms of every statistic, recording (blue) beside simulation (orange), one panel per
 /// statistic, written to `path` (PNG).
 pub fn realism_png(
@@ -645,67 +724,18 @@ pub fn realism_png(
     sim: &Samples,
 ) -> Result<(), PlotError> {
     font()?;
-    let empty = Vec::new();
     produce_atomic(path, |tmp| {
         let root = BitMapBackend::new(tmp, (1500, 1300)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
         let panels = root.split_evenly((4, 5));
-        for (row, area) in report.stats.iter().zip(panels.iter()) {
-            let a = real.get(row.name.as_str()).unwrap_or(&empty);
-            let b = sim.get(row.name.as_str()).unwrap_or(&empty);
-            let lo = a.iter().chain(b).copied().fold(f64::INFINITY, f64::min);
-            let hi = quantile(&a.iter().chain(b).copied().collect::<Vec<_>>(), 0.99);
-            let (lo, hi) = if lo.is_finite() && hi > lo {
-                (lo, hi)
-            } else {
-                (0.0, 1.0)
-            };
-            let bins = 20usize;
-            let w = (hi - lo) / bins as f64;
-            let hist = |v: &[f64]| -> Vec<f64> {
-                let mut h = vec![0.0; bins];
-                for x in v {
-                    let i = (((x - lo) / w).floor().max(0.0) as usize).min(bins - 1);
-                    h[i] += 1.0;
-                }
-                let n = v.len().max(1) as f64;
-                h.iter().map(|c| c / n).collect()
-            };
-            let (ha, hb) = (hist(a), hist(b));
-            let top = ha
-                .iter()
-                .chain(&hb)
-                .copied()
-                .fold(0.0f64, f64::max)
-                .max(1e-3)
-                * 1.1;
-            let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!("{} (KS {:.2})", row.name, row.distance),
-                    ("sans-serif", 16),
-                )
-                .margin(8)
-                .x_label_area_size(25)
-                .y_label_area_size(35)
-                .build_cartesian_2d(lo..hi, 0.0..top)
-                .map_err(|e| draw_err(path, e))?;
-            chart
-                .configure_mesh()
-                .light_line_style(TRANSPARENT)
-                .x_labels(4)
-                .y_labels(3)
-                .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(|e| draw_err(path, e))?;
-            for (h, color, off) in [(&ha, BLUE, 0.0), (&hb, RGBColor(230, 120, 20), 0.5)] {
-                chart
-                    .draw_series(h.iter().enumerate().map(|(i, v)| {
-                        let x0 = lo + (i as f64 + off) * w;
-                        Rectangle::new([(x0, 0.0), (x0 + w / 2.0, *v)], color.mix(0.8).filled())
-                    }))
-                    .map_err(|e| draw_err(path, e))?;
-            }
-        }
+        histogram_panels(
+            path,
+            &panels,
+            &report.stats,
+            real,
+            &[(sim, SIM_COLOR)],
+            &|row| format!("{} (KS {:.2})", row.name, row.distance),
+        )?;
         if let Some(area) = panels.get(report.stats.len()) {
             let style = ("sans-serif", 18).into_font();
             for (i, line) in [

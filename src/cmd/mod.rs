@@ -1,5 +1,6 @@
 //! One module per subcommand; each owns its `Args` and its `run`.
 
+pub mod calibrate;
 pub mod common;
 pub mod convert;
 pub mod detect;

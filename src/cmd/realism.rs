@@ -8,9 +8,10 @@ use std::time::Instant;
 use super::common::scenario_error;
 use super::{CmdResult, InputError, Outcome};
 use qftr_bench::realism::{self, ScanSequence};
-use qftr_core::scan::LaserMount;
+use qftr_bench::realism_sim::{
+    RealismSimError, log_rig, log_scan_sequence, simulate, with_log_rig,
+};
 use qftr_scenarios::recordings::LaserLog;
-use qftr_sim::Simulation;
 
 /// Arguments of `qftr realism`.
 #[derive(clap::Args, Debug)]
@@ -44,51 +45,19 @@ pub struct Args {
     pub odometry: Option<super::odometry::OdometryMode>,
 }
 
-/// The log's rig (laser poses relative to the robot's, from each laser's first message) and
-/// its instants.
-pub fn log_scan_sequence(log: &LaserLog) -> ScanSequence {
-    let n = log
-        .lasers
-        .iter()
-        .map(|m| m.laser)
-        .max()
-        .map_or(0, |m| m + 1);
-    let mut rig: Vec<Option<LaserMount>> = vec![None; n];
-    for m in &log.lasers {
-        if rig[m.laser].is_none() {
-            let rel = m.robot_pose.inverse().compose(&m.laser_pose);
-            rig[m.laser] = Some(LaserMount {
-                x: rel.x,
-                y: rel.y,
-                yaw: rel.theta,
-                height: 0.4,
-            });
-        }
-    }
-    ScanSequence {
-        rig: rig.into_iter().map(Option::unwrap_or_default).collect(),
-        instants: log
-            .instants()
-            .into_iter()
-            .map(|i| (i.scans, i.odom))
-            .collect(),
-    }
-}
-
-/// Runs `qftr realism`.
-pub fn run(args: Args) -> CmdResult {
-    let t0 = Instant::now();
-    let log = super::recording::read_log(&args.log, &args.input)?;
-    let mut real = log_scan_sequence(&log);
-    let mut s = qftr_scenarios::resolve(&args.scenario).map_err(scenario_error)?;
-    if let Some(p) = &args.perception {
-        s.perception = qftr_scenarios::resolve(p)
-            .map_err(scenario_error)?
-            .perception;
-    }
-    let mut matching = s.perception.clone();
+/// The recording as `realism` and `calibrate` compare it: its rig and instants, the poses
+/// corrected by scan matching when `odometry` (or the log's lack of odometry) asks, with the
+/// perception settings `perception`.
+pub fn real_sequence(
+    log: &LaserLog,
+    path: &std::path::Path,
+    odometry: Option<super::odometry::OdometryMode>,
+    perception: &qftr_core::perception::PerceptionParams,
+) -> ScanSequence {
+    let mut real = log_scan_sequence(log);
+    let mut matching = perception.clone();
     matching.scan_matching = false;
-    super::odometry::apply(args.odometry, &log, &args.log, &mut matching);
+    super::odometry::apply(odometry, log, path, &mut matching);
     if matching.scan_matching {
         // The recording's poses as scan matching corrects them.
         if let Ok(mut p) = qftr_core::perception::Perception::new(matching, &real.rig) {
@@ -99,47 +68,38 @@ pub fn run(args: Args) -> CmdResult {
             }
         }
     }
+    real
+}
+
+/// The error of [`realism_sim`] as the contract's exit codes want it (`log` names the
+/// recording).
+pub fn realism_sim_error(e: RealismSimError, log: &std::path::Path) -> anyhow::Error {
+    match e {
+        RealismSimError::NoLaser0 => {
+            InputError(format!("{}: no message of laser 0", log.display())).into()
+        }
+        RealismSimError::Scenario(e) => scenario_error(e),
+        RealismSimError::Sim { .. } => InputError(e.to_string()).into(),
+    }
+}
+
+/// Runs `qftr realism`.
+pub fn run(args: Args) -> CmdResult {
+    let t0 = Instant::now();
+    let log = super::recording::read_log(&args.log, &args.input)?;
+    let mut s = qftr_scenarios::resolve(&args.scenario).map_err(scenario_error)?;
+    if let Some(p) = &args.perception {
+        s.perception = qftr_scenarios::resolve(p)
+            .map_err(scenario_error)?
+            .perception;
+    }
+    let real = real_sequence(&log, &args.log, args.odometry, &s.perception);
     let seed = args.seed.unwrap_or(s.seed);
     // The log's laser 0 replaces the scenario's first laser (the others are dropped).
-    let first = log
-        .lasers
-        .iter()
-        .find(|m| m.laser == 0)
-        .ok_or_else(|| InputError(format!("{}: no message of laser 0", args.log.display())))?;
-    let mount = real.rig[0];
-    let sc = &first.scan;
-    let times: Vec<f64> = log
-        .lasers
-        .iter()
-        .filter(|m| m.laser == 0)
-        .map(|m| m.scan.timestamp)
-        .collect();
-    let rate = if times.len() > 1 && times[times.len() - 1] > times[0] {
-        (times.len() - 1) as f64 / (times[times.len() - 1] - times[0])
-    } else {
-        s.sim.laser.rate_hz
-    };
-    let mut laser = s.sim.rig.first().cloned().unwrap_or_default();
-    laser.x_m = mount.x;
-    laser.y_m = mount.y;
-    laser.yaw_deg = mount.yaw.to_degrees();
-    let inc = sc.angle_increment.to_degrees();
-    laser.resolution_deg = Some(inc);
-    laser.fov_deg = inc * (sc.ranges.len().max(1) - 1) as f64;
-    laser.max_range_m = Some(f64::from(sc.range_max));
-    laser.rate_hz = Some((rate * 1000.0).round() / 1000.0);
-    s.sim.rig = vec![laser];
-    s.validate().map_err(scenario_error)?;
-    let mut sim = Simulation::new(&s.sim, seed)
-        .map_err(|e| InputError(format!("scenario {}: {e}", s.name)))?;
-    let mut instants = Vec::new();
-    while let Some(f) = sim.next_frame() {
-        instants.push((f.scans, f.odom));
-    }
-    let simulated = ScanSequence {
-        rig: sim.rig(),
-        instants,
-    };
+    let mount = real.rig.first().copied().unwrap_or_default();
+    let rig = log_rig(&log, mount).map_err(|e| realism_sim_error(e, &args.log))?;
+    with_log_rig(&mut s, &rig);
+    let simulated = simulate(&s, seed).map_err(|e| realism_sim_error(e, &args.log))?;
     let (a, b) = rayon::join(
         || realism::statistics(&real, &s.perception),
         || realism::statistics(&simulated, &s.perception),

@@ -1,0 +1,181 @@
+//! `qftr calibrate` (issue 27) end to end on a short slice of leigh-still-demo: the search
+//! keeps the best point seen, the written scenario extends the base and reproduces the
+//! reported summary under `qftr realism`, the bytes do not depend on the number of threads,
+//! and bad input is an error naming it.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use crate::util::{qftr_in, shared_dir};
+
+/// The first `scans` laser lines of leigh-still-demo (with its comments), written to `dir`.
+fn demo_slice(dir: &Path, scans: usize) -> PathBuf {
+    let text = std::fs::read_to_string(shared_dir().join("data/real/leigh-still-demo/scans.clf"))
+        .expect("leigh-still-demo");
+    let mut out = String::new();
+    let mut n = 0;
+    for line in text.lines() {
+        if line.starts_with("ROBOTLASER") {
+            if n == scans {
+                continue;
+            }
+            n += 1;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    let p = dir.join("demo.clf");
+    std::fs::write(&p, out).expect("slice");
+    p
+}
+
+fn calibrate(dir: &Path, log: &Path, threads: &str, out: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_qftr"))
+        .current_dir(dir)
+        .env("RAYON_NUM_THREADS", threads)
+        .args([
+            "calibrate",
+            "--log",
+            log.to_str().expect("utf-8"),
+            "--base",
+            "paper-hall",
+            "--params",
+            "crowd.people,artefacts.reach_scale",
+            "--budget",
+            "4",
+            "--seeds",
+            "2",
+            "--seed",
+            "3",
+            "--out",
+            out,
+            "--json",
+        ])
+        .output()
+        .expect("run qftr")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn calibrate_writes_a_scenario_that_realism_reproduces() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let log = demo_slice(tmp.path(), 150);
+    let o = calibrate(tmp.path(), &log, "2", "a/fit.toml");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json");
+    let history = r["history"].as_array().expect("history");
+    assert_eq!(history.len(), 4);
+    assert_eq!(r["seeds"], serde_json::json!([3, 4]));
+    // The best seen never rises, and is the least summary so far.
+    let mut least = f64::INFINITY;
+    for e in history {
+        let s = e["summary"].as_f64().expect("summary");
+        least = least.min(s);
+        assert_eq!(e["best_so_far"].as_f64(), Some(least), "{e}");
+        let seeds = e["per_seed"].as_array().expect("per_seed");
+        let mean = seeds.iter().map(|v| v.as_f64().expect("f64")).sum::<f64>() / 2.0;
+        assert!((mean - s).abs() < 1e-12);
+    }
+    let after = r["after"]["summary"].as_f64().expect("after");
+    assert_eq!(after, least);
+    assert!(after <= r["before"]["summary"].as_f64().expect("before"));
+    // A still recording: no odometry or motion key is fitted, and the report says why.
+    let kept = r["kept"].as_array().expect("kept");
+    let why = |k: &str| {
+        kept.iter()
+            .find(|x| x["key"] == k)
+            .map(|x| x["why"].as_str().unwrap_or("").to_string())
+    };
+    assert!(
+        why("odometry.slip_turn")
+            .expect("kept")
+            .contains("does not move")
+    );
+    assert!(why("hall.width_m").expect("kept").contains("--params"));
+    assert_eq!(r["facts"]["moving"], false);
+
+    let toml = std::fs::read_to_string(tmp.path().join("a/fit.toml")).expect("fit.toml");
+    assert!(toml.contains("extends = \"paper-hall\""), "{toml}");
+    assert!(toml.contains("# fitted: crowd.people = ") && toml.contains("blobs_per_scan KS"));
+    assert!(
+        toml.contains("# fitted: artefacts.reach_scale = ")
+            && toml.contains("model = \"physical\"")
+    );
+    assert!(tmp.path().join("a/calibrate.json").is_file());
+    assert!(tmp.path().join("a/calibrate.png").is_file());
+
+    // `qftr realism` on the written scenario (its seed is the first one) gives the first
+    // seed's summary of the best evaluation, bit for bit.
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "realism",
+            "--log",
+            log.to_str().expect("utf-8"),
+            "--scenario",
+            "a/fit.toml",
+            "--out",
+            "r",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let real: serde_json::Value = serde_json::from_slice(&o.stdout).expect("realism --json");
+    assert_eq!(real["summary"], r["after"]["per_seed"][0]);
+
+    // One thread: the same bytes.
+    let o = calibrate(tmp.path(), &log, "1", "b/fit.toml");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |p: &str| std::fs::read(tmp.path().join(p)).expect(p);
+    let a = String::from_utf8(read("a/calibrate.json")).expect("utf-8");
+    let b = String::from_utf8(read("b/calibrate.json")).expect("utf-8");
+    assert_eq!(a.replace("a/fit.toml", "b/fit.toml"), b);
+    assert_eq!(read("a/fit.toml"), read("b/fit.toml"));
+}
+
+#[test]
+fn calibrate_rejects_bad_input_by_name() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let log = shared_dir().join("data/real/leigh-still-demo/scans.clf");
+    let log = log.to_str().expect("utf-8");
+    let bad = tmp.path().join("bad.clf");
+    std::fs::write(&bad, "ROBOTLASER1 0 -1.57 3.14 oops\n").expect("bad");
+    // (base, out, extra arguments, what the error names)
+    let cases: [(&str, &str, &[&str], &str); 5] = [
+        (
+            "paper-hall",
+            "fit.toml",
+            &["--params", "crowd.peple"],
+            "crowd.peple",
+        ),
+        ("paper-hall", "fit.toml", &["--budget", "0"], "--budget"),
+        ("paper-hall", "fit.toml", &["--seeds", "0"], "--seeds"),
+        ("no-such-hall", "fit.toml", &[], "no-such-hall"),
+        ("paper-hall", "fit.txt", &[], ".toml"),
+    ];
+    for (base, out, extra, what) in cases {
+        let mut args = vec!["calibrate", "--log", log, "--base", base, "--out", out];
+        args.extend_from_slice(extra);
+        let o = qftr_in(tmp.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(what), "{extra:?}: {}", stderr(&o));
+    }
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "calibrate",
+            "--log",
+            bad.to_str().expect("utf-8"),
+            "--base",
+            "paper-hall",
+            "--out",
+            "fit.toml",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("bad.clf"), "{}", stderr(&o));
+    assert!(!tmp.path().join("fit.toml").exists());
+}
