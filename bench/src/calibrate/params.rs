@@ -189,10 +189,10 @@ pub const PARAMS: [Param; 28] = [
         "artefacts.invalid_prob",
         Laser,
         0.0,
-        0.1,
+        0.02,
         Linear,
-        "invalid",
-        false,
+        "error_runs",
+        true,
     ),
     p(
         "artefacts.clothes_dark",
