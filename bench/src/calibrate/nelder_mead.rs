@@ -98,6 +98,23 @@ impl NelderMead {
         }
     }
 
+    /// A search from `x0` whose value `f0` is known: only the other vertices of the initial
+    /// simplex are asked for.
+    pub fn with_value(x0: &[f64], f0: f64, step: f64) -> Self {
+        let x0 = clamp(x0.to_vec());
+        let points = initial_points(&x0, step);
+        Self {
+            simplex: Vec::new(),
+            pending: Pending::Init {
+                keep: Some((x0, if f0.is_finite() { f0 } else { f64::INFINITY })),
+                points,
+            },
+            step,
+            tolerance: 1e-3,
+            restarts: 0,
+        }
+    }
+
     /// The points whose values the solver needs next, in order.
     pub fn ask(&self) -> Vec<Vec<f64>> {
         match &self.pending {
@@ -306,6 +323,13 @@ mod tests {
         );
     }
 
+    /// A convex function in 3 dimensions, its minimum (0.3, 0.7, 0) on the box's face: 400
+    /// steps make the simplex collapse (restart) at least once, and a restart keeps the best
+    /// vertex, so the best ends within the collapse size of where the last collapse happened.
+    /// That is the minimum up to a few collapse sizes: a simplex collapses only where no
+    /// reflection, expansion or contraction of it improves, and on a smooth convex function
+    /// that is near the minimum. The bound, 5 tolerances (0.005), is that margin; the values at
+    /// the end are checked too (f at the minimum is 0).
     #[test]
     fn it_finds_a_quadratic_minimum_and_restarts_when_collapsed() {
         let f = |x: &[f64]| (x[0] - 0.3).powi(2) + 2.0 * (x[1] - 0.7).powi(2) + 0.1 * x[2];
@@ -315,17 +339,25 @@ mod tests {
             let v: Vec<f64> = pts.iter().map(|x| f(x)).collect();
             nm.tell(&v);
         }
-        let best = &nm.simplex()[0].0;
-        assert!(
-            close(
-                &best
-                    .iter()
-                    .map(|v| (v * 100.0).round() / 100.0)
-                    .collect::<Vec<_>>(),
-                &[0.3, 0.7, 0.0]
-            ),
-            "{best:?}"
-        );
+        let (best, fb) = &nm.simplex()[0];
+        let bound = 5.0 * nm.tolerance;
+        for (b, m) in best.iter().zip([0.3, 0.7, 0.0]) {
+            assert!((b - m).abs() < bound, "{best:?}");
+        }
+        // Within the bound on every axis f is at most 0.005^2 + 2 x 0.005^2 + 0.1 x 0.005 =
+        // 0.000575.
+        assert!(*fb < 0.0006 + 1e-12, "{fb}");
         assert!(nm.restarts > 0);
+    }
+
+    /// Started with a known value, the solver asks only for the other vertices, and keeps
+    /// the start when it is the best.
+    #[test]
+    fn a_start_with_a_known_value_is_not_asked_again() {
+        let mut nm = NelderMead::with_value(&[0.5, 0.5], 0.1, 0.25);
+        assert_eq!(nm.ask(), vec![vec![0.75, 0.5], vec![0.5, 0.75]]);
+        nm.tell(&[0.3, 0.2]);
+        assert_eq!(nm.simplex()[0], (vec![0.5, 0.5], 0.1));
+        assert_eq!(nm.simplex().len(), 3);
     }
 }
