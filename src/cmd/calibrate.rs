@@ -159,6 +159,7 @@ pub fn run(args: Args) -> CmdResult {
         budget: args.budget,
         evaluations: found.history.len(),
         restarts: found.restarts,
+        sweep_evaluations: found.sweep_evaluations,
         best_evaluation: found.best,
         phases: facts.phases_line(),
         facts: facts.clone(),
@@ -256,8 +257,9 @@ pub fn run(args: Args) -> CmdResult {
         println!("  (odometry errors and motion: the recording's robot does not move)");
     }
     println!(
-        "{} evaluations ({} restarts, best #{}) of {} seed(s) in {:.1} s ({} s per evaluation); wrote {}, {} and {}",
+        "{} evaluations ({} of the start and the sweep, {} Nelder-Mead restarts, best #{}) of {} seed(s) in {:.1} s ({} s per evaluation); wrote {}, {} and {}",
         report.evaluations,
+        report.sweep_evaluations,
         report.restarts,
         report.best_evaluation,
         seeds.len(),

@@ -9,7 +9,8 @@
 //!   structure), ranges and the statistic each moves most.
 //! - [`nelder_mead`]: the derivative-free optimiser, stepped by its caller.
 //! - [`search`]: the objective (the summary averaged over seeds, the seeds' runs in parallel)
-//!   and the budgeted search keeping the best point seen.
+//!   and the budgeted search (a sweep of each key, then Nelder-Mead) keeping the best point
+//!   seen.
 //! - [`output`]: the scenario file that `extends` the base, and `calibrate.json`;
 //!   [`plot`]: `calibrate.png`.
 //!
@@ -27,7 +28,7 @@ pub use facts::{LogFacts, log_facts};
 pub use nelder_mead::NelderMead;
 pub use output::{CalibrateReport, scenario_toml};
 pub use params::{Group, PARAMS, Param, Value};
-pub use search::{Evaluation, Found, PointReport, Search};
+pub use search::{Evaluation, Found, PointReport, Search, Stage};
 
 /// The keys named by `list` (comma-separated keys or group names; `None`: the default search),
 /// those the recording cannot show dropped (returned second, with their group's reason
@@ -93,5 +94,20 @@ mod tests {
         assert!(choose_params(Some("motion"), false).is_err());
         let (d, _) = choose_params(None, false).unwrap();
         assert!(d.iter().all(|p| p.default && p.group.shown_by(false)));
+    }
+
+    #[test]
+    fn the_sweep_tries_every_other_choice_and_distinct_points() {
+        let motion = params::find("robot.motion").unwrap();
+        let u = Search::sweep_candidates(motion, &Value::Choice("straight".into()));
+        assert_eq!(u, vec![0.5, 2.5 / 3.0]);
+        assert_eq!(motion.value(u[0]), Value::Choice("back-and-forth".into()));
+        assert_eq!(motion.value(u[1]), Value::Choice("weave".into()));
+        // crowd.standing over 0..10: 1.25, 3.75, 6.25, 8.75 round to 1, 4, 6, 9; 4 is the
+        // current value.
+        let standing = params::find("crowd.standing").unwrap();
+        let u = Search::sweep_candidates(standing, &Value::Int(4));
+        let v: Vec<Value> = u.iter().map(|u| standing.value(*u)).collect();
+        assert_eq!(v, vec![Value::Int(1), Value::Int(6), Value::Int(9)]);
     }
 }

@@ -60,6 +60,8 @@ pub struct CalibrateReport {
     pub evaluations: usize,
     /// Nelder-Mead's restarts.
     pub restarts: usize,
+    /// Evaluations of the start and the sweep (the rest are Nelder-Mead's).
+    pub sweep_evaluations: usize,
     /// The best evaluation's index.
     pub best_evaluation: usize,
     /// What the recording shows, set rather than fitted.
@@ -159,8 +161,8 @@ pub fn scenario_toml(
     let mut t = String::new();
     t.push_str(&format!(
         "# Calibrated by `qftr calibrate` against the raw scans of {} (no annotations read):\n\
-         # {} evaluations of {} seed(s) ({}), Nelder-Mead over {} keys; summary distance of\n\
-         # `qftr realism` {:.3} -> {:.3} (mean over the seeds; seed {}: {:.3}).\n",
+         # {} evaluations of {} seed(s) ({}), a sweep ({}) then Nelder-Mead over {} keys; summary\n\
+         # distance of `qftr realism` {:.3} -> {:.3} (mean over the seeds; seed {}: {:.3}).\n",
         report.log,
         report.evaluations,
         report.seeds.len(),
@@ -170,6 +172,7 @@ pub fn scenario_toml(
             .map(u64::to_string)
             .collect::<Vec<_>>()
             .join(", "),
+        report.sweep_evaluations,
         report.fitted.len(),
         report.before.summary,
         report.after.summary,

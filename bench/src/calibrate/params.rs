@@ -165,7 +165,7 @@ pub const PARAMS: [Param; 28] = [
         1.0,
         Linear,
         "surface_gaps",
-        false,
+        true,
     ),
     p(
         "artefacts.dropout_spread",
@@ -273,7 +273,7 @@ pub const PARAMS: [Param; 28] = [
         0.4,
         Linear,
         "odom_error_k5_m",
-        false,
+        true,
     ),
     p(
         "robot.motion",
@@ -327,7 +327,7 @@ pub const PARAMS: [Param; 28] = [
         10.0,
         Int,
         "blobs_per_scan",
-        false,
+        true,
     ),
     p(
         "hall.width_m",
@@ -405,6 +405,31 @@ impl std::fmt::Display for Value {
     }
 }
 
+/// Significant digits of a searched float value: finer than any statistic can tell apart,
+/// and short to read in the written scenario.
+pub const SIGNIFICANT_DIGITS: i32 = 4;
+
+/// `x` rounded to [`SIGNIFICANT_DIGITS`] significant digits (0 and non-finite values as
+/// they are).
+pub fn round_sig(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let e = SIGNIFICANT_DIGITS - 1 - x.abs().log10().floor() as i32;
+    let r = if e >= 0 {
+        let f = 10f64.powi(e);
+        (x * f).round() / f
+    } else {
+        let f = 10f64.powi(-e);
+        (x / f).round() * f
+    };
+    // `round / f` can leave a tail in the last bit; the shortest decimal text reads back
+    // as the nearest float to the rounded decimal.
+    format!("{r:.prec$}", prec = e.max(0) as usize)
+        .parse()
+        .unwrap_or(r)
+}
+
 /// A float with 3 significant decimals for people (0.304, 12.5, 0.0021).
 pub fn fmt_short(x: f64) -> String {
     if x == 0.0 || x.abs() >= 0.1 {
@@ -431,7 +456,8 @@ fn motion_of(name: &str) -> RobotMotion {
 }
 
 impl Param {
-    /// The value of `u` in `[0, 1]` (clamped).
+    /// The value of `u` in `[0, 1]` (clamped; a float rounded to [`SIGNIFICANT_DIGITS`], so
+    /// the value searched is the value written).
     pub fn value(&self, u: f64) -> Value {
         let u = if u.is_finite() {
             u.clamp(0.0, 1.0)
@@ -439,8 +465,8 @@ impl Param {
             0.0
         };
         match self.scale {
-            Scale::Linear => Value::Float(self.lo + u * (self.hi - self.lo)),
-            Scale::Log => Value::Float(self.lo * (self.hi / self.lo).powf(u)),
+            Scale::Linear => Value::Float(round_sig(self.lo + u * (self.hi - self.lo))),
+            Scale::Log => Value::Float(round_sig(self.lo * (self.hi / self.lo).powf(u))),
             Scale::Int => Value::Int((self.lo + u * (self.hi - self.lo)).round() as i64),
             Scale::Choice(c) => {
                 let i = ((u * c.len() as f64).floor() as usize).min(c.len() - 1);
@@ -607,7 +633,7 @@ mod tests {
     fn units_map_by_hand() {
         let reach = find("artefacts.reach_scale").unwrap();
         // Log scale over [0.05, 3]: u = 0.5 is the geometric mean, sqrt(0.15).
-        assert_eq!(reach.value(0.5), Value::Float((0.05f64 * 3.0).sqrt()));
+        assert_eq!(reach.value(0.5), Value::Float(0.3873)); // sqrt(0.15) = 0.387298...
         assert!((reach.unit(&Value::Float(0.05 * 60f64.powf(0.25))) - 0.25).abs() < 1e-12);
         let people = find("crowd.people").unwrap();
         assert_eq!(people.value(0.51), Value::Int(15));
@@ -620,5 +646,25 @@ mod tests {
         assert_eq!(people.value(7.0), Value::Int(30));
         assert_eq!(people.value(f64::NAN), Value::Int(0));
         assert_eq!(Value::Float(4.0).toml(), "4.0");
+    }
+
+    #[test]
+    fn floats_are_rounded_to_four_significant_digits() {
+        assert_eq!(round_sig(1.0000000000000002), 1.0);
+        assert_eq!(Value::Float(round_sig(0.6198763309037725)).toml(), "0.6199");
+        assert_eq!(Value::Float(round_sig(13.77959364205122)).toml(), "13.78");
+        assert_eq!(Value::Float(round_sig(0.00012345678)).toml(), "0.0001235");
+        assert_eq!(round_sig(-0.04999999), -0.05);
+        assert_eq!(round_sig(123456.0), 123500.0);
+        assert_eq!(round_sig(0.0), 0.0);
+        // Every searched float is already rounded.
+        let patch = find("artefacts.patch_m").unwrap();
+        for i in 0..=100 {
+            let Value::Float(x) = patch.value(f64::from(i) / 100.0) else {
+                panic!("a float key")
+            };
+            assert_eq!(round_sig(x), x);
+            assert!(Value::Float(x).toml().len() <= 7, "{x:?}");
+        }
     }
 }

@@ -1,6 +1,13 @@
 //! The search: the objective (the mean over the seeds of `qftr realism`'s summary for the
-//! scenario at a point of the unit box), Nelder-Mead stepping through it within a budget of
-//! evaluations, and the best point seen.
+//! scenario at a point of the unit box), a sweep of each key then Nelder-Mead stepping through
+//! it within a budget of evaluations, and the best point seen.
+//!
+//! The sweep comes first because Nelder-Mead moves locally and cannot cross the steps of a
+//! choice key (how the robot drives) or of a small integer (how many people): from the start,
+//! one key at a time, the keys whose statistic is farthest from the recording's first, it
+//! tries every other choice of a choice key and [`SWEEP_POINTS`] points across the range of
+//! any other key, and keeps the best before it goes on to the next key. Nelder-Mead then
+//! starts from the swept point (its value known, not evaluated again).
 //!
 //! One evaluation is one point run with every seed; the points a step asks for and their
 //! seeds run in parallel (rayon), each a pure function of its point and seed, collected in
@@ -20,6 +27,22 @@ use crate::realism_sim::simulated_statistics;
 
 /// Side of the initial simplex in the unit box: a fifth of each key's range.
 pub const INITIAL_STEP: f64 = 0.2;
+
+/// Points the sweep tries across a float or integer key's range: the middles of as many equal
+/// parts of its unit interval (a log key's in its log scale).
+pub const SWEEP_POINTS: usize = 4;
+
+/// What part of the search an evaluation belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stage {
+    /// The start: the base with the recording's facts.
+    Start,
+    /// The sweep of one key from the best point so far.
+    Sweep,
+    /// Nelder-Mead from the swept point.
+    NelderMead,
+}
 
 /// What to fit and how hard to try.
 #[derive(Clone, Debug)]
@@ -43,6 +66,11 @@ pub struct Search<'a> {
 pub struct Evaluation {
     /// 0-based index (0: the start).
     pub evaluation: usize,
+    /// Which part of the search asked for it.
+    pub stage: Stage,
+    /// The key the sweep varied (its name), for a sweep's evaluation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swept: Option<&'static str>,
     /// The fitted keys' values, in [`Search::params`] order.
     pub values: Vec<Value>,
     /// Mean summary over the seeds.
@@ -89,6 +117,8 @@ pub struct Found {
     pub scenario: Scenario,
     /// Nelder-Mead's restarts.
     pub restarts: usize,
+    /// Evaluations the sweep made (the start's included).
+    pub sweep_evaluations: usize,
 }
 
 /// One point's runs, one per seed.
@@ -206,47 +236,96 @@ impl Search<'_> {
         out
     }
 
+    /// The start's own values (the base's, exactly as it has them).
+    pub fn start_values(&self) -> Vec<Value> {
+        self.params.iter().map(|p| p.get(self.start)).collect()
+    }
+
+    /// The points of the unit interval the sweep tries for `p`, whose value is `current`:
+    /// every other choice's middle, or the middles of [`SWEEP_POINTS`] parts, those giving the
+    /// current value left out.
+    pub fn sweep_candidates(p: &Param, current: &Value) -> Vec<f64> {
+        let n = match p.scale {
+            super::params::Scale::Choice(c) => c.len(),
+            _ => SWEEP_POINTS,
+        };
+        let mut out: Vec<f64> = Vec::new();
+        for j in 0..n {
+            let u = (j as f64 + 0.5) / n as f64;
+            let v = p.value(u);
+            if v != *current && !out.iter().any(|w| p.value(*w) == v) {
+                out.push(u);
+            }
+        }
+        out
+    }
+
     /// Searches until the budget is spent, calling `observe` after each evaluation.
     pub fn run(&self, observe: &mut dyn FnMut(&Evaluation)) -> Found {
-        let mut nm = NelderMead::new(&self.start_point(), INITIAL_STEP);
-        let mut history: Vec<Evaluation> = Vec::new();
-        let mut best: Option<(usize, PointRuns)> = None;
-        let mut before: Option<PointRuns> = None;
-        while history.len() < self.budget {
-            let asked = nm.ask();
-            let room = self.budget - history.len();
-            let points: Vec<Vec<Value>> = asked.iter().take(room).map(|u| self.values(u)).collect();
-            let runs = self.run_points(&points);
-            let mut values = Vec::with_capacity(runs.len());
-            for (v, r) in points.into_iter().zip(runs) {
-                let summary = r.summary();
-                values.push(summary);
-                let improves = best.as_ref().is_none_or(|(_, b)| summary < b.summary());
-                let e = Evaluation {
-                    evaluation: history.len(),
-                    values: v,
-                    summary,
-                    per_seed: r.per_seed(),
-                    best_so_far: match &best {
-                        Some((_, b)) if !improves => b.summary(),
-                        _ => summary,
-                    },
-                    error: r.error(),
-                };
-                observe(&e);
-                if before.is_none() {
-                    before = Some(r.clone());
-                }
-                if improves {
-                    best = Some((e.evaluation, r));
-                }
-                history.push(e);
+        let mut t = Tally {
+            history: Vec::new(),
+            best: None,
+            before: None,
+        };
+        // The start.
+        let mut here_values = self.start_values();
+        let mut here_u = self.start_point();
+        let f0 = t.evaluate(self, vec![here_values.clone()], Stage::Start, None, observe);
+        let mut here_f = f0.first().copied().unwrap_or(1.0);
+        // The sweep, the keys whose statistic is farthest first (ties in the keys' order).
+        let start_report = t.before.as_ref().map(|r| r.report(self.real));
+        let mut order: Vec<usize> = (0..self.params.len()).collect();
+        if let Some(r) = &start_report {
+            order.sort_by(|&a, &b| {
+                let ks = |i: usize| super::output::ks_of(r, self.params[i].stat);
+                ks(b).total_cmp(&ks(a))
+            });
+        }
+        for i in order {
+            if t.history.len() >= self.budget {
+                break;
             }
+            let p = self.params[i];
+            let units = Self::sweep_candidates(p, &here_values[i]);
+            let points: Vec<Vec<Value>> = units
+                .iter()
+                .map(|u| {
+                    let mut v = here_values.clone();
+                    v[i] = p.value(*u);
+                    v
+                })
+                .collect();
+            let f = t.evaluate(self, points.clone(), Stage::Sweep, Some(p.key), observe);
+            // The first of the least, if it beats the point so far.
+            let mut pick: Option<usize> = None;
+            for (j, v) in f.iter().enumerate() {
+                if *v < pick.map_or(here_f, |k| f[k]) {
+                    pick = Some(j);
+                }
+            }
+            if let Some(j) = pick {
+                here_f = f[j];
+                here_u[i] = units[j];
+                here_values = points[j].clone();
+            }
+        }
+        let sweep_evaluations = t.history.len();
+        // Nelder-Mead from the swept point.
+        let mut nm = NelderMead::with_value(&here_u, here_f, INITIAL_STEP);
+        while t.history.len() < self.budget {
+            let asked = nm.ask();
+            let points: Vec<Vec<Value>> = asked.iter().map(|u| self.values(u)).collect();
+            let values = t.evaluate(self, points, Stage::NelderMead, None, observe);
             if values.len() < asked.len() {
                 break;
             }
             nm.tell(&values);
         }
+        let Tally {
+            history,
+            best,
+            before,
+        } = t;
         let before = before.unwrap_or(PointRuns { runs: Vec::new() });
         let (best_index, best_runs) = best.unwrap_or((0, before.clone()));
         let scenario = history
@@ -261,6 +340,61 @@ impl Search<'_> {
             best: best_index,
             scenario,
             restarts: nm.restarts,
+            sweep_evaluations,
         }
+    }
+}
+
+/// The evaluations so far: the history, the best and the start's runs.
+struct Tally {
+    history: Vec<Evaluation>,
+    best: Option<(usize, PointRuns)>,
+    before: Option<PointRuns>,
+}
+
+impl Tally {
+    /// Evaluates `points` (as many as the budget leaves room for, in parallel), records each
+    /// in order and returns their summaries.
+    fn evaluate(
+        &mut self,
+        search: &Search<'_>,
+        mut points: Vec<Vec<Value>>,
+        stage: Stage,
+        swept: Option<&'static str>,
+        observe: &mut dyn FnMut(&Evaluation),
+    ) -> Vec<f64> {
+        points.truncate(search.budget.saturating_sub(self.history.len()));
+        let runs = search.run_points(&points);
+        let mut values = Vec::with_capacity(runs.len());
+        for (v, r) in points.into_iter().zip(runs) {
+            let summary = r.summary();
+            values.push(summary);
+            let improves = self
+                .best
+                .as_ref()
+                .is_none_or(|(_, b)| summary < b.summary());
+            let e = Evaluation {
+                evaluation: self.history.len(),
+                stage,
+                swept,
+                values: v,
+                summary,
+                per_seed: r.per_seed(),
+                best_so_far: match &self.best {
+                    Some((_, b)) if !improves => b.summary(),
+                    _ => summary,
+                },
+                error: r.error(),
+            };
+            observe(&e);
+            if self.before.is_none() {
+                self.before = Some(r.clone());
+            }
+            if improves {
+                self.best = Some((e.evaluation, r));
+            }
+            self.history.push(e);
+        }
+        values
     }
 }
