@@ -79,6 +79,14 @@ fn calibrate_writes_a_scenario_that_realism_reproduces() {
         let mean = seeds.iter().map(|v| v.as_f64().expect("f64")).sum::<f64>() / 2.0;
         assert!((mean - s).abs() < 1e-12);
     }
+    // The start, then the sweep of the key whose statistic is farthest (each of its other
+    // values from the start), the budget spent before Nelder-Mead.
+    assert_eq!(history[0]["stage"], "start");
+    for e in &history[1..] {
+        assert_eq!(e["stage"], "sweep", "{e}");
+        assert_eq!(e["swept"], history[1]["swept"], "{e}");
+    }
+    assert_eq!(r["sweep_evaluations"], 4);
     let after = r["after"]["summary"].as_f64().expect("after");
     assert_eq!(after, least);
     assert!(after <= r["before"]["summary"].as_f64().expect("before"));
@@ -104,6 +112,12 @@ fn calibrate_writes_a_scenario_that_realism_reproduces() {
         toml.contains("# fitted: artefacts.reach_scale = ")
             && toml.contains("model = \"physical\"")
     );
+    // Fitted floats are written short (4 significant digits), as they were searched.
+    for line in toml.lines().filter(|l| l.starts_with("reach_scale = ")) {
+        let v = line.trim_start_matches("reach_scale = ");
+        let digits = v.chars().filter(char::is_ascii_digit).collect::<String>();
+        assert!(digits.trim_start_matches('0').len() <= 4, "{line}");
+    }
     assert!(tmp.path().join("a/calibrate.json").is_file());
     assert!(tmp.path().join("a/calibrate.png").is_file());
 

@@ -345,7 +345,7 @@ pub const PARAMS: [Param; 28] = [
         60.0,
         Linear,
         "blob_range_m",
-        false,
+        true,
     ),
     p(
         "hall.wall_features_per_10m",
