@@ -34,8 +34,9 @@ pub struct Args {
     /// crowd, structure); default: a subset per group (`calibrate.json` lists the others).
     #[arg(long, value_name = "LIST")]
     pub params: Option<String>,
-    /// Evaluations at most (one evaluation: every seed's simulation of one point).
-    #[arg(long, value_name = "N", default_value_t = 150)]
+    /// Evaluations at most (one evaluation: every seed's simulation of one point); the sweep
+    /// takes about 4 per key, Nelder-Mead the rest.
+    #[arg(long, value_name = "N", default_value_t = 300)]
     pub budget: usize,
     /// Simulation seeds each evaluation averages over (`--seed`, `--seed` + 1, ...).
     #[arg(long, value_name = "K", default_value_t = 2)]
