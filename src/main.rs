@@ -45,6 +45,8 @@ enum Command {
     Scenarios(cmd::scenarios::Args),
     /// Compare a real log's raw-scan statistics with a simulation of a scenario.
     Realism(cmd::realism::Args),
+    /// Fit a scenario's free keys to a recording's raw scans (minimising `realism`'s summary).
+    Calibrate(cmd::calibrate::Args),
     /// Detect and track as scans arrive: a ROS 2 node, or a recording at its own timing.
     Live(cmd::live::Args),
     /// Publish a recording as ROS 2 topics at its own timing.
@@ -73,6 +75,7 @@ fn main() -> ExitCode {
         Some(Command::Render(a)) => cmd::render::run(a),
         Some(Command::Scenarios(a)) => cmd::scenarios::run(a),
         Some(Command::Realism(a)) => cmd::realism::run(a),
+        Some(Command::Calibrate(a)) => cmd::calibrate::run(a),
     };
     cmd::finish(result)
 }
