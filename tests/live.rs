@@ -16,6 +16,24 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// `qftr simulate --scenario S --seed N --out d` in `dir`.
+fn simulate(dir: &Path, scenario: &str, seed: &str) {
+    let o = qftr_in(
+        dir,
+        &[
+            "simulate",
+            "--scenario",
+            scenario,
+            "--seed",
+            seed,
+            "--out",
+            "d",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+}
+
 #[derive(Deserialize)]
 struct ScanOut {
     timestamp: f64,
@@ -66,20 +84,7 @@ fn a_cyclone_dds_peer_gets_the_detections_qftr_detect_finds() {
          fov_deg = 180.0\n",
     )
     .expect("scenario");
-    let o = qftr_in(
-        dir,
-        &[
-            "simulate",
-            "--scenario",
-            "front.toml",
-            "--seed",
-            "3",
-            "--out",
-            "d",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "{}", text(&o));
+    simulate(dir, "front.toml", "3");
     let o = qftr_in(
         dir,
         &[
@@ -265,20 +270,7 @@ fn a_cyclone_dds_peer_gets_the_detections_qftr_detect_finds() {
 fn live_on_a_log_at_its_own_timing_detects_what_detect_does() {
     let kb = quick_kb();
     let dir = kb.path();
-    let o = qftr_in(
-        dir,
-        &[
-            "simulate",
-            "--scenario",
-            "quick",
-            "--seed",
-            "2",
-            "--out",
-            "d",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "{}", text(&o));
+    simulate(dir, "quick", "2");
     let detect = qftr_in(
         dir,
         &[
@@ -331,20 +323,7 @@ fn live_on_a_log_at_its_own_timing_detects_what_detect_does() {
 fn replay_publishes_a_log_that_cyclone_dds_reads() {
     let tmp = tempfile::tempdir().expect("tmp");
     let dir = tmp.path();
-    let o = qftr_in(
-        dir,
-        &[
-            "simulate",
-            "--scenario",
-            "quick",
-            "--seed",
-            "5",
-            "--out",
-            "d",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "{}", text(&o));
+    simulate(dir, "quick", "5");
     let domain = (std::process::id() % 200 + 11).to_string();
     let mut listener = {
         let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/cyclone_ros2.py");
@@ -429,4 +408,91 @@ fn replay_publishes_a_log_that_cyclone_dds_reads() {
         assert!((h.angle_min - m.scan.angle_min).abs() < 1e-6);
         assert_eq!(h.ranges, m.scan.ranges);
     }
+}
+
+#[test]
+fn the_live_foxglove_view_serves_scans_and_tracks_to_a_foreign_client() {
+    let kb = quick_kb();
+    let dir = kb.path();
+    simulate(dir, "quick", "3");
+    let mut live = Command::new(env!("CARGO_BIN_EXE_qftr"))
+        .args([
+            "live",
+            "--kb",
+            "kb.json",
+            "--log",
+            "d/scans.clf",
+            "--rate",
+            "1",
+            "--foxglove",
+            "0",
+        ])
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("qftr live");
+    let mut err = std::io::BufReader::new(live.stderr.take().expect("stderr"));
+    let mut line = String::new();
+    use std::io::BufRead;
+    err.read_line(&mut line).expect("the server's line");
+    let url = line
+        .trim()
+        .strip_prefix("foxglove: ")
+        .unwrap_or_else(|| panic!("no server address: {line}"))
+        .to_string();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/foxglove_client.py");
+    let client = Command::new("python3")
+        .arg(script)
+        .args([&url, "20", "fox.json"])
+        .current_dir(dir)
+        .output()
+        .expect("python3 (pip install -r tests/python/requirements.txt)");
+    assert!(client.status.success(), "the client: {}", text(&client));
+    let status = live.wait().expect("live ends with the log");
+    assert!(status.success());
+    #[derive(Deserialize)]
+    struct Seen {
+        channels: std::collections::BTreeMap<String, String>,
+        scan: Option<SeenScan>,
+        tracks: Option<serde_json::Value>,
+    }
+    #[derive(Deserialize)]
+    struct SeenScan {
+        topic: String,
+        frame_id: String,
+        stamp: f64,
+        ranges: Vec<Option<f64>>,
+    }
+    let seen: Seen =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fox.json")).expect("fox.json"))
+            .expect("the client's JSON");
+    assert_eq!(seen.channels["/laser/0"], "foxglove.LaserScan");
+    assert_eq!(seen.channels["/tf"], "foxglove.FrameTransforms");
+    assert_eq!(seen.channels["/tracks"], "foxglove.SceneUpdate");
+    // A scan as the log has it: every beam, a return at its range, no return not drawn.
+    let scan = seen.scan.expect("a scan decoded");
+    let laser: usize = scan.topic["/laser/".len()..].parse().expect("laser index");
+    assert_eq!(scan.frame_id, format!("laser_{laser}"));
+    let log = read_log(&dir.join("d/scans.clf")).expect("log");
+    let m = log
+        .lasers
+        .iter()
+        .find(|m| m.laser == laser && (m.scan.timestamp - scan.stamp).abs() < 1e-6)
+        .expect("the scan in the log");
+    assert_eq!(scan.ranges.len(), m.scan.ranges.len());
+    for (seen, &r) in scan.ranges.iter().zip(&m.scan.ranges) {
+        match seen {
+            Some(x) => assert!((x - f64::from(r)).abs() < 1e-6 && r < m.scan.range_max),
+            None => assert!(r >= m.scan.range_max || r < m.scan.range_min || r.is_nan()),
+        }
+    }
+    // A track: an entity per person in the odometry frame, its identity and whether it walks.
+    let tracks = seen.tracks.expect("a SceneUpdate with a track");
+    let e = &tracks["entities"][0];
+    assert_eq!(e["frameId"], "odom");
+    assert!(e["id"].as_str().is_some_and(|id| id.starts_with("track-")));
+    assert_eq!(e["metadata"][0]["key"], "moving");
+    assert!(e["cylinders"][0]["pose"]["position"]["x"].is_number());
 }

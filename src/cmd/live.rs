@@ -12,6 +12,7 @@ use super::common::{perception_for, read_kb};
 use super::detect::RigSurvey;
 use super::{CmdResult, InputError, Outcome};
 use crate::live::detector::LiveDetector;
+use crate::live::foxglove_view::FoxgloveView;
 use crate::live::queue::DropOldest;
 use crate::live::stats::Stats;
 use crate::live::{self, Arrival, JsonLines, Sink, ros2, signal};
@@ -77,6 +78,13 @@ pub struct Args {
     /// Write the run's counts and latency percentiles as JSON to this file at the end.
     #[arg(long, value_name = "FILE")]
     pub stats_json: Option<PathBuf>,
+    /// Serve the live scans, lasers' poses and tracks to Foxglove over its WebSocket protocol on
+    /// PORT (default 8765; 0: any free port, printed).
+    #[arg(long, value_name = "PORT", num_args = 0..=1, default_missing_value = "8765")]
+    pub foxglove: Option<u16>,
+    /// The address the Foxglove server listens on.
+    #[arg(long, value_name = "HOST", default_value = "127.0.0.1")]
+    pub foxglove_host: String,
     /// Print each laser message's detections as JSON Lines on stdout (as `qftr detect --json`).
     #[arg(long)]
     pub json: bool,
@@ -107,6 +115,7 @@ pub fn run(args: Args) -> CmdResult {
     if !args.ros2 && args.log.is_none() {
         return Err(InputError("give a source: --ros2 or --log FILE".into()).into());
     }
+
     if !(args.rate >= 0.0 && args.rate.is_finite()) {
         return Err(InputError(format!("--rate {}: give 0 or more", args.rate)).into());
     }
@@ -143,6 +152,7 @@ pub fn run(args: Args) -> CmdResult {
             rig
         }
     };
+    let lasers = rig.len();
     let tp = super::track::read_tracker(None, target)?;
     let mut detector = LiveDetector::new(kb, params, rig, tp, args.gap_s)
         .map_err(|e| InputError(format!("{}: {e}", args.kb.display())))?;
@@ -152,6 +162,11 @@ pub fn run(args: Args) -> CmdResult {
     let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
     if args.json {
         sinks.push(Box::new(JsonLines));
+    }
+    if let Some(port) = args.foxglove {
+        let view = FoxgloveView::start(&args.foxglove_host, port, lasers)?;
+        eprintln!("foxglove: ws://{}:{}", args.foxglove_host, view.port());
+        sinks.push(Box::new(view));
     }
     let mut node = if args.ros2 {
         let mut n = ros2::node("qftr_live", ros2::domain_id(args.domain_id)?)?;

@@ -347,30 +347,29 @@ pub fn run(args: Args) -> CmdResult {
     Ok(Outcome::Ok)
 }
 
+/// The tracks as the Foxglove writers draw them.
+pub(crate) fn marks(tracks: &[TrackItem]) -> Vec<qftr_scenarios::formats::track_mcap::TrackMark> {
+    tracks
+        .iter()
+        .map(|t| qftr_scenarios::formats::track_mcap::TrackMark {
+            id: t.id,
+            odom_xy: t.odom_xy,
+            velocity_xy: t.velocity_xy,
+            confidence: t.confidence,
+            moving: t.moving,
+        })
+        .collect()
+}
+
 /// Writes the log's scans and `run`'s tracks to `path` as MCAP (temporary file, then rename).
 fn write_mcap(path: &Path, log: &LaserLog, run: &TrackRun) -> anyhow::Result<()> {
-    use qftr_scenarios::formats::track_mcap::{TrackFrame, TrackMark, write_tracks_mcap};
+    use qftr_scenarios::formats::track_mcap::{TrackFrame, write_tracks_mcap};
     let lasers = log.lasers.iter().map(|m| m.laser + 1).max().unwrap_or(0);
     let mut range_max = vec![0.0f32; lasers];
     for m in &log.lasers {
         range_max[m.laser] = range_max[m.laser].max(m.scan.range_max);
     }
-    let marks: Vec<Vec<TrackMark>> = run
-        .scans
-        .iter()
-        .map(|s| {
-            s.tracks
-                .iter()
-                .map(|t| TrackMark {
-                    id: t.id,
-                    odom_xy: t.odom_xy,
-                    velocity_xy: t.velocity_xy,
-                    confidence: t.confidence,
-                    moving: t.moving,
-                })
-                .collect()
-        })
-        .collect();
+    let marks: Vec<Vec<_>> = run.scans.iter().map(|s| marks(&s.tracks)).collect();
     let frames = run.scans.iter().zip(&marks).filter_map(|(s, tracks)| {
         log.lasers.get(s.scan).map(|m| TrackFrame {
             scan: &m.scan,

@@ -77,6 +77,8 @@ pub struct LiveOutput {
     pub detections: Vec<ScanOut>,
     /// As `qftr track --json` prints them.
     pub tracks: Vec<TrackScanOut>,
+    /// Each message's laser pose in the odometry frame.
+    pub laser_poses: Vec<Pose2>,
 }
 
 /// The detector and tracker of a live stream.
@@ -208,7 +210,16 @@ impl LiveDetector {
         }
         self.counts.instants += 1;
         let tracks = track_instant(&self.perception, &detections, &mut self.tracker, &self.tp);
-        Ok(Some(LiveOutput { detections, tracks }))
+        let pose = self.perception.pose();
+        let laser_poses = detections
+            .iter()
+            .map(|m| pose.compose(&self.rig[m.laser].pose()))
+            .collect();
+        Ok(Some(LiveOutput {
+            detections,
+            tracks,
+            laser_poses,
+        }))
     }
 }
 

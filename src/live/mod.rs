@@ -4,6 +4,7 @@
 //! the ROS 2 topics), timing each from its arrival to its publication.
 
 pub mod detector;
+pub mod foxglove_view;
 pub mod log_source;
 pub mod messages;
 pub mod queue;

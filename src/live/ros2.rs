@@ -110,6 +110,18 @@ fn name(topic: &str) -> anyhow::Result<Name> {
     Name::new(&ns, base).map_err(|e| anyhow::anyhow!("topic `{topic}`: {e:?}"))
 }
 
+/// The topic `topic` of type `package/msg/type` with `qos`.
+fn topic_of(
+    node: &Node,
+    topic: &str,
+    package: &str,
+    type_name: &str,
+    qos: &QosPolicies,
+) -> anyhow::Result<ros2_client::rustdds::Topic> {
+    node.create_topic(&name(topic)?, MessageTypeName::new(package, type_name), qos)
+        .with_context(|| format!("topic {topic}"))
+}
+
 /// A publisher of `M` (type `package/msg/type`) on `topic` with `qos`.
 pub fn publisher<M: serde::Serialize>(
     node: &mut Node,
@@ -118,13 +130,7 @@ pub fn publisher<M: serde::Serialize>(
     type_name: &str,
     qos: QosPolicies,
 ) -> anyhow::Result<Publisher<M>> {
-    let t = node
-        .create_topic(
-            &name(topic)?,
-            MessageTypeName::new(package, type_name),
-            &qos,
-        )
-        .with_context(|| format!("topic {topic}"))?;
+    let t = topic_of(node, topic, package, type_name, &qos)?;
     node.create_publisher::<M>(&t, Some(qos))
         .with_context(|| format!("publisher on {topic}"))
 }
@@ -137,13 +143,7 @@ pub fn subscription<M: 'static>(
     type_name: &str,
     qos: QosPolicies,
 ) -> anyhow::Result<Subscription<M>> {
-    let t = node
-        .create_topic(
-            &name(topic)?,
-            MessageTypeName::new(package, type_name),
-            &qos,
-        )
-        .with_context(|| format!("topic {topic}"))?;
+    let t = topic_of(node, topic, package, type_name, &qos)?;
     node.create_subscription::<M>(&t, Some(qos))
         .with_context(|| format!("subscription to {topic}"))
 }

@@ -114,6 +114,63 @@ fn track_entity(t: f64, m: &TrackMark) -> SceneEntity {
     }
 }
 
+/// The Foxglove messages of one laser message: its scan (`/laser/<k>`), the laser's pose
+/// (`/tf`) and the tracks (`/tracks`).
+pub struct TrackMessages {
+    /// `foxglove.LaserScan` in frame `laser_<k>`, no return as NaN.
+    pub scan: LaserScan,
+    /// `odom -> laser_<k>`.
+    pub tf: FrameTransforms,
+    /// The confirmed tracks, replacing the previous update.
+    pub tracks: SceneUpdate,
+}
+
+/// The messages of `f`, for a file (`qftr track --mcap`) or a live view (`qftr live
+/// --foxglove`).
+pub fn track_messages(f: &TrackFrame) -> TrackMessages {
+    let s = f.scan;
+    let t = s.timestamp;
+    let end = s.angle_min + s.angle_increment * s.ranges.len().saturating_sub(1) as f64;
+    let scan = LaserScan {
+        timestamp: Some(time(t)),
+        frame_id: format!("laser_{}", s.laser),
+        pose: Some(pose(0.0, 0.0, 0.0, 0.0)),
+        start_angle: s.angle_min,
+        end_angle: end,
+        ranges: s
+            .ranges
+            .iter()
+            .map(|&x| {
+                if x.is_finite() && x >= s.range_min && x < s.range_max {
+                    f64::from(x)
+                } else {
+                    NO_RETURN
+                }
+            })
+            .collect(),
+        intensities: Vec::new(),
+    };
+    let q = pose(f.laser_pose.x, f.laser_pose.y, 0.0, f.laser_pose.theta);
+    let tf = FrameTransforms {
+        transforms: vec![FrameTransform {
+            timestamp: Some(time(t)),
+            parent_frame_id: "odom".into(),
+            child_frame_id: format!("laser_{}", s.laser),
+            translation: q.position,
+            rotation: q.orientation,
+        }],
+    };
+    let tracks = SceneUpdate {
+        deletions: vec![SceneEntityDeletion {
+            timestamp: Some(time(t)),
+            r#type: scene_entity_deletion::Type::All as i32,
+            id: String::new(),
+        }],
+        entities: f.tracks.iter().map(|m| track_entity(t, m)).collect(),
+    };
+    TrackMessages { scan, tf, tracks }
+}
+
 /// Writes `frames` to `path` (lasers `0..lasers`, each with its `range_max` in the channel's
 /// metadata).
 pub fn write_tracks_mcap<'a>(
@@ -133,49 +190,11 @@ pub fn write_tracks_mcap<'a>(
     channels.push(("/tracks".into(), "foxglove.SceneUpdate", BTreeMap::new()));
     let mut out = McapOut::create(path, channels)?;
     for f in frames {
-        let s = f.scan;
-        let t = s.timestamp;
-        let end = s.angle_min + s.angle_increment * s.ranges.len().saturating_sub(1) as f64;
-        let scan = LaserScan {
-            timestamp: Some(time(t)),
-            frame_id: format!("laser_{}", s.laser),
-            pose: Some(pose(0.0, 0.0, 0.0, 0.0)),
-            start_angle: s.angle_min,
-            end_angle: end,
-            ranges: s
-                .ranges
-                .iter()
-                .map(|&x| {
-                    if x.is_finite() && x >= s.range_min && x < s.range_max {
-                        f64::from(x)
-                    } else {
-                        NO_RETURN
-                    }
-                })
-                .collect(),
-            intensities: Vec::new(),
-        };
-        out.put(&format!("/laser/{}", s.laser), t, &scan)?;
-        let q = pose(f.laser_pose.x, f.laser_pose.y, 0.0, f.laser_pose.theta);
-        let tf = FrameTransforms {
-            transforms: vec![FrameTransform {
-                timestamp: Some(time(t)),
-                parent_frame_id: "odom".into(),
-                child_frame_id: format!("laser_{}", s.laser),
-                translation: q.position,
-                rotation: q.orientation,
-            }],
-        };
-        out.put("/tf", t, &tf)?;
-        let update = SceneUpdate {
-            deletions: vec![SceneEntityDeletion {
-                timestamp: Some(time(t)),
-                r#type: scene_entity_deletion::Type::All as i32,
-                id: String::new(),
-            }],
-            entities: f.tracks.iter().map(|m| track_entity(t, m)).collect(),
-        };
-        out.put("/tracks", t, &update)?;
+        let t = f.scan.timestamp;
+        let m = track_messages(&f);
+        out.put(&format!("/laser/{}", f.scan.laser), t, &m.scan)?;
+        out.put("/tf", t, &m.tf)?;
+        out.put("/tracks", t, &m.tracks)?;
     }
     out.finish()
 }

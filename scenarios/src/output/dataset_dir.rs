@@ -20,7 +20,7 @@ use crate::formats::foxglove::McapExporter;
 use crate::formats::rig::rig_of;
 use crate::formats::truth::frame_lines;
 use crate::output::format::Format;
-use crate::output::manifest::{MANIFEST, Manifest};
+use crate::output::manifest::{MANIFEST, Manifest, write_manifest};
 use crate::output::staged::StagedDir;
 use crate::scenario::{Scenario, effective_laser, expected_frames};
 
@@ -205,12 +205,7 @@ fn write_into(
         drow_naming: (!drow_sequences.is_empty()).then(|| NAMING.to_string()),
         drow: drow_sequences,
     };
-    let path = dir.join(MANIFEST);
-    let json = serde_json::to_string_pretty(&manifest).map_err(|e| ScenarioError::Write {
-        path: path.clone(),
-        source: std::io::Error::other(e),
-    })?;
-    std::fs::write(&path, json + "\n").map_err(werr(&path))?;
+    write_manifest(dir, &manifest)?;
     Ok(manifest)
 }
 

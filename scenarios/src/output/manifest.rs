@@ -43,6 +43,16 @@ pub struct Manifest {
 /// The manifest's name in a dataset folder.
 pub const MANIFEST: &str = "manifest.json";
 
+/// Writes `manifest` as `dir/manifest.json` (pretty JSON, a final newline).
+pub(crate) fn write_manifest<T: Serialize>(dir: &Path, manifest: &T) -> Result<(), ScenarioError> {
+    let path = dir.join(MANIFEST);
+    let json = serde_json::to_string_pretty(manifest).map_err(|e| ScenarioError::Write {
+        path: path.clone(),
+        source: std::io::Error::other(e),
+    })?;
+    std::fs::write(&path, json + "\n").map_err(crate::error::werr(&path))
+}
+
 /// Reads a `qftr simulate` folder's `manifest.json`.
 pub fn read_manifest(dir: &Path) -> Result<Manifest, ScenarioError> {
     let path = dir.join(MANIFEST);

@@ -21,7 +21,7 @@ use crate::error::{ScenarioError, werr};
 use crate::formats::drow::{DrowOptions, DrowSequence, DrowWriter, NAMING};
 use crate::formats::rig::rig_of;
 use crate::output::format::Format;
-use crate::output::manifest::MANIFEST;
+use crate::output::manifest::{MANIFEST, write_manifest};
 use crate::output::staged::StagedDir;
 use crate::scenario::{Scenario, expected_frames};
 
@@ -267,12 +267,7 @@ fn write_into(
         runs: entries,
         scenarios,
     };
-    let path = dir.join(MANIFEST);
-    let json = serde_json::to_string_pretty(&manifest).map_err(|e| ScenarioError::Write {
-        path: path.clone(),
-        source: std::io::Error::other(e),
-    })?;
-    std::fs::write(&path, json + "\n").map_err(werr(&path))?;
+    write_manifest(dir, &manifest)?;
     Ok(manifest)
 }
 
