@@ -83,14 +83,6 @@ pub struct CalibrateReport {
     pub history: Vec<Evaluation>,
 }
 
-/// The KS of `stat` in `r` (1 when missing).
-pub fn ks_of(r: &PointReport, stat: &str) -> f64 {
-    r.stats
-        .iter()
-        .find(|s| s.name == stat)
-        .map_or(1.0, |s| s.distance)
-}
-
 /// The report's fitted rows.
 pub fn fitted_rows(params: &[&'static Param], start: &Scenario, found: &Found) -> Vec<FittedRow> {
     params
@@ -102,7 +94,7 @@ pub fn fitted_rows(params: &[&'static Param], start: &Scenario, found: &Found) -
             before: p.get(start),
             fitted: p.get(&found.scenario),
             stat: p.stat.to_string(),
-            ks: [ks_of(&found.before, p.stat), ks_of(&found.after, p.stat)],
+            ks: [found.before.ks(p.stat), found.after.ks(p.stat)],
         })
         .collect()
 }

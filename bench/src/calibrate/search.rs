@@ -98,6 +98,16 @@ pub struct PointReport {
     pub stats: Vec<StatRow>,
 }
 
+impl PointReport {
+    /// The KS of statistic `stat` (1 when missing).
+    pub fn ks(&self, stat: &str) -> f64 {
+        self.stats
+            .iter()
+            .find(|s| s.name == stat)
+            .map_or(1.0, |s| s.distance)
+    }
+}
+
 /// What the search found.
 #[derive(Clone, Debug)]
 pub struct Found {
@@ -277,7 +287,7 @@ impl Search<'_> {
         let mut order: Vec<usize> = (0..self.params.len()).collect();
         if let Some(r) = &start_report {
             order.sort_by(|&a, &b| {
-                let ks = |i: usize| super::output::ks_of(r, self.params[i].stat);
+                let ks = |i: usize| r.ks(self.params[i].stat);
                 ks(b).total_cmp(&ks(a))
             });
         }

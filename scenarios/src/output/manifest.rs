@@ -40,6 +40,10 @@ pub struct Manifest {
     pub drow: Vec<DrowSequence>,
 }
 
+/// The `kind` of a split dataset's manifest (`qftr dataset`,
+/// [`crate::output::split_dataset::SplitManifest`]).
+pub const SPLIT_KIND: &str = "qftr-dataset";
+
 /// The manifest's name in a dataset folder.
 pub const MANIFEST: &str = "manifest.json";
 
@@ -59,7 +63,7 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, ScenarioError> {
     let text =
         std::fs::read_to_string(&path).map_err(|e| bad_dataset(&path, None, e.to_string()))?;
     if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
-        && v.get("kind").and_then(|k| k.as_str()) == Some(crate::output::split_dataset::SPLIT_KIND)
+        && v.get("kind").and_then(|k| k.as_str()) == Some(SPLIT_KIND)
     {
         return Err(bad_dataset(
             &path,

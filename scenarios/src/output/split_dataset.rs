@@ -21,7 +21,7 @@ use crate::error::{ScenarioError, werr};
 use crate::formats::drow::{DrowOptions, DrowSequence, DrowWriter, NAMING};
 use crate::formats::rig::rig_of;
 use crate::output::format::Format;
-use crate::output::manifest::{MANIFEST, write_manifest};
+use crate::output::manifest::{MANIFEST, SPLIT_KIND, write_manifest};
 use crate::output::staged::StagedDir;
 use crate::scenario::{Scenario, expected_frames};
 
@@ -108,9 +108,6 @@ pub struct SplitManifest {
     /// Threads the runs were spread over.
     pub threads: usize,
 }
-
-/// The `kind` of a [`SplitManifest`].
-pub const SPLIT_KIND: &str = "qftr-dataset";
 
 fn invalid(reason: String) -> ScenarioError {
     ScenarioError::BadDataset {
