@@ -398,7 +398,24 @@ fn replay_publishes_a_log_that_cyclone_dds_reads() {
         "{} heard of {due} sent from {first} s on",
         heard.scans.len()
     );
-    assert!(heard.odom.len() >= heard.scans.len());
+    // The odometry's reader is matched on its own, perhaps a moment after the scans'; from
+    // the first odometry heard on, one comes with every scan of either laser.
+    let first_odom = heard
+        .odom
+        .first()
+        .and_then(|o| o.get("stamp"))
+        .and_then(|s| s.as_f64())
+        .expect("no odometry heard");
+    let odom_due = log
+        .lasers
+        .iter()
+        .filter(|m| m.scan.timestamp >= first_odom - 1e-9)
+        .count();
+    assert!(
+        heard.odom.len() * 100 >= odom_due * 98 && odom_due * 4 >= log.lasers.len(),
+        "{} odometry messages heard of {odom_due} sent from {first_odom} s on",
+        heard.odom.len()
+    );
     for h in &heard.scans {
         let m = front
             .iter()

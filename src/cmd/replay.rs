@@ -13,6 +13,9 @@ use crate::live::messages::{LaserScan, Odometry};
 use crate::live::{recording_frame, ros2, signal};
 use ros2_client::Publisher;
 
+/// How long a replay waits for the odometry's reader once the scans' reader is matched.
+const ODOM_WAIT: Duration = Duration::from_secs(5);
+
 /// Arguments of `qftr replay`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -86,6 +89,11 @@ pub fn run(args: Args) -> CmdResult {
         let all: Vec<&Publisher<LaserScan>> = scans.iter().collect();
         let wait = Duration::from_secs_f64(args.wait_s.min(3600.0));
         if ros2::wait_for_subscribers(&node, &all, wait, signal::flag()) {
+            // A node that reads the scans usually reads the odometry too, and its reader is
+            // matched a moment after; a few seconds, not the whole wait, for one that does not.
+            if let Some(o) = &odom {
+                ros2::wait_for_subscribers(&node, &[o], wait.min(ODOM_WAIT), signal::flag());
+            }
             // The subscriber's side of the match settles a moment later.
             std::thread::sleep(Duration::from_millis(2000));
         } else {
