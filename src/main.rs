@@ -41,6 +41,8 @@ enum Command {
     Gate(cmd::gate::Args),
     /// A picture of the scene at a given time.
     Render(cmd::render::Args),
+    /// A scenario's floor plan as a ROS map with SLAM noise, and a scenario on that map.
+    Map(cmd::map::Args),
     /// List the built-in scenarios (or document every key with --keys).
     Scenarios(cmd::scenarios::Args),
     /// Compare a real log's raw-scan statistics with a simulation of a scenario.
@@ -73,6 +75,7 @@ fn main() -> ExitCode {
         Some(Command::Merge(a)) => cmd::merge::run(a),
         Some(Command::Gate(a)) => cmd::gate::run(a),
         Some(Command::Render(a)) => cmd::render::run(a),
+        Some(Command::Map(a)) => cmd::map::run(a),
         Some(Command::Scenarios(a)) => cmd::scenarios::run(a),
         Some(Command::Realism(a)) => cmd::realism::run(a),
         Some(Command::Calibrate(a)) => cmd::calibrate::run(a),

@@ -230,3 +230,184 @@ fn mix_datasets_record_the_drawn_sensors() {
         assert_eq!(h, r.height_m);
     }
 }
+
+/// Runs `sim` on a map to the end: the robot's distance, the waypoints it reached, the longest
+/// a walker stood still, and the nearest a torso's centre came to an occupied cell of `map`.
+fn run_on_map(mut sim: Simulation, map: &qftr_sim::MapRaster) -> (f64, usize, f64, f64) {
+    let mut covered = 0.0;
+    let mut last = sim.true_pose();
+    let mut still_since: HashMap<u32, f64> = HashMap::new();
+    let (mut longest, mut closest) = (0.0f64, f64::INFINITY);
+    let r = map.resolution;
+    while let Some(f) = sim.next_frame() {
+        covered += (f.true_pose.x - last.x).hypot(f.true_pose.y - last.y);
+        last = f.true_pose;
+        for p in f.people.iter().filter(|p| !p.standing) {
+            if p.velocity[0].hypot(p.velocity[1]) < STILL_MPS {
+                let since = *still_since.entry(p.id).or_insert(f.time);
+                longest = longest.max(f.time - since);
+            } else {
+                still_since.remove(&p.id);
+            }
+            // The occupied cells within 0.3 m.
+            let (ci, cj) = (
+                ((p.position[0] - map.origin[0]) / r).floor() as i64,
+                ((p.position[1] - map.origin[1]) / r).floor() as i64,
+            );
+            let k = (0.3 / r).ceil() as i64;
+            for j in cj - k..=cj + k {
+                for i in ci - k..=ci + k {
+                    if i < 0 || j < 0 || i >= map.width as i64 || j >= map.height as i64 {
+                        continue;
+                    }
+                    if map.cells[j as usize * map.width + i as usize] == qftr_sim::Cell::Occupied {
+                        let cell = qftr_sim::Shape2::Box {
+                            center: [
+                                map.origin[0] + (i as f64 + 0.5) * r,
+                                map.origin[1] + (j as f64 + 0.5) * r,
+                            ],
+                            half: [r / 2.0, r / 2.0],
+                            yaw: 0.0,
+                        };
+                        closest = closest.min(cell.distance(p.position).0);
+                    }
+                }
+            }
+        }
+    }
+    (covered, sim.route().1, longest, closest)
+}
+
+/// `qftr map` draws a generated building as a SLAM-like ROS map (the same bytes every time),
+/// with a scenario on it that drives the building's route among walkers who keep out of the
+/// map's walls; bad flags are input errors.
+#[test]
+fn a_building_becomes_a_slam_map_that_simulates() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for out in ["m", "again"] {
+        let o = qftr_in(
+            d,
+            &[
+                "map",
+                "--scenario",
+                "office-floor",
+                "--seed",
+                "2",
+                "--out",
+                out,
+            ],
+        );
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    assert!(
+        String::from_utf8_lossy(
+            &qftr_in(
+                d,
+                &[
+                    "map",
+                    "--scenario",
+                    "office-floor",
+                    "--seed",
+                    "2",
+                    "--out",
+                    "m"
+                ]
+            )
+            .stdout
+        )
+        .contains("occupied")
+    );
+    for f in ["map.yaml", "map.png", "scenario.toml"] {
+        assert_eq!(
+            std::fs::read(d.join("m").join(f)).unwrap(),
+            std::fs::read(d.join("again").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let map = qftr_scenarios::read_map(&d.join("m/map.yaml")).expect("a ROS map");
+    // office-floor is 36 x 14 m: 0.05 m cells and a metre of unknown around it.
+    assert!(
+        (760..=800).contains(&map.width) && (320..=360).contains(&map.height),
+        "{} x {}",
+        map.width,
+        map.height
+    );
+    let count = |c| map.cells.iter().filter(|x| **x == c).count();
+    assert!(count(qftr_sim::Cell::Occupied) > 5_000 && count(qftr_sim::Cell::Unknown) > 20_000);
+    let s = qftr_scenarios::resolve(d.join("m/scenario.toml").to_str().unwrap()).expect("loads");
+    assert!(s.sim.occupancy.is_some());
+    let sim = Simulation::new(&s.sim, 1).expect("builds");
+    let moving: f64 = s
+        .sim
+        .phase
+        .iter()
+        .map(|p| p.duration_s * p.robot_speed_mps)
+        .sum();
+    // The walls the simulation has: the map cleaned of its specks (`map.speck_m2`).
+    let walls = map.cleaned(s.sim.map.speck_m2, s.sim.map.close_m);
+    let (covered, reached, still, closest) = run_on_map(sim, &walls);
+    assert!(
+        covered > 0.6 * moving && reached >= 2,
+        "{covered:.1} of {moving:.1} m, {reached} waypoints"
+    );
+    assert!(still <= MAX_STILL_S, "a walker stood still {still:.1} s");
+    assert!(
+        closest > 0.15,
+        "a torso came {closest:.2} m from an occupied cell"
+    );
+    for bad in [
+        vec![
+            "map",
+            "--scenario",
+            "office-floor",
+            "--resolution",
+            "0",
+            "--out",
+            "x",
+        ],
+        vec![
+            "map",
+            "--scenario",
+            "office-floor",
+            "--roughness",
+            "2",
+            "--out",
+            "x",
+        ],
+        vec!["map", "--scenario", "paper-hall", "--out", "x"],
+    ] {
+        let o = qftr_in(d, &bad);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", text(&o));
+        assert!(!d.join("x").exists());
+    }
+}
+
+/// The shipped SLAM-like map of a 60 x 60 m office floor (every speck kept) with 30 people:
+/// the robot drives its route, walkers walk and keep out of the walls.
+#[test]
+fn the_large_office_map_drives_its_route_among_thirty_walkers() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = root.join("scenarios/files/office-60x60-map.toml");
+    let s = qftr_scenarios::resolve(file.to_str().unwrap()).expect("loads");
+    let map = s.sim.occupancy.clone().expect("the map is read");
+    assert_eq!((map.width, map.height), (1251, 1251));
+    let sim = Simulation::new(&s.sim, 1).expect("builds");
+    assert_eq!(sim.people().len(), 30);
+    let moving: f64 = s
+        .sim
+        .phase
+        .iter()
+        .map(|p| p.duration_s * p.robot_speed_mps)
+        .sum();
+    let (covered, reached, still, closest) = run_on_map(sim, &map.cleaned(0.0, s.sim.map.close_m));
+    assert!(
+        covered > 0.6 * moving && reached >= 2,
+        "{covered:.1} of {moving:.1} m, {reached} waypoints"
+    );
+    assert!(still <= MAX_STILL_S, "a walker stood still {still:.1} s");
+    assert!(
+        closest > 0.15,
+        "a torso came {closest:.2} m from an occupied cell"
+    );
+}

@@ -8,6 +8,12 @@
 //! - `plan_second/60x50`: one simulated second of the 60 m x 50 m concourse with 30 walking
 //!   people (physics at 50 Hz, both lasers at 10 Hz): under 10 ms is >= 100x real time.
 //!
+//! - `map_scan/office-60x60`, `map_second/office-60x60`: the same on a SLAM-like ROS map of a
+//!   whole office floor (`scenarios/files/office-60x60-map.toml`: 60 x 60 m at 0.05 m, 63,550
+//!   occupied pixels with rough edges, gaps and every speck kept) with 30 people: one
+//!   front-laser scan, and one simulated second (physics at 50 Hz, both lasers at 10 Hz).
+//!   Under 3.3 ms a second is >= 300x real time.
+//!
 //! Run: `cargo bench -p qftr-bench --bench plan -- --warm-up-time 1 --measurement-time 3`.
 //!
 //! Measured on the 2-vCPU dev machine (shared, loaded): a scan 12.6 us / 5.6 us / 7.5 us in
@@ -32,6 +38,44 @@ fn concourse(l: f64, w: f64, people: u32) -> Simulation {
     // Into the moving phase.
     while sim.time() < 8.0 && sim.next_frame().is_some() {}
     sim
+}
+
+/// The SLAM-like office map with its 30 people, into the driving phase.
+fn office_map() -> Simulation {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/files/office-60x60-map.toml"
+    );
+    let s = qftr_scenarios::resolve(file).expect("the shipped map scenario");
+    let mut sim = Simulation::new(&s.sim, SEED).expect("valid");
+    while sim.time() < 8.0 && sim.next_frame().is_some() {}
+    sim
+}
+
+fn map_scan(c: &mut Criterion) {
+    let mut g = c.benchmark_group("map_scan");
+    let sim = office_map();
+    g.bench_function("office-60x60", |b| {
+        b.iter(|| black_box(sim.cast(0, Caster::Analytic)))
+    });
+    g.finish();
+}
+
+fn map_second(c: &mut Criterion) {
+    let mut g = c.benchmark_group("map_second");
+    g.sample_size(10);
+    g.bench_function("office-60x60", |b| {
+        b.iter_batched(
+            office_map,
+            |mut sim| {
+                let end = sim.time() + 1.0;
+                while sim.time() < end && sim.next_frame().is_some() {}
+                black_box(sim.time())
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    g.finish();
 }
 
 fn plan_scan(c: &mut Criterion) {
@@ -64,5 +108,5 @@ fn plan_second(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, plan_scan, plan_second);
+criterion_group!(benches, plan_scan, plan_second, map_scan, map_second);
 criterion_main!(benches);

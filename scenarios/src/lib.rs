@@ -38,6 +38,7 @@ pub use output::{
     Format, Manifest, StagedDir, folder_path, parse_formats, remove_leftovers, sync_dir,
     write_dataset_dir,
 };
+pub use scenario::ros_map::{read_map, write_map};
 pub use scenario::{
     BUILTIN_NAMES, DatasetConfig, PAPER_HALL_SAMPLE_EVERY, Scenario, builtin, builtins,
     documented_keys, effective_laser, expected_frames, from_toml_str, load_file, resolve,

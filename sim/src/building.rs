@@ -70,6 +70,8 @@ impl Builder {
                 no_walk: Vec::new(),
                 bounds: [-t, -t, l + t, w + t],
                 route: Vec::new(),
+                map: None,
+                map_walls: 0,
             },
             doors: Vec::new(),
             set_start: None,

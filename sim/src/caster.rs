@@ -77,14 +77,28 @@ pub(crate) struct Beams<'a> {
 /// Casts every beam against `targets`; `hits[i]` becomes the nearest hit of beam `i` within
 /// `max_range` (or `None`). Targets are visited in order and a later target wins only when
 /// strictly nearer.
+#[cfg(test)]
 pub(crate) fn cast<'t>(
     beams: &Beams<'_>,
     targets: impl IntoIterator<Item = &'t Target>,
     hits: &mut Vec<Option<(f64, BeamLabel)>>,
 ) {
-    let n = beams.dirs.len();
     hits.clear();
-    hits.resize(n, None);
+    cast_onto(beams, targets, hits);
+}
+
+/// Casts every beam against `targets` onto the hits already found (`hits` of another length
+/// is started afresh): a target replaces a beam's hit only when strictly nearer.
+pub(crate) fn cast_onto<'t>(
+    beams: &Beams<'_>,
+    targets: impl IntoIterator<Item = &'t Target>,
+    hits: &mut Vec<Option<(f64, BeamLabel)>>,
+) {
+    let n = beams.dirs.len();
+    if hits.len() != n {
+        hits.clear();
+        hits.resize(n, None);
+    }
     if n == 0 {
         return;
     }

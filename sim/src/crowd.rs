@@ -340,7 +340,7 @@ fn obstacle_forces(
     s: &Surroundings,
     mut acc: [f64; 2],
 ) -> [f64; 2] {
-    let others_carried = s.carried.iter().filter(|(j, _)| *j != i).map(|(_, s)| s);
+    let others_carried = s.carried.iter().filter(|(j, _)| *j != i).map(|(_, s)| *s);
     for o in s.obstacles.near(p.pos).chain(others_carried) {
         let (dist, nrm) = o.distance(p.pos);
         if dist < OBSTACLE_RANGE {

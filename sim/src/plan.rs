@@ -61,6 +61,11 @@ pub(crate) struct PlanGeometry {
     pub(crate) bounds: [f64; 4],
     /// The robot's route.
     pub(crate) route: Vec<WaypointConfig>,
+    /// A map's cleaned cells, whose occupied ones are the first `map_walls` of `walls`: beams
+    /// are cast on the cells ([`crate::raster_caster`]), not on those boxes' faces.
+    pub(crate) map: Option<MapRaster>,
+    /// How many of `walls`, from the first, are a map's occupied cells.
+    pub(crate) map_walls: usize,
 }
 
 impl PlanGeometry {
@@ -85,6 +90,8 @@ impl PlanGeometry {
                     f64::NEG_INFINITY,
                 ],
                 route: Vec::new(),
+                map: None,
+                map_walls: 0,
             };
             if let Some(grid) = &cfg.occupancy {
                 p.add_map(grid, &cfg.map);
@@ -131,10 +138,13 @@ impl PlanGeometry {
             self.bounds[2].max(grid.origin[0] + grid.width as f64 * r),
             self.bounds[3].max(grid.origin[1] + grid.height as f64 * r),
         ];
+        debug_assert!(self.walls.is_empty(), "a map's walls come first");
         self.walls
             .extend(clean.rectangles(Cell::Occupied).into_iter().map(rect));
+        self.map_walls = self.walls.len();
         self.no_walk
             .extend(clean.rectangles(Cell::Unknown).into_iter().map(rect));
+        self.map = Some(clean);
     }
 
     /// The start pose: on the first waypoint, facing the second (or +x).

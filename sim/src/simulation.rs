@@ -16,6 +16,7 @@ use crate::frame::{BeamLabel, Frame};
 use crate::geom::Shape2;
 use crate::material;
 use crate::odometry_errors::OdometryErrors;
+use crate::raster_caster::RasterCaster;
 use crate::robot::{Odometry, Robot};
 use crate::scene::Scene;
 use crate::world::{BODY_RADIUS, World};
@@ -70,6 +71,8 @@ pub struct Simulation {
     frames: usize,
     /// Per laser layer: the walls and the clutter parts its plane cuts.
     static_targets: Vec<caster::StaticTargets>,
+    /// A map's occupied cells, on which beams are cast instead of its wall boxes' faces.
+    map_caster: Option<RasterCaster>,
     /// Per laser: beam directions in the laser's own frame.
     local_dirs: Vec<Vec<[f64; 2]>>,
     /// Obstacles people steer around: walls and clutter footprints (the robot is added per
@@ -86,6 +89,10 @@ pub struct Simulation {
     /// Calibration errors, slip and lag on top of the drifting odometry.
     odom_err: OdometryErrors,
 }
+
+/// How far from a person's body its legs, coat and what it pushes or pulls reach, metres
+/// (a trolley's far end is about 1.2 m off).
+const PERSON_REACH: f64 = 2.5;
 
 impl Simulation {
     /// Builds the world of `cfg` with everything random drawn from `seed`.
@@ -123,19 +130,44 @@ impl Simulation {
             Some(p) => p.scene(cfg.hall.opening_m),
             None => crate::hall::generate(&cfg.hall, start.y, &mut stream(seed, STREAM_HALL)),
         };
+        // A map's cells take its walls' beams (unless a test replaced the scene).
+        let (map_caster, map_faces) = match (&scene, &plan) {
+            (None, Some(p)) => match p.map.as_ref().and_then(RasterCaster::new) {
+                Some(c) => (
+                    Some(c),
+                    p.walls[..p.map_walls]
+                        .iter()
+                        .map(|w| crate::plan::box_faces(w).len())
+                        .sum(),
+                ),
+                None => (None, 0),
+            },
+            _ => (None, 0),
+        };
         let scene = scene.unwrap_or(generated);
         let dt = 1.0 / cfg.physics.rate_hz;
-        let mut world = World::new(dt, &scene, &heights, start);
+        let mut world = World::new(dt, &scene, &heights, start, map_faces);
         let mut robot = Robot::new(&cfg.phase, cfg.hall.length_m, cfg.hall.width_m);
         let odom = Odometry::new(&cfg.odometry, start, stream(seed, STREAM_ODOM));
         let mut crowd = Crowd::new(&cfg.crowd, &heights, stream(seed, STREAM_CROWD));
-        let obstacles = crate::spatial::Obstacles::new(
+        // A map's walls and unknown cells are, to walkers, its nearest blocked cell.
+        let map = plan
+            .as_ref()
+            .and_then(|p| p.map.as_ref())
+            .filter(|_| map_faces > 0);
+        let obstacles = crate::spatial::Obstacles::with_map(
             scene
                 .wall_shapes()
+                .skip(map_faces)
                 .chain(scene.objects.iter().map(|o| o.footprint))
-                .chain(plan.iter().flat_map(|p| p.no_walk.iter().copied()))
+                .chain(
+                    plan.iter()
+                        .filter(|_| map.is_none())
+                        .flat_map(|p| p.no_walk.iter().copied()),
+                )
                 .collect(),
             crate::crowd::OBSTACLE_RANGE,
+            map,
         );
         if let Some(p) = &plan {
             robot.pose = start;
@@ -149,7 +181,7 @@ impl Simulation {
         let static_targets: Vec<caster::StaticTargets> = heights
             .iter()
             .map(|h| {
-                let walls = scene.wall_shapes().map(|shape| Target {
+                let walls = scene.wall_shapes().skip(map_faces).map(|shape| Target {
                     shape,
                     label: BeamLabel::Wall,
                 });
@@ -214,6 +246,7 @@ impl Simulation {
             total_steps,
             frames: 0,
             static_targets,
+            map_caster,
             local_dirs,
             obstacles,
         })
@@ -383,7 +416,14 @@ impl Simulation {
                     max_range: spec.max_range,
                 };
                 let mut near = Vec::new();
-                caster::cast(
+                if let Some(m) = &self.map_caster {
+                    hits.clear();
+                    hits.extend(dirs.iter().map(|d| {
+                        m.ray([pose.x, pose.y], *d, spec.max_range)
+                            .map(|t| (t, BeamLabel::Wall))
+                    }));
+                }
+                caster::cast_onto(
                     &beams,
                     self.static_targets[k]
                         .near([pose.x, pose.y], spec.max_range, &mut near)
@@ -403,10 +443,17 @@ impl Simulation {
 
     /// The legs laser `k` sees; with a beam `divergence` (radians) > 0 each grows by the
     /// beam's half-footprint at its distance from `origin`.
+    ///
+    /// People farther than the laser's range (and [`PERSON_REACH`]) are left out: a beam
+    /// cannot reach them, and a crowd spread over a building costs only where the beams pass.
     fn leg_targets(&self, k: usize, origin: [f64; 2], divergence: f64) -> Vec<Target> {
         let layers = self.lasers.len();
+        let reach = self.lasers[k].max_range + PERSON_REACH;
         let mut out = Vec::with_capacity(self.crowd.people.len() * 2);
         for p in &self.crowd.people {
+            if crate::geom::norm(crate::geom::sub(p.pos, origin)) > reach {
+                continue;
+            }
             // A long coat or skirt: the lasers see one blob instead of the legs; a trolley
             // or case: the person's third "leg" (see `crate::behaviour`).
             let blob = p.blobs[k].map(|s| (0, s));

@@ -3,6 +3,7 @@
 //! listed in every cell its bounding box (grown by a query radius) touches.
 
 use crate::geom::Shape2;
+use crate::map::MapRaster;
 
 /// The axis-aligned bounding box `[x0, y0, x1, y1]` of a shape.
 pub(crate) fn bbox(s: &Shape2) -> [f64; 4] {
@@ -130,6 +131,8 @@ impl Buckets {
 pub(crate) struct Obstacles {
     shapes: Vec<Shape2>,
     grid: Buckets,
+    /// A map's blocked cells: the nearest one is returned by every query.
+    field: Option<crate::map_field::MapField>,
     /// Obstacles of this step only, returned by every query.
     pub(crate) extra: Vec<Shape2>,
 }
@@ -144,18 +147,28 @@ impl Obstacles {
         Obstacles {
             grid: Buckets::new(&boxes, OBSTACLE_CELL, reach),
             shapes,
+            field: None,
             extra: Vec::new(),
         }
     }
 
+    /// [`Obstacles::new`] with a map's blocked cells, of which each query returns the nearest
+    /// (see [`crate::map_field`]).
+    pub(crate) fn with_map(shapes: Vec<Shape2>, reach: f64, map: Option<&MapRaster>) -> Self {
+        let mut o = Self::new(shapes, reach);
+        o.field = map.map(crate::map_field::MapField::new);
+        o
+    }
+
     /// Every obstacle within the index's reach of `p` (and maybe a few farther), static ones
-    /// in their order, then the extras.
-    pub(crate) fn near(&self, p: [f64; 2]) -> impl Iterator<Item = &Shape2> + '_ {
+    /// in their order, then a map's nearest blocked cell, then the extras.
+    pub(crate) fn near(&self, p: [f64; 2]) -> impl Iterator<Item = Shape2> + '_ {
         self.grid
             .at(p)
             .iter()
-            .map(|k| &self.shapes[*k as usize])
-            .chain(self.extra.iter())
+            .map(|k| self.shapes[*k as usize])
+            .chain(self.field.as_ref().and_then(|f| f.nearest(p)))
+            .chain(self.extra.iter().copied())
     }
 
     /// The static obstacles.
@@ -180,10 +193,10 @@ mod tests {
         let obs = Obstacles::new(shapes.clone(), 2.0);
         for k in 0..200 {
             let p = [k as f64 * 0.43 - 3.0, (k % 11) as f64 * 1.3 - 2.0];
-            let near: Vec<&Shape2> = obs.near(p).collect();
+            let near: Vec<Shape2> = obs.near(p).collect();
             for s in &shapes {
                 if s.distance(p).0 < 2.0 - 0.3 {
-                    assert!(near.contains(&s), "{s:?} near {p:?}");
+                    assert!(near.contains(s), "{s:?} near {p:?}");
                 }
             }
         }

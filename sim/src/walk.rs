@@ -7,9 +7,6 @@
 //! walker's path to a goal is a descent of the goal's field, shortened to the corners that
 //! the straight lines between them need (line of sight over walkable cells).
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
@@ -185,52 +182,64 @@ impl Walk {
     }
 
     /// The 8 neighbours of `c` that `ok` allows, with their step cost (a diagonal step only
-    /// where both straight steps are allowed too: no corner cutting).
+    /// where both straight steps are allowed too: no corner cutting), in a fixed order: +x,
+    /// -x, +y, -y, then the diagonals (+x+y, +x-y, -x+y, -x-y).
     fn neighbours<'a>(&'a self, c: u32, ok: &'a [bool]) -> impl Iterator<Item = (u32, u32)> + 'a {
-        let (i, j) = ((c as usize % self.nx) as i64, (c as usize / self.nx) as i64);
-        let (nx, ny) = (self.nx as i64, self.ny as i64);
-        let allowed =
-            move |i: i64, j: i64| i >= 0 && j >= 0 && i < nx && j < ny && ok[(j * nx + i) as usize];
-        [
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ]
-        .into_iter()
-        .filter(move |&(di, dj)| {
-            allowed(i + di, j + dj)
-                && (di == 0 || dj == 0 || (allowed(i + di, j) && allowed(i, j + dj)))
-        })
-        .map(move |(di, dj)| {
-            (
-                ((j + dj) * nx + i + di) as u32,
-                if di == 0 || dj == 0 { 10 } else { 14 },
-            )
-        })
+        let (i, j) = (c as usize % self.nx, c as usize / self.nx);
+        let c = c as usize;
+        let nx = self.nx;
+        let free = |k: usize| ok[k];
+        let px = i + 1 < self.nx && free(c + 1);
+        let mx = i > 0 && free(c - 1);
+        let py = j + 1 < self.ny && free(c + nx);
+        let my = j > 0 && free(c - nx);
+        let mut out = [(0u32, 0u32); 8];
+        let mut n = 0;
+        let mut push = |ok: bool, k: usize, step: u32| {
+            if ok {
+                out[n] = (k as u32, step);
+                n += 1;
+            }
+        };
+        push(px, c + 1, 10);
+        push(mx, c.wrapping_sub(1), 10);
+        push(py, c + nx, 10);
+        push(my, c.wrapping_sub(nx), 10);
+        push(px && py && free(c + nx + 1), c + nx + 1, 14);
+        push(px && my && free(c + 1 - nx), (c + 1).wrapping_sub(nx), 14);
+        push(mx && py && free(c + nx - 1), (c + nx).wrapping_sub(1), 14);
+        push(mx && my && free(c - nx - 1), c.wrapping_sub(nx + 1), 14);
+        out.into_iter().take(n)
     }
 
-    /// Path costs to `goal` from every cell of the region (Dijkstra).
+    /// Path costs to `goal` from every cell of the region: Dijkstra's, with the steps' small
+    /// integer costs (10 straight, 14 diagonal) kept in Dial's circular buckets instead of a
+    /// heap (the same costs, in time linear in the region's cells).
     fn field(&self, goal: u32) -> Vec<u32> {
+        /// The largest step's cost and one: a step never lands in the bucket being emptied.
+        const SPAN: usize = 15;
         let mut d = vec![u32::MAX; self.nx * self.ny];
-        let mut heap = BinaryHeap::new();
+        let mut buckets: [Vec<u32>; SPAN] = Default::default();
         d[goal as usize] = 0;
-        heap.push(Reverse((0u32, goal)));
-        while let Some(Reverse((cost, c))) = heap.pop() {
-            if cost > d[c as usize] {
-                continue;
-            }
-            for (n, step) in self.neighbours(c, &self.region) {
-                let nc = cost + step;
-                if nc < d[n as usize] {
-                    d[n as usize] = nc;
-                    heap.push(Reverse((nc, n)));
+        buckets[0].push(goal);
+        let (mut cost, mut pending) = (0u32, 1usize);
+        while pending > 0 {
+            let b = cost as usize % SPAN;
+            while let Some(c) = buckets[b].pop() {
+                pending -= 1;
+                if d[c as usize] != cost {
+                    continue;
+                }
+                for (n, step) in self.neighbours(c, &self.region) {
+                    let nc = cost + step;
+                    if nc < d[n as usize] {
+                        d[n as usize] = nc;
+                        buckets[nc as usize % SPAN].push(n);
+                        pending += 1;
+                    }
                 }
             }
+            cost += 1;
         }
         d
     }

@@ -92,8 +92,16 @@ pub(crate) const BODY_RADIUS: f64 = 0.2;
 pub(crate) const ROBOT_HALF: [f64; 2] = [0.3, 0.25];
 
 impl World {
-    /// Builds walls, clutter and the robot; `heights` are the rig lasers' scan heights.
-    pub(crate) fn new(dt: f64, scene: &Scene, heights: &[f64], robot: Pose2) -> Self {
+    /// Builds walls, clutter and the robot; `heights` are the rig lasers' scan heights. The
+    /// first `map_faces` walls (a map's, thousands of short faces) are one polyline collider,
+    /// so that the broad phase sees one static wall, not thousands.
+    pub(crate) fn new(
+        dt: f64,
+        scene: &Scene,
+        heights: &[f64],
+        robot: Pose2,
+        map_faces: usize,
+    ) -> Self {
         let mut pw = PhysicsWorld::new();
         pw.gravity = Vector::ZERO;
         pw.integration_parameters.dt = dt as f32;
@@ -102,7 +110,20 @@ impl World {
             pw.integration_parameters.static_contact_softness;
         let layers = heights.len();
         let all = (0..layers).fold(PHYS, |g, k| g | layer(k));
-        for w in &scene.walls {
+        let map_faces = map_faces.min(scene.walls.len());
+        if map_faces > 0 {
+            let faces = &scene.walls[..map_faces];
+            let vertices: Vec<Vector> = faces.iter().flat_map(|f| [v(f[0]), v(f[1])]).collect();
+            let indices: Vec<[u32; 2]> = (0..faces.len() as u32)
+                .map(|k| [2 * k, 2 * k + 1])
+                .collect();
+            let c = ColliderBuilder::polyline(vertices, Some(indices))
+                .collision_groups(groups(all))
+                .friction(0.0)
+                .user_data(label_data(KIND_WALL, 0, 0));
+            pw.insert_collider(c, None);
+        }
+        for w in &scene.walls[map_faces..] {
             let c = collider_for(&Shape2::Segment { a: w[0], b: w[1] })
                 .collision_groups(groups(all))
                 .friction(0.0)
@@ -303,7 +324,7 @@ mod tests {
                 }],
             }],
         };
-        let mut w = World::new(0.02, &scene, &[0.4], Pose2::new(1.0, 1.0, 0.0));
+        let mut w = World::new(0.02, &scene, &[0.4], Pose2::new(1.0, 1.0, 0.0), 0);
         let a = w.add_person(0, [3.0, 2.0], false, &[None, None]);
         let b = w.add_person(1, [5.0, 1.0], false, &[None, None]);
         let (mut min_a, mut min_b) = (f64::INFINITY, f64::INFINITY);

@@ -8,6 +8,7 @@ pub mod detect;
 pub mod eval;
 pub mod gate;
 pub mod live;
+pub mod map;
 pub mod merge;
 pub mod odometry;
 pub mod paper;

@@ -163,6 +163,37 @@ pub fn read_map(yaml: &Path) -> Result<MapRaster, MapError> {
     })
 }
 
+/// Writes `raster` as a ROS map, `STEM.yaml` and `STEM.png` in `dir`, as `map_saver` writes
+/// one: occupied 0, free 254, unknown 205, `negate: 0`, `occupied_thresh: 0.65`,
+/// `free_thresh: 0.196`; [`read_map`] reads it back cell for cell. Returns the YAML's path.
+pub fn write_map(raster: &MapRaster, dir: &Path, stem: &str) -> Result<PathBuf, MapError> {
+    let yaml = dir.join(format!("{stem}.yaml"));
+    let png = dir.join(format!("{stem}.png"));
+    let err = |file: &Path, e: &dyn std::fmt::Display| MapError {
+        file: file.to_path_buf(),
+        field: "file".into(),
+        reason: e.to_string(),
+    };
+    let (w, h) = (raster.width, raster.height);
+    let img = image::GrayImage::from_fn(w as u32, h as u32, |i, row| {
+        // The image's top row is the map's last.
+        let j = h - 1 - row as usize;
+        image::Luma([match raster.cells[j * w + i as usize] {
+            Cell::Occupied => 0u8,
+            Cell::Free => 254,
+            Cell::Unknown => 205,
+        }])
+    });
+    img.save_with_format(&png, image::ImageFormat::Png)
+        .map_err(|e| err(&png, &e))?;
+    let text = format!(
+        "image: {stem}.png\nresolution: {:?}\norigin: [{:?}, {:?}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        raster.resolution, raster.origin[0], raster.origin[1]
+    );
+    std::fs::write(&yaml, text).map_err(|e| err(&yaml, &e))?;
+    Ok(yaml)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,6 +210,27 @@ mod tests {
         let mut v = b"P5\n4 2\n255\n".to_vec();
         v.extend([0u8, 254, 205, 254, 254, 254, 254, 254]);
         v
+    }
+
+    #[test]
+    fn a_written_map_reads_back_cell_for_cell() {
+        let dir = tempfile::tempdir().unwrap();
+        let cells: Vec<Cell> = (0..35)
+            .map(|k| match k % 3 {
+                0 => Cell::Free,
+                1 => Cell::Occupied,
+                _ => Cell::Unknown,
+            })
+            .collect();
+        let m = MapRaster {
+            resolution: 0.05,
+            origin: [-1.25, 3.5],
+            width: 7,
+            height: 5,
+            cells,
+        };
+        let yaml = super::write_map(&m, dir.path(), "floor").unwrap();
+        assert_eq!(read_map(&yaml).unwrap(), m);
     }
 
     const YAML: &str = "image: m.pgm\nresolution: 0.05\norigin: [-1.0, 2.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";

@@ -691,3 +691,114 @@ proptest::proptest! {
         proptest::prop_assert_eq!(frames, 15);
     }
 }
+
+/// On a ROS map the beams are cast on the map's cells; they hit what the wall boxes' faces
+/// made of those cells would, beam for beam, with the people and furniture in front.
+#[test]
+fn a_maps_cells_cast_as_its_wall_faces() {
+    use crate::config::WaypointConfig;
+    use crate::map::{Cell, MapRaster};
+    // A 16 x 10 m room at 0.05 m: walls two cells thick, an inner wall with a door, specks
+    // (kept: no cleaning) and an unknown patch.
+    let (w, h) = (320usize, 200usize);
+    let mut cells = vec![Cell::Free; w * h];
+    for j in 0..h {
+        for i in 0..w {
+            let wall = i < 2 || j < 2 || i >= w - 2 || j >= h - 2;
+            let inner = (150..152).contains(&i) && !(80..110).contains(&j);
+            // Specks off the robot's lane (y = 2 to 4.5 m).
+            let speck = (i * 7 + j * 13) % 997 == 0 && i > 10 && j > 10 && !(60..=110).contains(&j);
+            if wall || inner || speck {
+                cells[j * w + i] = Cell::Occupied;
+            } else if (250..270).contains(&i) && (150..170).contains(&j) {
+                cells[j * w + i] = Cell::Unknown;
+            }
+        }
+    }
+    let map = MapRaster {
+        resolution: 0.05,
+        origin: [-1.0, -1.0],
+        width: w,
+        height: h,
+        cells,
+    };
+    let mut cfg = short(SimConfig::default(), 8.0);
+    cfg.occupancy = Some(std::sync::Arc::new(map));
+    cfg.map.speck_m2 = 0.0;
+    cfg.map.close_m = 0.0;
+    cfg.crowd.people = 6;
+    // Off the cell borders: a beam along one grazes the cells either side.
+    cfg.waypoint = [[1.013, 3.757], [12.011, 3.757]]
+        .into_iter()
+        .map(|[x_m, y_m]| WaypointConfig {
+            x_m,
+            y_m,
+            ..WaypointConfig::default()
+        })
+        .collect();
+    let mut sim = Simulation::new(&cfg, 3).unwrap();
+    assert!(sim.map_caster.is_some());
+    let scene = sim.scene();
+    let (mut beams, mut walls, mut others) = (0usize, 0usize, 0usize);
+    while let Some(f) = sim.next_frame() {
+        if f.time > 6.0 {
+            break;
+        }
+        for k in 0..sim.lasers.len() {
+            let fast = sim.cast(k, Caster::Analytic);
+            // Every wall face as a target, then the furniture and the legs, as a plan
+            // without a map is cast.
+            let h = sim.lasers[k].mount.height;
+            let pose = sim.laser_pose(k);
+            let origin = [pose.x, pose.y];
+            let targets: Vec<Target> = scene
+                .wall_shapes()
+                .map(|shape| Target {
+                    shape,
+                    label: BeamLabel::Wall,
+                })
+                .chain(scene.objects.iter().flat_map(|o| {
+                    o.parts.iter().filter(|p| p.visible_at(h)).map(|p| Target {
+                        shape: p.shape,
+                        label: BeamLabel::Static(o.id),
+                    })
+                }))
+                .chain(sim.leg_targets(k, origin, 0.0))
+                .collect();
+            let dirs: Vec<[f64; 2]> = sim.local_dirs[k]
+                .iter()
+                .map(|d| crate::geom::rotate(*d, pose.theta))
+                .collect();
+            let spec = &sim.lasers[k];
+            let b = Beams {
+                origin,
+                first: pose.theta + spec.angle_min(),
+                increment: spec.increment,
+                dirs: &dirs,
+                max_range: spec.max_range,
+            };
+            let mut slow = Vec::new();
+            caster::cast(&b, &targets, &mut slow);
+            for (i, (a, s)) in fast.iter().zip(&slow).enumerate() {
+                beams += 1;
+                match (a, s) {
+                    (Some(a), Some(s)) => {
+                        assert!((a.0 - s.0).abs() < 1e-9, "beam {i}: {a:?} vs {s:?}");
+                        assert_eq!(a.1, s.1, "beam {i}");
+                        if a.1 == BeamLabel::Wall {
+                            walls += 1;
+                        } else {
+                            others += 1;
+                        }
+                    }
+                    (None, None) => {}
+                    _ => panic!("beam {i}: {a:?} vs {s:?}"),
+                }
+            }
+        }
+    }
+    assert!(
+        beams > 10_000 && walls * 2 > beams && others > 0,
+        "{beams} {walls} {others}"
+    );
+}
