@@ -110,6 +110,9 @@ pub struct GridConfig {
     pub l_free: f32,
     /// Instants of history kept (`T_BEFORE`, >= 1).
     pub t_before: usize,
+    /// Instants a hit cell is kept from free updates (0: never; see
+    /// [`OccupancyGrid::integrate`]).
+    pub hold_hits: usize,
 }
 
 /// A recorded change: a cell's log-odds before the change.
@@ -203,6 +206,8 @@ pub struct OccupancyGrid {
     changed: Vec<(u32, i16)>,
     /// Cells with an end point at the current instant, deduplicated (global coordinates).
     hit_cells: Vec<[i64; 2]>,
+    /// The hit cells of the last `hold_hits` instants before this one, oldest first.
+    recent_hits: std::collections::VecDeque<Vec<[i64; 2]>>,
     /// Scratch of the traversal: the seam-free traversals of the current instant.
     pending: Vec<Trace>,
     /// Scratch of the traversal: `pending` grouped by length.
@@ -248,6 +253,7 @@ impl OccupancyGrid {
             d_occ: to_fix(cfg.l_occ),
             d_free: to_fix(cfg.l_free),
             hit_cells: Vec::new(),
+            recent_hits: std::collections::VecDeque::new(),
             changed: Vec::new(),
             pending: Vec::new(),
             sorted: Vec::new(),
@@ -510,6 +516,14 @@ impl OccupancyGrid {
                 }
             }
         }
+        // Cells hit in the last `hold_hits` instants keep their hit: stamped as updated by
+        // this instant, the free updates below pass them by (their value does not change).
+        for c in self.recent_hits.iter().flatten() {
+            let (lx, ly) = (c[0] - self.origin[0], c[1] - self.origin[1]);
+            if (lx as u64) < self.side as u64 && (ly as u64) < self.side as u64 {
+                w.hold(slot(*c, self.base, self.mask, self.shift));
+            }
+        }
         let win = Window {
             origin: [self.origin[0] - self.base[0], self.origin[1] - self.base[1]],
             base: [self.base[0] as f64, self.base[1] as f64],
@@ -521,6 +535,16 @@ impl OccupancyGrid {
             w.trace_free(&win, r, self.inv_cell, self.d_free);
         }
         w.run_pending(self.d_free);
+        if self.cfg.hold_hits > 0 {
+            let mut kept = if self.recent_hits.len() >= self.cfg.hold_hits {
+                self.recent_hits.pop_front().unwrap_or_default()
+            } else {
+                Vec::new()
+            };
+            kept.clear();
+            kept.extend_from_slice(&self.hit_cells);
+            self.recent_hits.push_back(kept);
+        }
         // Link the changes of this instant into the cells' histories.
         let list = &mut self.changes[self.time as usize & self.ring_mask];
         list.clear();
@@ -697,6 +721,15 @@ fn free(cells: &mut [Cell], log: &mut Log<'_>, idx: usize, stamp_hi: u32, lower:
 }
 
 impl Writer<'_> {
+    /// Marks cell `idx` as updated by this instant without changing it, so that no free
+    /// update of this instant lowers it.
+    #[inline]
+    fn hold(&mut self, idx: usize) {
+        if let Some(cell) = self.cells.get_mut(idx) {
+            *cell = Cell::new(cell.l(), self.stamp);
+        }
+    }
+
     /// Updates cell `idx` by `delta` (fixed point) unless this instant already did; records the
     /// old value if it changed. Returns whether this instant had not touched the cell yet.
     #[inline(always)]
@@ -1034,6 +1067,52 @@ mod tests {
             l_occ: 2.0,
             l_free: -0.5,
             t_before,
+            hold_hits: 0,
+        }
+    }
+
+    /// A thin leg in one cell, hit by one beam and passed beside by another in the same cell:
+    /// without a hold the passing beam clears the cell at the next instant; with `hold_hits`
+    /// 1 the hit of the instant before keeps it, and an instant without a hit lets it go.
+    #[test]
+    fn a_held_hit_is_not_cleared_by_the_beams_beside_it() {
+        let leg = [1.0125, 0.0125]; // in cell (20, 0)
+        let hit = Ray {
+            origin: [0.0, 0.0125],
+            end: leg,
+            hit: true,
+        };
+        // Through the same cell 2 cm beside the leg, ending beyond it.
+        let beside = Ray {
+            origin: [0.0, 0.0375],
+            end: [2.0, 0.0075],
+            hit: true,
+        };
+        let c = [20, 0];
+        for hold in [0usize, 1] {
+            let mut g = OccupancyGrid::new(
+                GridConfig {
+                    hold_hits: hold,
+                    ..cfg(3)
+                },
+                [0.0, 0.0],
+            );
+            assert!(g.traversal(beside.origin, beside.end).contains(&c));
+            g.integrate([0.0, 0.0], &[hit]);
+            assert!((g.log_odds_at(c) - 2.0).abs() < 1e-3);
+            g.integrate([0.0, 0.0], &[beside]);
+            let expected = if hold == 0 { 1.5 } else { 2.0 };
+            assert!(
+                (g.log_odds_at(c) - expected).abs() < 1e-3,
+                "hold {hold}: {}",
+                g.log_odds_at(c)
+            );
+            // No hit in the instant before: the beam beside clears it, held or not.
+            g.integrate([0.0, 0.0], &[beside]);
+            assert!(
+                (g.log_odds_at(c) - (expected - 0.5)).abs() < 1e-3,
+                "hold {hold}"
+            );
         }
     }
 
@@ -1397,7 +1476,7 @@ mod tests {
         ) {
             use std::collections::HashMap;
             let t_before = 4;
-            let cfg = GridConfig { cell_size_m: 0.05, side_cells: 32, l_occ: 2.0, l_free: -0.5, t_before };
+            let cfg = GridConfig { cell_size_m: 0.05, side_cells: 32, l_occ: 2.0, l_free: -0.5, t_before, hold_hits: 0 };
             let mut g = OccupancyGrid::new(cfg, [0.0, 0.0]);
             // Naive model: value and entry instant per global cell; one snapshot per instant.
             let mut value: HashMap<[i64; 2], f32> = HashMap::new();

@@ -313,6 +313,7 @@ mod tests {
                 l_occ: 2.0,
                 l_free: -0.5,
                 t_before: 3,
+                hold_hits: 0,
             },
             [0.0, 0.0],
         )

@@ -46,6 +46,11 @@ pub struct PerceptionParams {
     pub l_occ: f32,
     /// Log-odds added to a cell a beam crosses (default -0.85, `P` = 0.3).
     pub l_free: f32,
+    /// Instants a hit cell keeps its hit from the beams that cross it: a cell hit in the last
+    /// `hold_hits` instants is not cleared (default 0, the paper's inverse sensor model). A
+    /// furniture leg thinner than a cell is hit by some beams and passed by others in the same
+    /// cell; without a hold, those pass it free and its next hit reads as new.
+    pub hold_hits: usize,
     /// Side of the scrolling grid window, metres; 0 = twice the largest range plus 2 m
     /// (default 0).
     pub grid_side_m: f32,
@@ -118,6 +123,7 @@ impl Default for PerceptionParams {
             min_width_m: seg.min_width_m,
             l_occ: 7.0,
             l_free: -0.85,
+            hold_hits: 0,
             grid_side_m: 0.0,
             icp_max_iterations: icp.max_iterations,
             icp_max_correspondence_m: icp.max_correspondence_m,
@@ -237,6 +243,12 @@ impl PerceptionParams {
             return Err(param(
                 "cell_size_m",
                 format!("must be in [0.005, 1] m, got {c}"),
+            ));
+        }
+        if self.hold_hits > 64 {
+            return Err(param(
+                "hold_hits",
+                format!("must be in 0..=64 instants, got {}", self.hold_hits),
             ));
         }
         if !(1..=64).contains(&self.t_before) {

@@ -207,6 +207,7 @@ impl Perception {
                     l_occ: self.params.l_occ,
                     l_free: self.params.l_free,
                     t_before: self.params.t_before,
+                    hold_hits: self.params.hold_hits,
                 };
                 self.grid.insert(OccupancyGrid::new(cfg, [pose.x, pose.y]))
             }

@@ -36,6 +36,9 @@ fn perception_doc(key: &str) -> &'static str {
         "perception.max_width_m" => "widest local minimum (first to last end point), metres",
         "perception.l_occ" => "log-odds added to a cell holding a beam's end point",
         "perception.l_free" => "log-odds added to a cell a beam crosses (negative)",
+        "perception.hold_hits" => {
+            "instants a cell keeps a hit from the beams that cross it (0: the paper's model; a thin furniture leg is then cleared by the beams beside it)"
+        }
         "perception.grid_side_m" => {
             "side of the scrolling grid window, metres (0: twice the largest range plus 2 m)"
         }
