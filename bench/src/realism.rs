@@ -93,6 +93,9 @@ pub struct StatRow {
     pub sim_p90: f64,
     /// Sample sizes, recording and simulation.
     pub n: [usize; 2],
+    /// Whether the row counts in `summary` (and `inputs`): not when the recording cannot show
+    /// the statistic (see [`EGO_MOTION_STATS`]).
+    pub in_summary: bool,
 }
 
 /// The comparison: `{"summary": D, "stats": [...]}`.
@@ -601,8 +604,20 @@ pub const STATS: [&str; 21] = [
 /// The statistics of the detector's own inputs under the scenario's perception settings.
 pub const INPUT_STATS: [&str; 3] = ["minimum_gap_m", "pattern_pnew", "structure_pnew"];
 
+/// The statistics of the robot's own motion and odometry. A recording without odometry cannot
+/// show them: its ego-motion is scan matching's estimate (a still scanner's matcher jitters a
+/// few tenths of a degree a second where the robot stands), so they are reported but left out
+/// of the summary of such a recording ([`compare_observed`]).
+pub const EGO_MOTION_STATS: [&str; 3] = ["odom_error_k5_m", "icp_heading_k5_deg", "turn_rate_dps"];
+
 /// Compares the samples of a recording and a simulation.
 pub fn compare(real: &Samples, sim: &Samples) -> RealismReport {
+    compare_observed(real, sim, &[])
+}
+
+/// [`compare`] with the statistics `unobserved` (which the recording cannot show) reported but
+/// left out of the summary and of `inputs`.
+pub fn compare_observed(real: &Samples, sim: &Samples, unobserved: &[&str]) -> RealismReport {
     let empty = Vec::new();
     let stats: Vec<StatRow> = STATS
         .iter()
@@ -618,14 +633,21 @@ pub fn compare(real: &Samples, sim: &Samples) -> RealismReport {
                 real_p90: quantile(a, 0.9),
                 sim_p90: quantile(b, 0.9),
                 n: [a.len(), b.len()],
+                in_summary: !unobserved.contains(name),
             }
         })
         .collect();
-    let summary = mean(&stats.iter().map(|s| s.distance).collect::<Vec<_>>());
+    let summary = mean(
+        &stats
+            .iter()
+            .filter(|s| s.in_summary)
+            .map(|s| s.distance)
+            .collect::<Vec<_>>(),
+    );
     let inputs = mean(
         &stats
             .iter()
-            .filter(|s| INPUT_STATS.contains(&s.name.as_str()))
+            .filter(|s| s.in_summary && INPUT_STATS.contains(&s.name.as_str()))
             .map(|s| s.distance)
             .collect::<Vec<_>>(),
     );

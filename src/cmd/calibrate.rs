@@ -134,11 +134,13 @@ pub fn run(args: Args) -> CmdResult {
     }
     start.validate().map_err(scenario_error)?;
     let real_samples = realism::statistics(&real, &base.perception);
+    let unobserved = super::realism::unobserved(&log, &args.log);
 
     let search = Search {
         real: &real_samples,
         start: &start,
         perception: &base.perception,
+        unobserved,
         params: params.clone(),
         seeds: seeds.clone(),
         budget: args.budget,

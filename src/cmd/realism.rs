@@ -71,6 +71,21 @@ pub fn real_sequence(
     real
 }
 
+/// The statistics recording `log` (`path`) cannot show: its ego-motion's, when it has no
+/// odometry (said on stderr).
+pub fn unobserved(log: &LaserLog, path: &std::path::Path) -> &'static [&'static str] {
+    if super::odometry::has_odometry(log) {
+        &[]
+    } else {
+        eprintln!(
+            "{}: no odometry: {} are reported but left out of the summary (scan matching's estimate, not the robot's motion)",
+            path.display(),
+            realism::EGO_MOTION_STATS.join(", ")
+        );
+        &realism::EGO_MOTION_STATS
+    }
+}
+
 /// The error of [`realism_sim`] as the contract's exit codes want it (`log` names the
 /// recording).
 pub fn realism_sim_error(e: RealismSimError, log: &std::path::Path) -> anyhow::Error {
@@ -104,7 +119,7 @@ pub fn run(args: Args) -> CmdResult {
         || realism::statistics(&real, &s.perception),
         || realism::statistics(&simulated, &s.perception),
     );
-    let report = realism::compare(&a, &b);
+    let report = realism::compare_observed(&a, &b, unobserved(&log, &args.log));
     std::fs::create_dir_all(&args.out)?;
     let json = serde_json::to_string_pretty(&report)?;
     qftr_bench::atomic::write_atomic(&args.out.join("realism.json"), json.as_bytes())?;
@@ -126,8 +141,16 @@ pub fn run(args: Args) -> CmdResult {
         );
         for r in &report.stats {
             println!(
-                "{:<20} {:>10.3} {:>10.3} {:>9.3}",
-                r.name, r.real, r.sim, r.distance
+                "{:<20} {:>10.3} {:>10.3} {:>9.3}{}",
+                r.name,
+                r.real,
+                r.sim,
+                r.distance,
+                if r.in_summary {
+                    ""
+                } else {
+                    "   (not in the summary)"
+                }
             );
         }
         println!("{:<20} {:>31.3}", "summary", report.summary);

@@ -53,6 +53,9 @@ pub struct Search<'a> {
     pub start: &'a Scenario,
     /// Perception for the statistics (the base's).
     pub perception: &'a PerceptionParams,
+    /// The statistics the recording cannot show, left out of the summary
+    /// ([`realism::compare_observed`]).
+    pub unobserved: &'a [&'a str],
     /// The keys fitted, in order.
     pub params: Vec<&'static Param>,
     /// The simulation seeds each point is averaged over.
@@ -154,7 +157,7 @@ impl PointRuns {
         self.runs.iter().find_map(|r| r.as_ref().err().cloned())
     }
 
-    fn report(&self, real: &Samples) -> PointReport {
+    fn report(&self, real: &Samples, unobserved: &[&str]) -> PointReport {
         let ok: Vec<&RealismReport> = self
             .runs
             .iter()
@@ -175,7 +178,7 @@ impl PointRuns {
                     ..row.clone()
                 })
                 .collect(),
-            None => realism::compare(real, &Samples::new()).stats,
+            None => realism::compare_observed(real, &Samples::new(), unobserved).stats,
         };
         PointReport {
             summary: self.summary(),
@@ -232,7 +235,12 @@ impl Search<'_> {
             .map(|&(i, seed)| {
                 let s = self.scenario_with(&points[i]);
                 simulated_statistics(&s, seed, self.perception)
-                    .map(|(samples, _)| (realism::compare(self.real, &samples), samples))
+                    .map(|(samples, _)| {
+                        (
+                            realism::compare_observed(self.real, &samples, self.unobserved),
+                            samples,
+                        )
+                    })
                     .map_err(|e| e.to_string())
             })
             .collect();
@@ -283,7 +291,10 @@ impl Search<'_> {
         let f0 = t.evaluate(self, vec![here_values.clone()], Stage::Start, None, observe);
         let mut here_f = f0.first().copied().unwrap_or(1.0);
         // The sweep, the keys whose statistic is farthest first (ties in the keys' order).
-        let start_report = t.before.as_ref().map(|r| r.report(self.real));
+        let start_report = t
+            .before
+            .as_ref()
+            .map(|r| r.report(self.real, self.unobserved));
         let mut order: Vec<usize> = (0..self.params.len()).collect();
         if let Some(r) = &start_report {
             order.sort_by(|&a, &b| {
@@ -342,8 +353,8 @@ impl Search<'_> {
             .get(best_index)
             .map_or_else(|| self.start.clone(), |e| self.scenario_with(&e.values));
         Found {
-            before: before.report(self.real),
-            after: best_runs.report(self.real),
+            before: before.report(self.real, self.unobserved),
+            after: best_runs.report(self.real, self.unobserved),
             before_samples: before.first_samples(),
             after_samples: best_runs.first_samples(),
             history,
