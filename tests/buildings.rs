@@ -12,10 +12,29 @@ const STILL_MPS: f64 = 0.1;
 /// The longest a walker may stay still, seconds.
 const MAX_STILL_S: f64 = 3.0;
 
+/// How far scenario `s`'s phases ask the robot to drive, metres.
+fn driven_m(s: &qftr_scenarios::Scenario) -> f64 {
+    s.sim
+        .phase
+        .iter()
+        .map(|p| p.duration_s * p.robot_speed_mps)
+        .sum()
+}
+
 /// Runs `sim` to the end: the robot's distance, the waypoints it reached, the longest any
 /// walker stood still, and the deepest a torso came into a wall (metres inside its face).
-fn run(mut sim: Simulation) -> (f64, usize, f64, f64) {
+fn run(sim: Simulation) -> (f64, usize, f64, f64) {
     let walls: Vec<qftr_sim::Shape2> = sim.scene().wall_shapes().collect();
+    run_with(sim, |p| {
+        walls
+            .iter()
+            .map(|w| w.distance(p).0)
+            .fold(f64::INFINITY, f64::min)
+    })
+}
+
+/// [`run`] with `clearance(p)` the distance from a torso's centre `p` to the walls.
+fn run_with(mut sim: Simulation, clearance: impl Fn([f64; 2]) -> f64) -> (f64, usize, f64, f64) {
     let mut covered = 0.0;
     let mut last = sim.true_pose();
     let mut still_since: HashMap<u32, f64> = HashMap::new();
@@ -31,9 +50,7 @@ fn run(mut sim: Simulation) -> (f64, usize, f64, f64) {
             } else {
                 still_since.remove(&p.id);
             }
-            for w in &walls {
-                closest = closest.min(w.distance(p.position).0);
-            }
+            closest = closest.min(clearance(p.position));
         }
     }
     (covered, sim.route().1, longest, closest)
@@ -54,12 +71,7 @@ fn every_building_drives_its_route_and_keeps_its_walkers_walking() {
             let (route, _) = sim.route();
             assert!(route.len() >= 4, "{name} seed {seed}: {route:?}");
             let (covered, reached, still, closest) = run(sim);
-            let moving: f64 = s
-                .sim
-                .phase
-                .iter()
-                .map(|p| p.duration_s * p.robot_speed_mps)
-                .sum();
+            let moving = driven_m(&s);
             // Turns in place and slowing for the corners cost some distance; the start counts
             // as one waypoint, so 2 is a leg driven to its end (the halls' legs are 10-20 m).
             if covered < 0.6 * moving || reached < 2 {
@@ -82,12 +94,24 @@ fn every_building_drives_its_route_and_keeps_its_walkers_walking() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// A scenario of `scenarios/files/` on a ROS map: its path, the scenario and the map read.
+fn shipped_map(
+    name: &str,
+) -> (
+    std::path::PathBuf,
+    qftr_scenarios::Scenario,
+    std::sync::Arc<qftr_sim::MapRaster>,
+) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = root.join("scenarios/files").join(name);
+    let s = qftr_scenarios::resolve(file.to_str().unwrap()).expect("loads");
+    let map = s.sim.occupancy.clone().expect("the map is read");
+    (file, s, map)
+}
+
 #[test]
 fn a_ros_map_is_a_plan_that_simulates_and_renders() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let file = root.join("scenarios/files/lab-map.toml");
-    let s = qftr_scenarios::resolve(file.to_str().unwrap()).expect("loads");
-    let grid = s.sim.occupancy.as_ref().expect("the map is read");
+    let (file, s, grid) = shipped_map("lab-map.toml");
     assert_eq!((grid.width, grid.height), (240, 160));
     let sim = Simulation::new(&s.sim, 1).expect("builds");
     let scene = sim.scene();
@@ -231,51 +255,52 @@ fn mix_datasets_record_the_drawn_sensors() {
     }
 }
 
-/// Runs `sim` on a map to the end: the robot's distance, the waypoints it reached, the longest
-/// a walker stood still, and the nearest a torso's centre came to an occupied cell of `map`.
-fn run_on_map(mut sim: Simulation, map: &qftr_sim::MapRaster) -> (f64, usize, f64, f64) {
-    let mut covered = 0.0;
-    let mut last = sim.true_pose();
-    let mut still_since: HashMap<u32, f64> = HashMap::new();
-    let (mut longest, mut closest) = (0.0f64, f64::INFINITY);
+/// [`run`] on a map: the nearest a torso's centre came to an occupied cell of `map` (those
+/// within 0.3 m are looked at).
+fn run_on_map(sim: Simulation, map: &qftr_sim::MapRaster) -> (f64, usize, f64, f64) {
     let r = map.resolution;
-    while let Some(f) = sim.next_frame() {
-        covered += (f.true_pose.x - last.x).hypot(f.true_pose.y - last.y);
-        last = f.true_pose;
-        for p in f.people.iter().filter(|p| !p.standing) {
-            if p.velocity[0].hypot(p.velocity[1]) < STILL_MPS {
-                let since = *still_since.entry(p.id).or_insert(f.time);
-                longest = longest.max(f.time - since);
-            } else {
-                still_since.remove(&p.id);
-            }
-            // The occupied cells within 0.3 m.
-            let (ci, cj) = (
-                ((p.position[0] - map.origin[0]) / r).floor() as i64,
-                ((p.position[1] - map.origin[1]) / r).floor() as i64,
-            );
-            let k = (0.3 / r).ceil() as i64;
-            for j in cj - k..=cj + k {
-                for i in ci - k..=ci + k {
-                    if i < 0 || j < 0 || i >= map.width as i64 || j >= map.height as i64 {
-                        continue;
-                    }
-                    if map.cells[j as usize * map.width + i as usize] == qftr_sim::Cell::Occupied {
-                        let cell = qftr_sim::Shape2::Box {
-                            center: [
-                                map.origin[0] + (i as f64 + 0.5) * r,
-                                map.origin[1] + (j as f64 + 0.5) * r,
-                            ],
-                            half: [r / 2.0, r / 2.0],
-                            yaw: 0.0,
-                        };
-                        closest = closest.min(cell.distance(p.position).0);
-                    }
+    let k = (0.3 / r).ceil() as i64;
+    run_with(sim, |p| {
+        let (ci, cj) = (
+            ((p[0] - map.origin[0]) / r).floor() as i64,
+            ((p[1] - map.origin[1]) / r).floor() as i64,
+        );
+        let mut closest = f64::INFINITY;
+        for j in (cj - k).max(0)..=(cj + k).min(map.height as i64 - 1) {
+            for i in (ci - k).max(0)..=(ci + k).min(map.width as i64 - 1) {
+                if map.cells[j as usize * map.width + i as usize] == qftr_sim::Cell::Occupied {
+                    let cell = qftr_sim::Shape2::Box {
+                        center: [
+                            map.origin[0] + (i as f64 + 0.5) * r,
+                            map.origin[1] + (j as f64 + 0.5) * r,
+                        ],
+                        half: [r / 2.0, r / 2.0],
+                        yaw: 0.0,
+                    };
+                    closest = closest.min(cell.distance(p).0);
                 }
             }
         }
-    }
-    (covered, sim.route().1, longest, closest)
+        closest
+    })
+}
+
+/// Scenario `s` on a map (seed 1): the robot drives 60 % of its route's distance and reaches a
+/// waypoint, no walker stands still for more than [`MAX_STILL_S`], and no torso comes within
+/// 0.15 m of an occupied cell of `walls`.
+fn drives_among_walkers(s: &qftr_scenarios::Scenario, walls: &qftr_sim::MapRaster) {
+    let sim = Simulation::new(&s.sim, 1).expect("builds");
+    let moving = driven_m(s);
+    let (covered, reached, still, closest) = run_on_map(sim, walls);
+    assert!(
+        covered > 0.6 * moving && reached >= 2,
+        "{covered:.1} of {moving:.1} m, {reached} waypoints"
+    );
+    assert!(still <= MAX_STILL_S, "a walker stood still {still:.1} s");
+    assert!(
+        closest > 0.15,
+        "a torso came {closest:.2} m from an occupied cell"
+    );
 }
 
 /// `qftr map` draws a generated building as a SLAM-like ROS map (the same bytes every time),
@@ -299,25 +324,8 @@ fn a_building_becomes_a_slam_map_that_simulates() {
             ],
         );
         assert!(o.status.success(), "{}", text(&o));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("occupied"));
     }
-    assert!(
-        String::from_utf8_lossy(
-            &qftr_in(
-                d,
-                &[
-                    "map",
-                    "--scenario",
-                    "office-floor",
-                    "--seed",
-                    "2",
-                    "--out",
-                    "m"
-                ]
-            )
-            .stdout
-        )
-        .contains("occupied")
-    );
     for f in ["map.yaml", "map.png", "scenario.toml"] {
         assert_eq!(
             std::fs::read(d.join("m").join(f)).unwrap(),
@@ -337,25 +345,8 @@ fn a_building_becomes_a_slam_map_that_simulates() {
     assert!(count(qftr_sim::Cell::Occupied) > 5_000 && count(qftr_sim::Cell::Unknown) > 20_000);
     let s = qftr_scenarios::resolve(d.join("m/scenario.toml").to_str().unwrap()).expect("loads");
     assert!(s.sim.occupancy.is_some());
-    let sim = Simulation::new(&s.sim, 1).expect("builds");
-    let moving: f64 = s
-        .sim
-        .phase
-        .iter()
-        .map(|p| p.duration_s * p.robot_speed_mps)
-        .sum();
     // The walls the simulation has: the map cleaned of its specks (`map.speck_m2`).
-    let walls = map.cleaned(s.sim.map.speck_m2, s.sim.map.close_m);
-    let (covered, reached, still, closest) = run_on_map(sim, &walls);
-    assert!(
-        covered > 0.6 * moving && reached >= 2,
-        "{covered:.1} of {moving:.1} m, {reached} waypoints"
-    );
-    assert!(still <= MAX_STILL_S, "a walker stood still {still:.1} s");
-    assert!(
-        closest > 0.15,
-        "a torso came {closest:.2} m from an occupied cell"
-    );
+    drives_among_walkers(&s, &map.cleaned(s.sim.map.speck_m2, s.sim.map.close_m));
     for bad in [
         vec![
             "map",
@@ -387,27 +378,11 @@ fn a_building_becomes_a_slam_map_that_simulates() {
 /// the robot drives its route, walkers walk and keep out of the walls.
 #[test]
 fn the_large_office_map_drives_its_route_among_thirty_walkers() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let file = root.join("scenarios/files/office-60x60-map.toml");
-    let s = qftr_scenarios::resolve(file.to_str().unwrap()).expect("loads");
-    let map = s.sim.occupancy.clone().expect("the map is read");
+    let (_, s, map) = shipped_map("office-60x60-map.toml");
     assert_eq!((map.width, map.height), (1251, 1251));
-    let sim = Simulation::new(&s.sim, 1).expect("builds");
-    assert_eq!(sim.people().len(), 30);
-    let moving: f64 = s
-        .sim
-        .phase
-        .iter()
-        .map(|p| p.duration_s * p.robot_speed_mps)
-        .sum();
-    let (covered, reached, still, closest) = run_on_map(sim, &map.cleaned(0.0, s.sim.map.close_m));
-    assert!(
-        covered > 0.6 * moving && reached >= 2,
-        "{covered:.1} of {moving:.1} m, {reached} waypoints"
+    assert_eq!(
+        Simulation::new(&s.sim, 1).expect("builds").people().len(),
+        30
     );
-    assert!(still <= MAX_STILL_S, "a walker stood still {still:.1} s");
-    assert!(
-        closest > 0.15,
-        "a torso came {closest:.2} m from an occupied cell"
-    );
+    drives_among_walkers(&s, &map.cleaned(0.0, s.sim.map.close_m));
 }

@@ -62,11 +62,16 @@ fn map_scan(c: &mut Criterion) {
 }
 
 fn map_second(c: &mut Criterion) {
-    let mut g = c.benchmark_group("map_second");
+    one_second(c, "map_second", "office-60x60", office_map);
+}
+
+/// One simulated second of the simulation `setup` makes, as benchmark `group/name`.
+fn one_second(c: &mut Criterion, group: &str, name: &str, setup: impl Fn() -> Simulation) {
+    let mut g = c.benchmark_group(group);
     g.sample_size(10);
-    g.bench_function("office-60x60", |b| {
+    g.bench_function(name, |b| {
         b.iter_batched(
-            office_map,
+            &setup,
             |mut sim| {
                 let end = sim.time() + 1.0;
                 while sim.time() < end && sim.next_frame().is_some() {}
@@ -92,20 +97,7 @@ fn plan_scan(c: &mut Criterion) {
 }
 
 fn plan_second(c: &mut Criterion) {
-    let mut g = c.benchmark_group("plan_second");
-    g.sample_size(10);
-    g.bench_function("60x50", |b| {
-        b.iter_batched(
-            || concourse(60.0, 50.0, 30),
-            |mut sim| {
-                let end = sim.time() + 1.0;
-                while sim.time() < end && sim.next_frame().is_some() {}
-                black_box(sim.time())
-            },
-            criterion::BatchSize::LargeInput,
-        )
-    });
-    g.finish();
+    one_second(c, "plan_second", "60x50", || concourse(60.0, 50.0, 30));
 }
 
 criterion_group!(benches, plan_scan, plan_second, map_scan, map_second);
