@@ -73,6 +73,19 @@ struct Summary {
     bad: std::collections::BTreeMap<String, u64>,
 }
 
+/// Starts `qftr ARGS` in `dir` in the background (stdin and stdout closed, stderr piped), as
+/// a node runs beside its peers.
+fn spawn_live(dir: &Path, args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_qftr"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("qftr live")
+}
+
 #[test]
 fn a_cyclone_dds_peer_gets_the_detections_qftr_detect_finds() {
     let kb = quick_kb();
@@ -156,8 +169,9 @@ fn a_cyclone_dds_peer_gets_the_detections_qftr_detect_finds() {
         .read_line(&mut ready)
         .expect("the peer's first line");
     assert_eq!(ready.trim(), "ready");
-    let mut node = Command::new(env!("CARGO_BIN_EXE_qftr"))
-        .args([
+    let mut node = spawn_live(
+        dir,
+        &[
             "live",
             "--kb",
             "kb.json",
@@ -174,13 +188,8 @@ fn a_cyclone_dds_peer_gets_the_detections_qftr_detect_finds() {
             "120",
             "--stats-json",
             "stats.json",
-        ])
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("qftr live");
+        ],
+    );
     let peer = peer.wait_with_output().expect("the peer");
     // SIGINT: the node stops cleanly and reports.
     // SAFETY: kill(2) on our own child's pid.
@@ -432,8 +441,9 @@ fn the_live_foxglove_view_serves_scans_and_tracks_to_a_foreign_client() {
     let kb = quick_kb();
     let dir = kb.path();
     simulate(dir, "quick", "3");
-    let mut live = Command::new(env!("CARGO_BIN_EXE_qftr"))
-        .args([
+    let mut live = spawn_live(
+        dir,
+        &[
             "live",
             "--kb",
             "kb.json",
@@ -443,13 +453,8 @@ fn the_live_foxglove_view_serves_scans_and_tracks_to_a_foreign_client() {
             "1",
             "--foxglove",
             "0",
-        ])
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("qftr live");
+        ],
+    );
     let mut err = std::io::BufReader::new(live.stderr.take().expect("stderr"));
     let mut line = String::new();
     use std::io::BufRead;
