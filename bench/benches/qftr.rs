@@ -60,6 +60,7 @@ fn pattern(instants: usize, cells: usize, rng: &mut ChaCha8Rng) -> Pattern {
         .map(|_| rng.random_range(0.0f32..=1.0))
         .collect();
     Pattern {
+        still: false,
         gap: 0.6,
         beams: 9,
         beam_ids: vec![],

@@ -165,10 +165,14 @@ pub fn cross_validate_splits(
         let train = Split::pick(data, &split.train);
         let test = Split::pick(data, &split.test);
         let t0 = Instant::now();
-        let kb = method
-            .method()
-            .fit(&train, params, fold_seed(seed, k), &mut |s| observer(k, s))
-            .map_err(|source| CvError::Learner { fold: k, source })?;
+        let kb = qftr_core::method::fit_by_phase(
+            method.method(),
+            &train,
+            params,
+            fold_seed(seed, k),
+            &mut |s| observer(k, s),
+        )
+        .map_err(|source| CvError::Learner { fold: k, source })?;
         let learn_s = t0.elapsed().as_secs_f64();
         out.push(FoldResult {
             fold: k,

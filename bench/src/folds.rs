@@ -85,6 +85,7 @@ mod tests {
 
     fn pattern() -> Pattern {
         Pattern {
+            still: false,
             gap: 0.3,
             beams: 3,
             beam_ids: vec![],

@@ -49,16 +49,23 @@ pub fn fresh_scenes_test(
         .collect::<Vec<_>>()
         .join("+");
     let all: Vec<_> = data.patterns.iter().collect();
-    progress.start("learn all", params.max_iterations as u64);
-    let kb = method
-        .method()
-        .fit(&all, params, fold_seed(seed, folds), &mut |_| {
-            progress.step(None)
-        })
-        .map_err(|learner| PaperError::LearnAll {
-            scenario: names,
-            learner,
-        })?;
+    let runs = if qftr_core::method::splits_by_phase(&all) {
+        2
+    } else {
+        1
+    };
+    progress.start("learn all", runs * params.max_iterations as u64);
+    let kb = qftr_core::method::fit_by_phase(
+        method.method(),
+        &all,
+        params,
+        fold_seed(seed, folds),
+        &mut |_| progress.step(None),
+    )
+    .map_err(|learner| PaperError::LearnAll {
+        scenario: names,
+        learner,
+    })?;
     progress.finish();
     let seeds: Vec<u64> = (0..scenes as u64)
         .map(|i| fresh_seed(seed).wrapping_add(i))

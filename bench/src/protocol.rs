@@ -164,6 +164,7 @@ mod tests {
 
     fn pattern(t_before: usize) -> Pattern {
         Pattern {
+            still: false,
             gap: 0.3,
             beams: 3,
             beam_ids: vec![],

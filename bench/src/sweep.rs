@@ -327,9 +327,7 @@ pub fn run_job_with(
     };
     let train = build_dataset(&s, seed, &mut |_, _| {}).map_err(sim_err)?;
     let all: Vec<_> = train.dataset.patterns.iter().collect();
-    let kb = method
-        .method()
-        .fit(&all, params, seed, &mut |_| {})
+    let kb = qftr_core::method::fit_by_phase(method.method(), &all, params, seed, &mut |_| {})
         .map_err(|e| SweepError::Learn {
             cell: cell.to_string(),
             seed,

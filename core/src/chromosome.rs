@@ -646,6 +646,7 @@ mod tests {
     #[test]
     fn gene_ranges_from_patterns() {
         let p = |gap: f32, beams: u32| Pattern {
+            still: false,
             gap,
             beams,
             beam_ids: vec![],

@@ -128,7 +128,7 @@ pub fn detection(kb: &KnowledgeBase, data: &[&LabeledPattern]) -> Detection {
     let dofs = best_dofs(kb, data);
     let mut d = Detection::default();
     for (p, dof) in data.iter().zip(dofs) {
-        d.count(p.moving, dof >= kb.threshold);
+        d.count(p.moving, dof >= kb.threshold_for(&p.pattern));
     }
     d
 }
@@ -286,6 +286,7 @@ mod tests {
     fn lp(gap: f32, beams: u32, moving: bool) -> LabeledPattern {
         LabeledPattern {
             pattern: Pattern {
+                still: false,
                 gap,
                 beams,
                 beam_ids: Vec::new(),

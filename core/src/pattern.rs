@@ -91,6 +91,10 @@ pub struct Pattern {
     /// (`crate::features`); empty in patterns stored before the field.
     #[serde(default, skip_serializing_if = "crate::features::Shape::is_empty")]
     pub shape: crate::features::Shape,
+    /// Seen while the robot was still (`PerceptionParams::still_m`): a knowledge base with
+    /// rules for a still robot scores it with those. Left out of the JSON when false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub still: bool,
 }
 
 /// The Eq. (10) summary of a pattern for a given `n_neighbors` and `t_b`: what seeds a
@@ -190,6 +194,7 @@ mod tests {
     fn pattern() -> Pattern {
         // n_max = 1, t_before = 2, 3 cells, 2 instants.
         Pattern {
+            still: false,
             gap: 0.5,
             beams: 4,
             beam_ids: vec![],

@@ -214,6 +214,7 @@ pub(crate) mod tests {
         // n = 1 block: t_b = 1: both high; 2: one high; 3: both high; 4: none.
         p_new[8..16].copy_from_slice(&[0.9, 0.8, 0.9, 0.1, 0.7, 0.95, 0.0, 0.2]);
         Pattern {
+            still: false,
             gap,
             beams,
             beam_ids: vec![],
@@ -242,6 +243,7 @@ pub(crate) mod tests {
             ..rule()
         };
         let wide = |w: f32| Pattern {
+            still: false,
             shape: crate::features::Shape {
                 points: vec![[1.0, 0.0], [1.0, w / 2.0], [1.0, w]],
                 occluded: [false; 2],
@@ -398,6 +400,7 @@ pub(crate) mod tests {
             |(n_cells, instants, gap, beams)| {
                 prop::collection::vec(0.0f32..=1.0, 6 * 10 * n_cells).prop_map(move |p_new| {
                     Pattern {
+                        still: false,
                         gap,
                         beams,
                         beam_ids: vec![],

@@ -290,6 +290,7 @@ mod tests {
 
     fn pattern(beams: &[(u16, u16)]) -> Pattern {
         Pattern {
+            still: false,
             gap: 0.5,
             beams: beams.len() as u32,
             beam_ids: beams

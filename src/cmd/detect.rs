@@ -274,7 +274,7 @@ pub(crate) fn detect_instant(
             *patterns = perception.patterns();
             for p in patterns.iter() {
                 let (dof, rule) = kb.best(p);
-                if dof < kb.threshold || dof <= 0.0 {
+                if dof < kb.threshold_for(p) || dof <= 0.0 {
                     continue;
                 }
                 // A pattern belongs to the laser whose beams make most of it.

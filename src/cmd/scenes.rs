@@ -296,6 +296,7 @@ mod tests {
                     .iter()
                     .map(|&(scan, moving)| LabeledPattern {
                         pattern: Pattern {
+                            still: false,
                             gap: 0.5,
                             beams: 0,
                             beam_ids: vec![],

@@ -108,18 +108,23 @@ pub fn run(args: Args) -> CmdResult {
     })?;
     let seed = loaded.seed;
     let refs: Vec<_> = loaded.built.dataset.patterns.iter().collect();
-    let bar = progress::bar("learn", params.max_iterations as u64, args.quiet);
+    // Patterns seen while the robot was still (`perception.still_m`) get their own model.
+    let runs = if qftr_core::method::splits_by_phase(&refs) {
+        2
+    } else {
+        1
+    };
+    let bar = progress::bar("learn", runs * params.max_iterations as u64, args.quiet);
     let method = super::paper::method_of(&args.method)?;
-    let kb = method
-        .method()
-        .fit(&refs, &params, seed, &mut |_| bar.inc(1))
-        .map_err(|e| match e {
-            // Data with nothing to learn from (e.g. `empty-hall`) is the user's input.
-            LearnerError::NoExamples { .. } | LearnerError::InconsistentPatterns { .. } => {
-                anyhow::Error::new(InputError(format!("`{}`: {e}", loaded.name)))
-            }
-            other => anyhow::Error::new(other),
-        })?;
+    let kb =
+        qftr_core::method::fit_by_phase(method.method(), &refs, &params, seed, &mut |_| bar.inc(1))
+            .map_err(|e| match e {
+                // Data with nothing to learn from (e.g. `empty-hall`) is the user's input.
+                LearnerError::NoExamples { .. } | LearnerError::InconsistentPatterns { .. } => {
+                    anyhow::Error::new(InputError(format!("`{}`: {e}", loaded.name)))
+                }
+                other => anyhow::Error::new(other),
+            })?;
     bar.finish_and_clear();
     // The rules judge patterns built with these settings: eval and detect use them.
     let kb = KnowledgeBase {
@@ -158,6 +163,18 @@ pub fn run(args: Args) -> CmdResult {
     );
     for (i, r) in kb.rules.iter().enumerate() {
         println!("{i}. {r}");
+    }
+    if let Some(still) = &kb.still {
+        let n = refs.iter().filter(|p| p.pattern.still).count();
+        println!(
+            "while the robot is still ({n} of {} patterns): {} rules, threshold {}",
+            refs.len(),
+            still.rules.len(),
+            still.threshold
+        );
+        for (i, r) in still.rules.iter().enumerate() {
+            println!("{}. {r}", kb.rules.len() + i);
+        }
     }
     Ok(Outcome::Ok)
 }

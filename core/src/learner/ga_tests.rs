@@ -13,6 +13,7 @@ use proptest::prelude::*;
 fn flat(gap: f32, beams: u32, v: f32, moving: bool) -> LabeledPattern {
     LabeledPattern {
         pattern: Pattern {
+            still: false,
             gap,
             beams,
             beam_ids: Vec::new(),

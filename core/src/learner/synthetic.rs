@@ -81,6 +81,7 @@ fn pattern<R: Rng + ?Sized>(spec: &SyntheticSpec, moving: bool, rng: &mut R) -> 
         }
     }
     Pattern {
+        still: false,
         gap,
         beams,
         beam_ids: Vec::new(),

@@ -285,6 +285,7 @@ mod tests {
             .collect();
         LabeledPattern {
             pattern: Pattern {
+                still: false,
                 gap: 0.5,
                 beams: 6,
                 beam_ids: vec![],

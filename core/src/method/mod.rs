@@ -9,15 +9,19 @@
 //! - [`geometric_rf`]: a random forest on the ROS leg detectors' cluster features
 //!   (`geometric-rf`), and on those and `P_new` statistics (`geometric-rf-pnew`).
 //!
+//! - [`by_phase`]: a model per phase (driving, still) of one robot, any method.
+//!
 //! The model of every method is a [`KnowledgeBase`] ([`model`]) that names its method
 //! ([`KnowledgeBase::method`]); a knowledge base file without the field is `qftr`.
 
+pub mod by_phase;
 pub mod geometric_rf;
 pub mod model;
 pub mod no_temporal;
 pub mod pnew_threshold;
 pub mod qftr;
 
+pub use by_phase::{fit_by_phase, splits_by_phase};
 pub use model::{DEFAULT_THRESHOLD, KnowledgeBase};
 
 use crate::dataset::LabeledPattern;

@@ -48,6 +48,10 @@ pub struct KnowledgeBase {
     /// JSON, so files written before this field read as `moving`).
     #[serde(default, skip_serializing_if = "Target::is_moving")]
     pub target: Target,
+    /// The model for patterns seen while the robot is still (`Pattern::still`), learned on
+    /// those alone ([`super::fit_by_phase`]); None (left out of the JSON): one model for all.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub still: Option<Box<KnowledgeBase>>,
 }
 
 impl From<crate::learner::Learned> for KnowledgeBase {
@@ -70,6 +74,7 @@ impl KnowledgeBase {
             method: MethodName::Qftr,
             forest: None,
             target: Target::Moving,
+            still: None,
         }
     }
 
@@ -83,9 +88,26 @@ impl KnowledgeBase {
 
     /// The score of `p` under this model's method and the index of the rule that gave it:
     /// for the rule methods the largest DOF of the rules and the (first) rule that gave it,
-    /// `(0.0, None)` when there is no rule or every rule gives 0.
+    /// `(0.0, None)` when there is no rule or every rule gives 0. A pattern seen while the
+    /// robot was still goes to the model for a still robot when there is one; its rules are
+    /// numbered after this model's (index `rules.len() + i`).
     pub fn best(&self, p: &Pattern) -> (f32, Option<usize>) {
-        self.method.method().score(self, p)
+        match &self.still {
+            Some(still) if p.still => {
+                let (dof, rule) = still.best(p);
+                (dof, rule.map(|i| self.rules.len() + i))
+            }
+            _ => self.method.method().score(self, p),
+        }
+    }
+
+    /// The threshold that applies to `p` (the still model's for a still pattern, when there
+    /// is one).
+    pub fn threshold_for(&self, p: &Pattern) -> f32 {
+        match &self.still {
+            Some(still) if p.still => still.threshold_for(p),
+            _ => self.threshold,
+        }
     }
 
     /// The largest `dof(rule, p)` over the rules and the index of the (first) rule that gave
@@ -111,7 +133,7 @@ impl KnowledgeBase {
     /// `true` when the best DOF on `p` is at least the threshold (and positive).
     pub fn is_moving(&self, p: &Pattern) -> bool {
         let (dof, rule) = self.best(p);
-        rule.is_some() && dof >= self.threshold
+        rule.is_some() && dof >= self.threshold_for(p)
     }
 
     /// Pretty, stable, human-readable JSON (`serde_json::to_string_pretty` of the derives).
@@ -130,19 +152,29 @@ impl KnowledgeBase {
     /// detected.
     pub fn from_json(s: &str) -> Result<Self, serde_json::Error> {
         let kb: Self = serde_json::from_str(s)?;
-        if !(kb.threshold > 0.0 && kb.threshold <= 1.0) {
-            return Err(serde::de::Error::custom(format!(
-                "threshold must be in (0, 1], got {}",
-                kb.threshold
-            )));
-        }
-        if let Some(p) = &kb.perception {
-            p.check().map_err(serde::de::Error::custom)?;
-        }
-        if let Some(f) = &kb.forest {
-            f.check().map_err(serde::de::Error::custom)?;
-        }
+        kb.validate().map_err(serde::de::Error::custom)?;
         Ok(kb)
+    }
+
+    /// What [`KnowledgeBase::from_json`] checks beyond the JSON's shape, the still model's
+    /// too (its errors start with `still: `).
+    fn validate(&self) -> Result<(), String> {
+        if !(self.threshold > 0.0 && self.threshold <= 1.0) {
+            return Err(format!(
+                "threshold must be in (0, 1], got {}",
+                self.threshold
+            ));
+        }
+        if let Some(p) = &self.perception {
+            p.check().map_err(|e| e.to_string())?;
+        }
+        if let Some(f) = &self.forest {
+            f.check().map_err(|e| e.to_string())?;
+        }
+        if let Some(still) = &self.still {
+            still.validate().map_err(|e| format!("still: {e}"))?;
+        }
+        Ok(())
     }
 }
 
@@ -157,7 +189,21 @@ impl fmt::Display for KnowledgeBase {
             "moving object when the best DOF of {} rule(s) is >= {}",
             self.rules.len(),
             self.threshold
-        )
+        )?;
+        if let Some(still) = &self.still {
+            writeln!(f, "\nwhile the robot is still:")?;
+            let n = self.rules.len();
+            for (i, r) in still.rules.iter().enumerate() {
+                writeln!(f, "R{}: {r}", n + i + 1)?;
+            }
+            write!(
+                f,
+                "moving object when the best DOF of {} rule(s) is >= {}",
+                still.rules.len(),
+                still.threshold
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -213,10 +259,66 @@ mod tests {
             method: MethodName::Qftr,
             forest: None,
             target: Target::Moving,
+            still: None,
         };
         let p0 = pattern(0.0, 5, 4);
         assert_eq!(kb.best(&p0), (0.0, None));
         assert!(!kb.is_moving(&p0));
+    }
+
+    #[test]
+    fn a_still_pattern_is_scored_by_the_still_model_with_its_rules_numbered_after() {
+        // Driving: one rule giving 0.5 on gap 0.5 (threshold 0.5, moving). Still: the full
+        // rule (DOF 1) with threshold 0.6, numbered after the driving rule.
+        let r = rule();
+        let mut weak = rule();
+        weak.big_gap = t(0.0, 1.0, 2.0, 2.0);
+        let still = KnowledgeBase {
+            threshold: 0.6,
+            ..KnowledgeBase::new(vec![weak.clone(), r])
+        };
+        let kb = KnowledgeBase {
+            still: Some(Box::new(still)),
+            ..KnowledgeBase::new(vec![weak])
+        };
+        let driving = pattern(0.5, 5, 4);
+        let (d, i) = kb.best(&driving);
+        assert!(close(d, 0.5));
+        assert_eq!(i, Some(0));
+        assert_eq!(kb.threshold_for(&driving), 0.5);
+        assert!(kb.is_moving(&driving));
+        let still_p = Pattern {
+            still: true,
+            ..driving
+        };
+        assert_eq!(kb.best(&still_p), (1.0, Some(2)));
+        assert_eq!(kb.threshold_for(&still_p), 0.6);
+        assert!(kb.is_moving(&still_p));
+        // Without a still model a still pattern is scored like any other.
+        let one = KnowledgeBase {
+            still: None,
+            ..kb.clone()
+        };
+        assert_eq!(
+            one.best(&still_p),
+            one.best(&Pattern {
+                still: false,
+                ..still_p.clone()
+            })
+        );
+        // The file round-trips; the listing names the still rules R2, R3.
+        assert_eq!(KnowledgeBase::from_json(&kb.to_json()).unwrap(), kb);
+        let text = kb.to_string();
+        assert!(text.contains("while the robot is still:\nR2: "), "{text}");
+        assert!(text.ends_with("of 2 rule(s) is >= 0.6"), "{text}");
+        // A bad still model is named.
+        let mut bad = kb;
+        bad.still.as_mut().unwrap().threshold = 0.0;
+        let e = KnowledgeBase::from_json(&bad.to_json()).unwrap_err();
+        assert!(
+            e.to_string().contains("still: threshold must be in (0, 1]"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -298,7 +400,7 @@ mod tests {
             rules in prop::collection::vec(rule_strategy(), 0..5),
             threshold in 0.0f32..=1.0,
         ) {
-            let kb = KnowledgeBase { rules, threshold, perception: None, method: MethodName::Qftr, forest: None, target: Target::Moving };
+            let kb = KnowledgeBase { rules, threshold, perception: None, method: MethodName::Qftr, forest: None, target: Target::Moving, still: None };
             let text = kb.to_json();
             let back = KnowledgeBase::from_json(&text).unwrap();
             prop_assert_eq!(&back, &kb);

@@ -17,6 +17,7 @@ pub struct QftrNoTemporal;
 /// unchanged, so only the rows of `t_b = 1` are ever read).
 pub fn current_only(p: &Pattern) -> Pattern {
     Pattern {
+        still: false,
         instants: p.instants.min(1),
         ..p.clone()
     }
@@ -86,6 +87,7 @@ mod tests {
     fn pattern() -> Pattern {
         // 2 cells, t_before 3, n_max 0, 3 instants: the current scan is quiet, the past busy.
         Pattern {
+            still: false,
             gap: 0.5,
             beams: 6,
             beam_ids: vec![],

@@ -91,6 +91,13 @@ pub struct PerceptionParams {
     /// window (the window's minimum includes the cell itself). Default false (the paper's
     /// reading).
     pub unseen_not_free: bool,
+    /// While the robot has stayed within `still_m` metres and `still_deg` degrees of its pose
+    /// over the last `t_before` instants, it is still and `unseen_not_free` is not applied:
+    /// a still scanner sees no surface for the first time unless what hid it moved, so an
+    /// unobserved cell reads the paper's 0.5 (Eq. 1). Metres; default 0 (never still).
+    pub still_m: f64,
+    /// The heading part of `still_m`, degrees (default 2; read only when `still_m > 0`).
+    pub still_deg: f64,
     /// A "no return" marks free space only this far from its laser, metres (default 0: up to
     /// `range_max`, the paper's reading). A real scanner also reports no return from dark or
     /// shiny surfaces and at grazing angles; clearing such a beam's whole length clears cells
@@ -137,12 +144,17 @@ impl Default for PerceptionParams {
             free_margin_m: 0.0,
             max_range_m: 0.0,
             unseen_not_free: false,
+            still_m: 0.0,
+            still_deg: DEFAULT_STILL_DEG,
             no_return_free_m: 0.0,
             candidates: Candidates::Minima,
             error_values: ErrorValues::Auto,
         }
     }
 }
+
+/// The default of [`PerceptionParams::still_deg`].
+pub const DEFAULT_STILL_DEG: f64 = 2.0;
 
 /// Why the front end refused its input or settings.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -311,6 +323,8 @@ impl PerceptionParams {
             non_negative(field, v)?;
         }
         non_negative("icp_prior_weight", self.icp_prior_weight)?;
+        non_negative("still_m", self.still_m)?;
+        non_negative("still_deg", self.still_deg)?;
         if self.icp_max_iterations == 0 {
             return Err(param("icp_max_iterations", "must be > 0"));
         }
@@ -325,6 +339,23 @@ impl PerceptionParams {
             max_width_m: self.max_width_m,
             min_width_m: self.min_width_m,
         }
+    }
+
+    /// Whether the robot is still by `still_m` and `still_deg`: `recent` holds its poses of
+    /// the last `t_before + 1` instants, the present one last (fewer: not still yet).
+    pub fn still(&self, recent: &[Pose2]) -> bool {
+        let Some(now) = recent.last() else {
+            return false;
+        };
+        self.still_m > 0.0
+            && recent.len() > self.t_before
+            && recent.iter().all(|p| {
+                (p.x - now.x).hypot(p.y - now.y) <= self.still_m
+                    && crate::scan::normalize_angle(p.theta - now.theta)
+                        .abs()
+                        .to_degrees()
+                        <= self.still_deg
+            })
     }
 
     /// The ICP settings.

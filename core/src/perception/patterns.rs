@@ -11,9 +11,11 @@ use crate::segment::{Histogram, Run};
 
 /// The patterns of `histogram` on `grid`: every candidate of the histogram with its `P_new` block.
 /// `beam_ids` name the rig index of the laser (`scan.laser`) and the beam index in that scan;
-/// `rig_len` is the number of lasers of the rig.
+/// `rig_len` is the number of lasers of the rig. `still`: the robot is still now
+/// (`PerceptionParams::still_m`), so `unseen_not_free` does not apply and the patterns say so.
 pub(super) fn patterns_of(
     params: &PerceptionParams,
+    still: bool,
     grid: &OccupancyGrid,
     histogram: &Histogram,
     rig_len: usize,
@@ -65,7 +67,7 @@ pub(super) fn patterns_of(
             .map(|p| p.inverse_transform_point(centre))
             .unwrap_or(centre);
         let (instants, mut p_new) = pnew_block(grid, &cells, n_max, t_before, scratch);
-        if params.unseen_not_free {
+        if params.unseen_not_free && !still {
             let n_cells = cells.len();
             hist.resize(instants, 0.0);
             for (k, &c) in cells.iter().enumerate() {
@@ -79,6 +81,7 @@ pub(super) fn patterns_of(
         }
         let shape = shape_of(histogram, &run, laser, &ranges, &hits);
         out.push(Pattern {
+            still,
             gap: run.gap,
             beams: run.len as u32,
             beam_ids,

@@ -30,6 +30,8 @@ pub struct Perception {
     /// The pose at which the reference (key scan) was taken.
     reference_pose: Pose2,
     last_icp: Option<IcpResult>,
+    /// The poses of the last `t_before + 1` updates, the present one last.
+    recent: Vec<Pose2>,
     /// Whether the last update succeeded (patterns are available).
     ready: bool,
 }
@@ -60,8 +62,15 @@ impl Perception {
             reference: None,
             reference_pose: Pose2::default(),
             last_icp: None,
+            recent: Vec::new(),
             ready: false,
         })
+    }
+
+    /// Whether the robot is still over the last `t_before` instants (by `still_m` and
+    /// `still_deg`; never when `still_m` is 0).
+    pub fn still(&self) -> bool {
+        self.params.still(&self.recent)
     }
 
     /// The settings.
@@ -183,6 +192,10 @@ impl Perception {
         }
         self.pose = pose;
         self.last_odom = Some(odom);
+        if self.recent.len() > self.params.t_before {
+            self.recent.remove(0);
+        }
+        self.recent.push(pose);
 
         self.hist = Histogram::merge(scans, &self.rig, pose);
         free_space::beam_rays(
@@ -293,6 +306,7 @@ impl Perception {
         };
         patterns::patterns_of(
             &self.params,
+            self.still(),
             grid,
             &self.hist,
             self.rig.len(),

@@ -265,6 +265,88 @@ fn free_margin_keeps_a_grazed_post_occupied_and_unseen_cells_are_not_new() {
 }
 
 #[test]
+fn a_still_robot_reads_unseen_cells_as_the_paper_does_and_says_so() {
+    // The post of the test above, hidden by the drum and then shown, with unseen cells not
+    // free. Scanned from one pose twice, the robot is still (t_before = 1: two poses within
+    // still_m): the post reads the paper's P_occ / 2 and its pattern is `still`. Scanned
+    // after a 0.1 m step it is not still, and the unseen cells are not free.
+    let mut hidden = Scene::hall(-5.0, -3.0, 5.0, 3.0);
+    hidden.circles.push(([1.5, 0.0], 0.5));
+    let mut shown = Scene::hall(-5.0, -3.0, 5.0, 3.0);
+    shown.circles.push(([3.0, 0.0], 0.06));
+    let post = |second: Pose2| {
+        let params = PerceptionParams {
+            unseen_not_free: true,
+            still_m: 0.05,
+            t_before: 1,
+            ..Default::default()
+        };
+        let origin = Pose2::default();
+        let mut p = Perception::new(params, &paper_rig()).unwrap();
+        p.update(&paper_scans(&hidden, origin), origin).unwrap();
+        assert!(!p.still(), "one pose is not yet a still robot");
+        p.update(&paper_scans(&shown, second), second).unwrap();
+        let q = p
+            .patterns()
+            .into_iter()
+            .find(|q| (q.odom_xy[0] - 2.95).hypot(q.odom_xy[1]) < 0.1)
+            .expect("the post is a local minimum");
+        (p.still(), q.still, q.view(0).row(1).to_vec())
+    };
+    let (still, flagged, p_new) = post(Pose2::default());
+    assert!(still && flagged);
+    assert!(p_new.iter().all(|&v| v > 0.4 && v <= 0.5), "{p_new:?}");
+    let (still, flagged, p_new) = post(Pose2::new(0.0, 0.1, 0.0));
+    assert!(!still && !flagged);
+    assert!(p_new.iter().all(|&v| v == 0.0), "{p_new:?}");
+}
+
+#[test]
+fn still_means_every_recent_pose_within_still_m_and_still_deg() {
+    let params = PerceptionParams {
+        still_m: 0.05,
+        still_deg: 2.0,
+        t_before: 2,
+        ..Default::default()
+    };
+    let at = |x: f64, deg: f64| Pose2::new(x, 0.0, deg.to_radians());
+    // Three poses (t_before + 1) within 0.05 m and 2 degrees of the last one.
+    assert!(params.still(&[at(0.0, 0.0), at(0.03, 1.0), at(0.04, 0.5)]));
+    // 0.06 m from the last pose, or 2.5 degrees: not still.
+    assert!(!params.still(&[at(-0.02, 0.0), at(0.03, 0.0), at(0.04, 0.0)]));
+    assert!(!params.still(&[at(0.0, -2.0), at(0.0, 0.0), at(0.0, 0.5)]));
+    // Too few poses yet, or the setting off.
+    assert!(!params.still(&[at(0.0, 0.0), at(0.0, 0.0)]));
+    let off = PerceptionParams {
+        still_m: 0.0,
+        ..params.clone()
+    };
+    assert!(!off.still(&[at(0.0, 0.0); 3]));
+    assert!(!params.still(&[]));
+    for (field, bad) in [
+        (
+            "still_m",
+            PerceptionParams {
+                still_m: -0.1,
+                ..params.clone()
+            },
+        ),
+        (
+            "still_deg",
+            PerceptionParams {
+                still_deg: f64::NAN,
+                ..params.clone()
+            },
+        ),
+    ] {
+        assert!(
+            matches!(bad.check(), Err(PerceptionError::Param { field: f, .. }) if f == field),
+            "{field}"
+        );
+    }
+}
+
+#[test]
 fn a_no_return_clears_only_its_first_metres() {
     // One laser facing +x in open space (no return on every beam): cells 1 m and 5 m
     // ahead are cleared in the paper's reading; with a 3 m limit only the first is.

@@ -75,6 +75,10 @@ fn perception_doc(key: &str) -> &'static str {
         "perception.unseen_not_free" => {
             "a cell never observed t_b scans ago is not free (its P_new is 0), not P_occ 0.5"
         }
+        "perception.still_m" => {
+            "while the robot stays within this many metres (and still_deg) over t_before scans, unseen_not_free is off (0: never)"
+        }
+        "perception.still_deg" => "the heading part of still_m, degrees",
         "perception.no_return_free_m" => {
             "a no-return beam clears only its first metres (0: the whole max range)"
         }
