@@ -20,7 +20,7 @@ const STAGES: [&str; 6] = [
     "matched",
 ];
 
-fn still() -> PathBuf {
+pub(crate) fn still() -> PathBuf {
     let d = shared_dir().join("data/real/leigh-still-7");
     assert!(
         d.join("scans.clf").is_file()
@@ -71,7 +71,7 @@ fn train(dir: &Path) {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
 }
 
-fn eval_args(d: &Path, dont_care: &Path) -> Vec<String> {
+pub(crate) fn eval_args(d: &Path, dont_care: &Path) -> Vec<String> {
     let s = |p: PathBuf| p.display().to_string();
     [
         "eval",

@@ -234,3 +234,112 @@ fn annotations_past_the_end_of_the_log_are_counted_in_a_warning() {
         "{err}"
     );
 }
+
+#[derive(serde::Deserialize)]
+struct LegReport {
+    leg_level: Figures,
+}
+
+/// One knowledge base for the wheelchair that drives and stands (`wheelchair-robot.toml` with
+/// `wheelchair-robot-still.toml`, GA seeds 1-3), scored on both shared recordings of its
+/// scanner: the still one at leg level as its README says (bearings -15..15 degrees, below
+/// 5 m, within 0.3 m, the standing operator "don't care") and the driving one on its people
+/// walking. Measured (means): leigh-still-7 precision 0.873, recall 0.781 (the `wheelchair`
+/// knowledge bases: 0.859, 0.478 over GA seeds 1-5); leigh-moving-1 walkers precision 0.391,
+/// recall 0.389. The thresholds sit a few points below. On the still log, which has no
+/// odometry, scan matching finds the robot still and the still model scores nearly every
+/// detection.
+#[test]
+fn one_knowledge_base_for_the_wheelchair_finds_legs_still_and_walkers_driving() {
+    let still = crate::legs::still();
+    let moving = shared_dir().join("data/real/leigh-moving-1");
+    let tmp = tempfile::tempdir().expect("tmp");
+    let kbs = crate::util::wheelchair_robot_kbs(tmp.path());
+    let (mut legs, mut walkers, mut msgs) = (Vec::new(), Vec::new(), Vec::new());
+    for name in &kbs {
+        let kb = std::fs::read_to_string(tmp.path().join(name)).expect("kb");
+        assert!(kb.contains("\"still\": {"), "{name} has no still model");
+        let mut args = crate::legs::eval_args(&still, &still.join("standing-operator.csv"));
+        args[2] = name.clone();
+        args.push("--json".into());
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = qftr_in(tmp.path(), &args);
+        assert!(o.status.success(), "eval: {}", stderr(&o));
+        let l = serde_json::from_slice::<LegReport>(&o.stdout)
+            .expect("eval --legs --json")
+            .leg_level;
+        let o = qftr_in(
+            tmp.path(),
+            &[
+                "eval",
+                "--kb",
+                name,
+                "--log",
+                moving.join("scans.clf").to_str().expect("utf-8 path"),
+                "--truth",
+                moving.join("truth.csv").to_str().expect("utf-8 path"),
+                "--json",
+            ],
+        );
+        assert!(o.status.success(), "eval: {}", stderr(&o));
+        let w = serde_json::from_slice::<PersonReport>(&o.stdout)
+            .expect("eval --json")
+            .moving_people
+            .all;
+        msgs.push(format!(
+            "{name}: still legs tp {} fp {} fn {} P {:.3} R {:.3}; walkers tp {} fp {} fn {} P {:.3} R {:.3}",
+            l.tp, l.fp, l.fn_, l.precision, l.recall, w.tp, w.fp, w.fn_, w.precision, w.recall
+        ));
+        legs.push((l.precision, l.recall));
+        walkers.push((w.precision, w.recall));
+    }
+    let msg = msgs.join("\n");
+    let m = |v: &[(f64, f64)], i: usize| mean(&v.iter().map(|p| [p.0, p.1][i]).collect::<Vec<_>>());
+    assert!(
+        m(&legs, 1) >= 0.75,
+        "still log: mean leg recall fell below 0.75 (measured 0.781):\n{msg}"
+    );
+    assert!(
+        m(&legs, 0) >= 0.84,
+        "still log: mean leg precision fell below 0.84 (measured 0.873):\n{msg}"
+    );
+    assert!(
+        m(&walkers, 1) >= 0.33,
+        "driving log: mean walker recall fell below 0.33 (measured 0.389):\n{msg}"
+    );
+    assert!(
+        m(&walkers, 0) >= 0.34,
+        "driving log: mean walker precision fell below 0.34 (measured 0.391):\n{msg}"
+    );
+
+    // The still log has no odometry: scan matching finds the robot still, and the still
+    // model (rules numbered after the driving ones) gives nearly every detection.
+    let kb: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("kb.json")).expect("kb"))
+            .expect("json");
+    let driving_rules = kb["rules"].as_array().expect("rules").len() as u64;
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "detect",
+            "--kb",
+            "kb.json",
+            "--log",
+            still.join("scans.clf").to_str().expect("utf-8 path"),
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "detect: {}", stderr(&o));
+    let (mut by_still, mut all) = (0, 0);
+    for line in String::from_utf8_lossy(&o.stdout).lines() {
+        let scan: serde_json::Value = serde_json::from_str(line).expect("a JSON line");
+        for d in scan["detections"].as_array().expect("detections") {
+            all += 1;
+            by_still += (d["rule"].as_u64().expect("a rule") >= driving_rules) as usize;
+        }
+    }
+    assert!(
+        all > 0 && by_still * 10 >= all * 9,
+        "{by_still} of {all} detections by the still model"
+    );
+}

@@ -73,28 +73,33 @@ pub fn shared_bag() -> &'static Path {
 /// built-in `wheelchair` (one seed alone swings by 0.03 in F1 and 15 points of MOTA).
 pub const GATE_SEEDS: [u64; 3] = [1, 2, 3];
 
-/// The knowledge bases of the built-in `wheelchair` scenario for [`GATE_SEEDS`], trained once
-/// per test run and copied to `dir/kb1.json`, `dir/kb2.json`, ...; GA seed 1's also to
-/// `dir/kb.json`. Returns the file names, in seed order.
-pub fn wheelchair_kbs(dir: &Path) -> Vec<String> {
-    static KBS: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
-    let keep = KBS.get_or_init(|| {
+/// Knowledge bases learned on `scenarios` (each `--scenario`, a built-in name or a file of
+/// the repository) for [`GATE_SEEDS`], trained once per test run into `cache` and copied to
+/// `dir/kb1.json`, `dir/kb2.json`, ...; GA seed 1's also to `dir/kb.json`. Returns the file
+/// names, in seed order.
+fn trained_kbs(
+    cache: &'static std::sync::OnceLock<tempfile::TempDir>,
+    scenarios: &[&str],
+    dir: &Path,
+) -> Vec<String> {
+    let keep = cache.get_or_init(|| {
         let tmp = tempfile::tempdir().expect("temp dir");
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         for seed in GATE_SEEDS {
-            let out = format!("kb{seed}.json");
-            let o = qftr_in(
-                tmp.path(),
-                &[
-                    "train",
-                    "--scenario",
-                    "wheelchair",
-                    "--seed",
-                    &seed.to_string(),
-                    "--out",
-                    &out,
-                    "--quiet",
-                ],
-            );
+            let (out, seed) = (format!("kb{seed}.json"), seed.to_string());
+            let mut args = vec!["train".to_owned()];
+            for s in scenarios {
+                let file = root.join(s);
+                let s = if file.is_file() {
+                    file.display().to_string()
+                } else {
+                    s.to_string()
+                };
+                args.extend(["--scenario".to_owned(), s]);
+            }
+            args.extend(["--seed", &seed, "--out", &out, "--quiet"].map(str::to_owned));
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            let o = qftr_in(tmp.path(), &args);
             assert!(o.status.success(), "train: {}", text(&o));
         }
         tmp
@@ -105,6 +110,28 @@ pub fn wheelchair_kbs(dir: &Path) -> Vec<String> {
     }
     std::fs::copy(keep.path().join(&names[0]), dir.join("kb.json")).expect("copy kb.json");
     names
+}
+
+/// The knowledge bases of the built-in `wheelchair` scenario for [`GATE_SEEDS`] (see
+/// [`trained_kbs`]).
+pub fn wheelchair_kbs(dir: &Path) -> Vec<String> {
+    static KBS: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    trained_kbs(&KBS, &["wheelchair"], dir)
+}
+
+/// The wheelchair as one robot that drives and stands: knowledge bases learned on
+/// `scenarios/files/wheelchair-robot.toml` and `wheelchair-robot-still.toml` together, with a
+/// model for the still robot (see [`trained_kbs`]).
+pub fn wheelchair_robot_kbs(dir: &Path) -> Vec<String> {
+    static KBS: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    trained_kbs(
+        &KBS,
+        &[
+            "scenarios/files/wheelchair-robot.toml",
+            "scenarios/files/wheelchair-robot-still.toml",
+        ],
+        dir,
+    )
 }
 
 /// The knowledge base of the built-in `wheelchair` scenario, GA seed 1, trained once per test
