@@ -244,7 +244,7 @@ struct LegReport {
 /// `wheelchair-robot-still.toml`, GA seeds 1-3), scored on both shared recordings of its
 /// scanner: the still one at leg level as its README says (bearings -15..15 degrees, below
 /// 5 m, within 0.3 m, the standing operator "don't care") and the driving one on its people
-/// walking. Measured (means): leigh-still-7 precision 0.873, recall 0.781 (the `wheelchair`
+/// walking. Measured (means): leigh-still-7 precision 0.872, recall 0.778 (the `wheelchair`
 /// knowledge bases: 0.859, 0.478 over GA seeds 1-5); leigh-moving-1 walkers precision 0.391,
 /// recall 0.389. The thresholds sit a few points below. On the still log, which has no
 /// odometry, scan matching finds the robot still and the still model scores nearly every
@@ -297,11 +297,11 @@ fn one_knowledge_base_for_the_wheelchair_finds_legs_still_and_walkers_driving() 
     let m = |v: &[(f64, f64)], i: usize| mean(&v.iter().map(|p| [p.0, p.1][i]).collect::<Vec<_>>());
     assert!(
         m(&legs, 1) >= 0.75,
-        "still log: mean leg recall fell below 0.75 (measured 0.781):\n{msg}"
+        "still log: mean leg recall fell below 0.75 (measured 0.778):\n{msg}"
     );
     assert!(
         m(&legs, 0) >= 0.84,
-        "still log: mean leg precision fell below 0.84 (measured 0.873):\n{msg}"
+        "still log: mean leg precision fell below 0.84 (measured 0.872):\n{msg}"
     );
     assert!(
         m(&walkers, 1) >= 0.33,
@@ -341,5 +341,88 @@ fn one_knowledge_base_for_the_wheelchair_finds_legs_still_and_walkers_driving() 
     assert!(
         all > 0 && by_still * 10 >= all * 9,
         "{by_still} of {all} detections by the still model"
+    );
+}
+
+/// `log` as a still scanner's driver without odometry writes it: no `ODOM` or `TRUEPOS` line,
+/// every `ROBOTLASER1` laser and robot pose 0.
+fn without_odometry(log: &str) -> String {
+    let mut out = String::new();
+    for line in log.lines() {
+        let mut f: Vec<&str> = line.split_whitespace().collect();
+        match f.first() {
+            Some(&"ODOM") | Some(&"TRUEPOS") => continue,
+            Some(&"ROBOTLASER1") => {
+                let n: usize = f[7].parse().expect("num_readings");
+                let rem: usize = f[8 + n].parse().expect("num_remissions");
+                let poses = 9 + n + rem;
+                f[poses..poses + 6].iter_mut().for_each(|v| *v = "0");
+                out.push_str(&f.join(" "));
+            }
+            _ => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The robot's knowledge base on a people-free lobby seen by the still chair through a driver
+/// without odometry (the simulated log with its poses taken out, so `detect` reads it with
+/// scan matching, as a real still recording): at most 0.3 detections per scan on average over
+/// seeds 1001-1003 (measured with GA seed 1: 0.30, 0.11, 0.01; 1.12, 0.22, 0.22 when every
+/// scan was matched, before `icp_unmoved_share`).
+#[test]
+fn the_still_robot_without_odometry_sees_few_people_in_an_empty_lobby() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    crate::util::wheelchair_robot_kbs(tmp.path());
+    let still = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/files/wheelchair-robot-still.toml");
+    std::fs::write(
+        tmp.path().join("empty.toml"),
+        format!(
+            "extends = {:?}\nname = \"empty-lobby\"\n[crowd]\npeople = 0\n",
+            still.display().to_string()
+        ),
+    )
+    .expect("write");
+    let mut per_scan = Vec::new();
+    for seed in ["1001", "1002", "1003"] {
+        let dir = format!("sim-{seed}");
+        let o = qftr_in(
+            tmp.path(),
+            &[
+                "simulate",
+                "--scenario",
+                "empty.toml",
+                "--seed",
+                seed,
+                "--out",
+                &dir,
+                "--format",
+                "carmen",
+            ],
+        );
+        assert!(o.status.success(), "simulate: {}", stderr(&o));
+        let log = std::fs::read_to_string(tmp.path().join(&dir).join("scans.clf")).expect("log");
+        let fixed = format!("{dir}.clf");
+        std::fs::write(tmp.path().join(&fixed), without_odometry(&log)).expect("write");
+        let o = qftr_in(
+            tmp.path(),
+            &["detect", "--kb", "kb.json", "--log", &fixed, "--json"],
+        );
+        assert!(o.status.success(), "detect: {}", stderr(&o));
+        assert!(stderr(&o).contains("scan matching"), "{}", stderr(&o));
+        let (mut scans, mut detections) = (0usize, 0usize);
+        for line in String::from_utf8_lossy(&o.stdout).lines() {
+            let scan: serde_json::Value = serde_json::from_str(line).expect("a JSON line");
+            scans += 1;
+            detections += scan["detections"].as_array().expect("detections").len();
+        }
+        assert!(scans > 500, "{scans} scans");
+        per_scan.push(detections as f64 / scans as f64);
+    }
+    assert!(
+        mean(&per_scan) <= 0.3,
+        "people-free still lobby: {per_scan:?} detections per scan (measured 0.30, 0.11, 0.01)"
     );
 }

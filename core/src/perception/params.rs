@@ -76,6 +76,12 @@ pub struct PerceptionParams {
     pub icp_keyframe_m: f64,
     /// ICP: likewise for heading, degrees (default 5).
     pub icp_keyframe_deg: f64,
+    /// ICP: a scan that repeats the key scan beam for beam has not moved: when at least this
+    /// share of the beams that hit in both lie within [`UNMOVED_TOLERANCE_M`] of the key scan's
+    /// ranges, the pose is kept and scan matching skipped (default 0.8; 0 = always match). A
+    /// still scanner's background repeats itself up to noise, and only the people change;
+    /// matching its jitter instead makes a still robot look as if it moved.
+    pub icp_unmoved_share: f64,
     /// A beam marks free space only up to this distance short of its end point, metres
     /// (default 0: up to the end point's cell). A margin of the order of the range noise
     /// and a cell keeps a thin obstacle's cell from being cleared by the beams grazing it,
@@ -141,6 +147,7 @@ impl Default for PerceptionParams {
             icp_max_correction_deg: 10.0,
             icp_keyframe_m: 0.3,
             icp_keyframe_deg: 5.0,
+            icp_unmoved_share: 0.8,
             free_margin_m: 0.0,
             max_range_m: 0.0,
             unseen_not_free: false,
@@ -152,6 +159,10 @@ impl Default for PerceptionParams {
         }
     }
 }
+
+/// How close a range must be to the key scan's on the same beam to count as repeated by
+/// [`PerceptionParams::icp_unmoved_share`], metres.
+pub const UNMOVED_TOLERANCE_M: f32 = 0.05;
 
 /// The default of [`PerceptionParams::still_deg`].
 pub const DEFAULT_STILL_DEG: f64 = 2.0;
@@ -324,6 +335,13 @@ impl PerceptionParams {
         }
         non_negative("icp_prior_weight", self.icp_prior_weight)?;
         non_negative("still_m", self.still_m)?;
+        let u = self.icp_unmoved_share;
+        if !(0.0..=1.0).contains(&u) {
+            return Err(param(
+                "icp_unmoved_share",
+                format!("must be in [0, 1], got {u}"),
+            ));
+        }
         non_negative("still_deg", self.still_deg)?;
         if self.icp_max_iterations == 0 {
             return Err(param("icp_max_iterations", "must be > 0"));

@@ -2,7 +2,7 @@
 //! the robot's pose (odometry, or odometry corrected by ICP against a key scan), merges the
 //! scans into a histogram and integrates them into the scrolling grid.
 
-use super::params::grid_side_cells;
+use super::params::{UNMOVED_TOLERANCE_M, grid_side_cells};
 use super::{PerceptionError, PerceptionParams, free_space, patterns};
 use crate::grid::{GridConfig, OccupancyGrid, Ray};
 use crate::icp::{self, IcpParams, IcpReference, IcpResult};
@@ -29,6 +29,8 @@ pub struct Perception {
     reference: Option<IcpReference>,
     /// The pose at which the reference (key scan) was taken.
     reference_pose: Pose2,
+    /// The key scan's ranges, per rig laser (empty: none), for `icp_unmoved_share`.
+    reference_ranges: Vec<Vec<f32>>,
     last_icp: Option<IcpResult>,
     /// The poses of the last `t_before + 1` updates, the present one last.
     recent: Vec<Pose2>,
@@ -61,6 +63,7 @@ impl Perception {
             pose: Pose2::default(),
             reference: None,
             reference_pose: Pose2::default(),
+            reference_ranges: Vec::new(),
             last_icp: None,
             recent: Vec::new(),
             ready: false,
@@ -172,6 +175,8 @@ impl Perception {
                 None => odom,
             };
             match &self.reference {
+                // The scan repeats the key scan: the robot has not moved since.
+                Some(_) if self.unmoved(&ordered) => self.pose,
                 Some(reference) => {
                     let pts = self.robot_frame_points(&ordered);
                     match icp::align(reference, &pts, predicted, &self.params.icp()) {
@@ -251,9 +256,38 @@ impl Perception {
                 IcpParams::default().normal_neighbour_m,
             ));
             self.reference_pose = pose;
+            self.reference_ranges = vec![Vec::new(); self.rig.len()];
+            for s in &ordered {
+                self.reference_ranges[s.laser] = s.ranges.clone();
+            }
         }
         self.ready = true;
         Ok(())
+    }
+
+    /// Whether the scans repeat the key scan beam for beam (`icp_unmoved_share` of the beams
+    /// that hit in both within [`UNMOVED_TOLERANCE_M`]; at least `icp_min_correspondences`
+    /// such beams).
+    fn unmoved(&self, scans: &[&LaserScan]) -> bool {
+        let share = self.params.icp_unmoved_share;
+        if share <= 0.0 {
+            return false;
+        }
+        let (mut both, mut same) = (0usize, 0usize);
+        for s in scans {
+            let Some(key) = self.reference_ranges.get(s.laser) else {
+                continue;
+            };
+            let hit =
+                |r: f32| matches!(classify_range(r, s.range_min, s.range_max), Reading::Hit(_));
+            for (&r, &k) in s.ranges.iter().zip(key) {
+                if hit(r) && hit(k) {
+                    both += 1;
+                    same += ((r - k).abs() <= UNMOVED_TOLERANCE_M) as usize;
+                }
+            }
+        }
+        both >= self.params.icp_min_correspondences && same as f64 >= share * both as f64
     }
 
     /// Whether the key scan must be replaced at `pose`: none yet (or an empty one), or the robot

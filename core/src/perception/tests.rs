@@ -781,6 +781,56 @@ fn constant_velocity_prediction_follows_a_robot_without_odometry() {
 }
 
 #[test]
+fn a_scan_that_repeats_the_key_scan_keeps_the_pose_without_matching() {
+    // Scan matching with the odometry fixed, a person walking in front of a still laser in
+    // a corridor: every scan repeats the key scan's background beam for beam, so the pose
+    // stays exactly where it was and ICP never runs. With the test off, ICP matches each scan
+    // and its pose is no longer exactly the start. Once the laser really moves 0.3 m the
+    // background changes and ICP runs again.
+    let scene = |person_x: f64| {
+        let mut s = Scene::corridor();
+        s.circles.push(([person_x, 0.5], 0.06));
+        s
+    };
+    let run = |icp_unmoved_share: f64| {
+        let params = PerceptionParams {
+            scan_matching: true,
+            icp_unmoved_share,
+            ..Default::default()
+        };
+        let mut p = Perception::new(params, &paper_rig()).unwrap();
+        let mut matched = 0;
+        for k in 0..10 {
+            let s = scene(1.0 + 0.12 * k as f64);
+            p.update(&paper_scans(&s, Pose2::default()), Pose2::default())
+                .unwrap();
+            matched += p.last_icp().is_some() as usize;
+        }
+        (p, matched)
+    };
+    let (mut kept, matched) = run(0.8);
+    assert_eq!(matched, 0);
+    assert_eq!(kept.pose(), Pose2::default());
+    let (_, matched) = run(0.0);
+    assert_eq!(matched, 9, "every scan after the first is matched");
+    let moved = Pose2::new(0.3, 0.0, 0.0);
+    kept.update(&paper_scans(&scene(2.2), moved), Pose2::default())
+        .unwrap();
+    assert!(kept.last_icp().is_some(), "a moved laser is matched");
+    let bad = PerceptionParams {
+        icp_unmoved_share: 1.5,
+        ..Default::default()
+    };
+    assert!(matches!(
+        bad.check(),
+        Err(PerceptionError::Param {
+            field: "icp_unmoved_share",
+            ..
+        })
+    ));
+}
+
+#[test]
 fn params_round_trip_and_reject_unknown_keys() {
     let p = PerceptionParams::default();
     let s = serde_json::to_string(&p).unwrap();

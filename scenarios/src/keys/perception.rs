@@ -65,6 +65,9 @@ fn perception_doc(key: &str) -> &'static str {
         "perception.icp_keyframe_deg" => {
             "ICP: the key scan is replaced once the robot turned this much, degrees"
         }
+        "perception.icp_unmoved_share" => {
+            "ICP: a scan repeating the key scan on this share of its beams (within 0.05 m) keeps the pose, unmatched (0: always match)"
+        }
         "perception.min_width_m" => "narrowest local minimum kept, metres (0: any)",
         "perception.max_range_m" => {
             "local minima farther than this from the laser give no pattern, metres (0: no limit)"
