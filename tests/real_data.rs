@@ -43,6 +43,29 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `qftr eval --kb KB --log --truth --json` of leigh-moving-1 in `dir`, which must run
+/// without a warning.
+fn eval_on_moving(dir: &std::path::Path, kb: &str) -> PersonReport {
+    let real = shared_dir().join("data/real/leigh-moving-1");
+    let (log, truth) = (real.join("scans.clf"), real.join("truth.csv"));
+    let o = qftr_in(
+        dir,
+        &[
+            "eval",
+            "--kb",
+            kb,
+            "--log",
+            log.to_str().expect("utf-8 path"),
+            "--truth",
+            truth.to_str().expect("utf-8 path"),
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "eval: {}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    serde_json::from_slice(&o.stdout).expect("eval --json")
+}
+
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
 }
@@ -80,22 +103,7 @@ fn trained_in_simulation_the_detector_finds_people_in_the_real_log() {
     let mut f = [(); 7].map(|_| Vec::new());
     let mut msgs = Vec::new();
     for name in &kbs {
-        let o = qftr_in(
-            tmp.path(),
-            &[
-                "eval",
-                "--kb",
-                name,
-                "--log",
-                log.to_str().expect("utf-8 path"),
-                "--truth",
-                truth.to_str().expect("utf-8 path"),
-                "--json",
-            ],
-        );
-        assert!(o.status.success(), "eval: {}", stderr(&o));
-        assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
-        let r: PersonReport = serde_json::from_slice(&o.stdout).expect("eval --json");
+        let r = eval_on_moving(tmp.path(), name);
         let p = &r.person_level;
         let (a, n, w) = (&p.all, &p.annotated, &r.moving_people.all);
         let msg = format!(
@@ -252,7 +260,6 @@ struct LegReport {
 #[test]
 fn one_knowledge_base_for_the_wheelchair_finds_legs_still_and_walkers_driving() {
     let still = crate::legs::still();
-    let moving = shared_dir().join("data/real/leigh-moving-1");
     let tmp = tempfile::tempdir().expect("tmp");
     let kbs = crate::util::wheelchair_robot_kbs(tmp.path());
     let (mut legs, mut walkers, mut msgs) = (Vec::new(), Vec::new(), Vec::new());
@@ -268,24 +275,7 @@ fn one_knowledge_base_for_the_wheelchair_finds_legs_still_and_walkers_driving() 
         let l = serde_json::from_slice::<LegReport>(&o.stdout)
             .expect("eval --legs --json")
             .leg_level;
-        let o = qftr_in(
-            tmp.path(),
-            &[
-                "eval",
-                "--kb",
-                name,
-                "--log",
-                moving.join("scans.clf").to_str().expect("utf-8 path"),
-                "--truth",
-                moving.join("truth.csv").to_str().expect("utf-8 path"),
-                "--json",
-            ],
-        );
-        assert!(o.status.success(), "eval: {}", stderr(&o));
-        let w = serde_json::from_slice::<PersonReport>(&o.stdout)
-            .expect("eval --json")
-            .moving_people
-            .all;
+        let w = eval_on_moving(tmp.path(), name).moving_people.all;
         msgs.push(format!(
             "{name}: still legs tp {} fp {} fn {} P {:.3} R {:.3}; walkers tp {} fp {} fn {} P {:.3} R {:.3}",
             l.tp, l.fp, l.fn_, l.precision, l.recall, w.tp, w.fp, w.fn_, w.precision, w.recall
