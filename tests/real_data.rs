@@ -285,22 +285,23 @@ fn one_knowledge_base_for_the_wheelchair_finds_legs_still_and_walkers_driving() 
     }
     let msg = msgs.join("\n");
     let m = |v: &[(f64, f64)], i: usize| mean(&v.iter().map(|p| [p.0, p.1][i]).collect::<Vec<_>>());
-    assert!(
-        m(&legs, 1) >= 0.75,
-        "still log: mean leg recall fell below 0.75 (measured 0.778):\n{msg}"
-    );
-    assert!(
-        m(&legs, 0) >= 0.84,
-        "still log: mean leg precision fell below 0.84 (measured 0.872):\n{msg}"
-    );
-    assert!(
-        m(&walkers, 1) >= 0.33,
-        "driving log: mean walker recall fell below 0.33 (measured 0.389):\n{msg}"
-    );
-    assert!(
-        m(&walkers, 0) >= 0.34,
-        "driving log: mean walker precision fell below 0.34 (measured 0.391):\n{msg}"
-    );
+    for (figures, i, min, measured, what) in [
+        (&legs, 1, 0.75, 0.778, "still log: mean leg recall"),
+        (&legs, 0, 0.84, 0.872, "still log: mean leg precision"),
+        (&walkers, 1, 0.33, 0.389, "driving log: mean walker recall"),
+        (
+            &walkers,
+            0,
+            0.34,
+            0.391,
+            "driving log: mean walker precision",
+        ),
+    ] {
+        assert!(
+            m(figures, i) >= min,
+            "{what} fell below {min} (measured {measured}):\n{msg}"
+        );
+    }
 
     // The still log has no odometry: scan matching finds the robot still, and the still
     // model (rules numbered after the driving ones) gives nearly every detection.
