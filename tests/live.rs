@@ -203,7 +203,15 @@ fn a_cyclone_dds_peer_gets_the_detections_qftr_detect_finds() {
         }
         if start.elapsed() > Duration::from_secs(20) {
             let _ = node.kill();
-            panic!("qftr live did not stop on SIGINT");
+            let mut err = String::new();
+            use std::io::Read;
+            let _ = node.stderr.take().expect("stderr").read_to_string(&mut err);
+            panic!(
+                "qftr live did not stop on SIGINT; its stderr:\n{err}\nthe peer ({}): {}{}",
+                peer.status,
+                String::from_utf8_lossy(&peer.stdout),
+                String::from_utf8_lossy(&peer.stderr)
+            );
         }
         std::thread::sleep(Duration::from_millis(50));
     };

@@ -112,6 +112,9 @@ fn parse_mount(text: &str) -> Result<LaserMount, InputError> {
 
 /// Runs `qftr live`.
 pub fn run(args: Args) -> CmdResult {
+    // First of all, so that a stop asked for while the node starts is not lost (a process
+    // started in the background may inherit SIGINT ignored until then).
+    signal::install();
     if !args.ros2 && args.log.is_none() {
         return Err(InputError("give a source: --ros2 or --log FILE".into()).into());
     }
@@ -156,7 +159,6 @@ pub fn run(args: Args) -> CmdResult {
     let tp = super::track::read_tracker(None, target)?;
     let mut detector = LiveDetector::new(kb, params, rig, tp, args.gap_s)
         .map_err(|e| InputError(format!("{}: {e}", args.kb.display())))?;
-    signal::install();
     let stop = signal::flag();
     let queue: DropOldest<Arrival> = DropOldest::new(args.queue);
     let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
@@ -282,6 +284,23 @@ pub fn run(args: Args) -> CmdResult {
     if let Some(p) = &args.stats_json {
         qftr_bench::atomic::write_atomic(p, serde_json::to_string_pretty(&summary)?.as_bytes())?;
     }
-    drop(node);
+    // The DDS participant's teardown (its goodbye to the peers) is bounded: a peer that
+    // vanished must not keep the node from exiting once its counts are out.
+    if let Some(n) = node.take() {
+        let (done, finished) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            drop(n);
+            let _ = done.send(());
+        });
+        if finished.recv_timeout(DDS_TEARDOWN).is_err() {
+            eprintln!(
+                "live: the DDS participant did not shut down within {} s; exiting without waiting",
+                DDS_TEARDOWN.as_secs()
+            );
+        }
+    }
     Ok(Outcome::Ok)
 }
+
+/// How long `live --ros2` waits for the DDS participant to shut down after a stop.
+const DDS_TEARDOWN: Duration = Duration::from_secs(3);
