@@ -75,7 +75,10 @@ fn one_second(c: &mut Criterion, group: &str, name: &str, setup: impl Fn() -> Si
             |mut sim| {
                 let end = sim.time() + 1.0;
                 while sim.time() < end && sim.next_frame().is_some() {}
-                black_box(sim.time())
+                black_box(sim.time());
+                // Returned: criterion drops it after the timing (dropping a whole building's
+                // world, ~2.6 ms, is not part of a simulated second).
+                sim
             },
             criterion::BatchSize::LargeInput,
         )

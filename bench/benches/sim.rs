@@ -61,7 +61,8 @@ fn one_simulated_second(c: &mut Criterion) {
                             None => break,
                         }
                     }
-                    frames
+                    // The simulation is returned: criterion drops it after the timing.
+                    (frames, sim)
                 },
                 BatchSize::LargeInput,
             )
