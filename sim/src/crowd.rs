@@ -458,11 +458,8 @@ impl Crowd {
         } else {
             adult
         };
+        let handles = world.add_person(id, pos, standing);
         let layers = self.heights.len();
-        let radii: Vec<Option<f64>> = (0..2 * layers)
-            .map(|i| build.leg_radius(self.heights[i % layers]))
-            .collect();
-        let handles = world.add_person(id, pos, standing, &radii);
         let mut p = Person {
             id,
             group,
@@ -493,7 +490,7 @@ impl Crowd {
         };
         p.feet = [p.neutral(0), p.neutral(1)];
         p.lift = p.feet;
-        p.place_legs(&self.heights, world, true);
+        p.place_legs(&self.heights);
         self.people.push(p);
     }
 
@@ -698,11 +695,10 @@ impl Crowd {
     }
 
     /// One step of the crowd before rapier's: leavers out, newcomers in, social forces into
-    /// velocities, legs placed for the end of the step (in rapier too when `sync_legs`).
+    /// velocities, legs placed for the end of the step.
     /// `robot` is the robot's position and velocity.
     pub(crate) fn pre_step(
         &mut self,
-        sync_legs: bool,
         scene: &Scene,
         obstacles: &crate::spatial::Obstacles,
         robot: ([f64; 2], [f64; 2]),
@@ -729,7 +725,7 @@ impl Crowd {
             }
             new_vel[i] = self.velocity(i, p, &surroundings, dt);
         }
-        self.apply_velocities(new_vel, sync_legs, dt, world);
+        self.apply_velocities(new_vel, dt, world);
     }
 
     /// Reads every body's position and velocity back from rapier (a non-finite state is
@@ -828,13 +824,7 @@ impl Crowd {
 
     /// Sets the walkers' new velocities in rapier and places their legs for the end of the
     /// step, at the body's predicted place (standing still on purpose, or walking).
-    fn apply_velocities(
-        &mut self,
-        new_vel: Vec<[f64; 2]>,
-        sync_legs: bool,
-        dt: f64,
-        world: &mut World,
-    ) {
+    fn apply_velocities(&mut self, new_vel: Vec<[f64; 2]>, dt: f64, world: &mut World) {
         for (p, v) in self.people.iter_mut().zip(new_vel) {
             if p.standing {
                 continue;
@@ -843,7 +833,7 @@ impl Crowd {
                 world.set_body_velocity(&p.handles, v);
                 let c = add(p.pos, scale(v, dt));
                 p.stand(c, v, dt);
-                p.place_legs(&self.heights, world, sync_legs);
+                p.place_legs(&self.heights);
                 continue;
             }
             p.step_aside(dt);
@@ -851,7 +841,7 @@ impl Crowd {
             // Legs for the end of the step, at the body's predicted place.
             let c = add(p.pos, scale(v, dt));
             p.gait(c, v, dt);
-            p.place_legs(&self.heights, world, sync_legs);
+            p.place_legs(&self.heights);
         }
     }
 
@@ -1165,11 +1155,8 @@ impl Person {
         add(self.neutral(leg), ahead)
     }
 
-    /// Computes each leg's cross-section at each laser height; moves the rapier leg
-    /// colliders too when `sync` (they only matter to rapier's ray casts, so they are moved
-    /// before the steps that end at a laser sample: moving them every step would make rapier
-    /// rebuild its tree every step).
-    fn place_legs(&mut self, heights: &[f64], world: &mut World, sync: bool) {
+    /// Computes each leg's cross-section at each laser height.
+    fn place_legs(&mut self, heights: &[f64]) {
         let layers = heights.len();
         for leg in 0..2 {
             let hip = self.neutral(leg);
@@ -1183,9 +1170,6 @@ impl Person {
                 let frac = (hip_h - z) / hip_h;
                 let p = add(hip, scale(sub(self.feet[leg], hip), frac));
                 self.legs[i] = Some((p, r));
-                if sync {
-                    world.set_leg(&self.handles, leg, k, p);
-                }
             }
         }
         for (k, z) in heights.iter().enumerate() {

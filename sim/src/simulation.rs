@@ -367,9 +367,7 @@ impl Simulation {
             (after.x - before.x) / self.dt,
             (after.y - before.y) / self.dt,
         ];
-        let sync_legs = self.next_due.iter().any(|d| d.1 == self.step + 1);
         self.crowd.pre_step(
-            sync_legs,
             &self.scene,
             &self.obstacles,
             ([after.x, after.y], robot_vel),
@@ -432,9 +430,13 @@ impl Simulation {
                 );
             }
             Caster::Rapier => {
+                let legs = self.leg_targets(k, [pose.x, pose.y], 0.0);
                 hits = dirs
                     .iter()
-                    .map(|d| self.world.cast_ray(k, [pose.x, pose.y], *d, spec.max_range))
+                    .map(|d| {
+                        self.world
+                            .cast_ray(k, [pose.x, pose.y], *d, spec.max_range, &legs)
+                    })
                     .collect();
             }
         }

@@ -5,12 +5,15 @@
 //! footprints push each other); group `k + 2` is the scan plane of rig laser `k`. A laser's
 //! rays use the filter `(layer k, layer k)` and exclude the robot's body, so they see walls,
 //! the parts of clutter cut by their plane and the legs' cross-sections at their height, and
-//! never the torsos.
+//! never the torsos. People's legs are not in the rapier world: they would move every
+//! frame for a caster the simulation does not use; rapier's ray cast meets them as parry2d
+//! shapes cast one by one ([`World::cast_ray`]).
 
 use qftr_core::scan::Pose2;
 use rapier2d::math::{Pose, Vector};
 use rapier2d::prelude::*;
 
+use crate::caster::Target;
 use crate::frame::BeamLabel;
 use crate::geom::Shape2;
 use crate::scene::Scene;
@@ -32,7 +35,6 @@ fn groups(g: Group) -> InteractionGroups {
 // Labels in collider user data: kind << 64 | a << 32 | b.
 const KIND_WALL: u128 = 1;
 const KIND_STATIC: u128 = 2;
-const KIND_LEG: u128 = 3;
 const KIND_ROBOT: u128 = 4;
 const KIND_BODY: u128 = 5;
 
@@ -43,14 +45,9 @@ fn label_data(kind: u128, a: u32, b: u32) -> u128 {
 fn decode_label(data: u128) -> BeamLabel {
     let kind = data >> 64;
     let a = (data >> 32) as u32;
-    let b = data as u32;
     match kind {
         KIND_WALL => BeamLabel::Wall,
         KIND_STATIC => BeamLabel::Static(a),
-        KIND_LEG => BeamLabel::Leg {
-            person: a,
-            leg: b as u8,
-        },
         // Never in a laser layer's query result (the robot is excluded, bodies are not in
         // any layer); mapped to Nothing rather than panicking.
         _ => BeamLabel::Nothing,
@@ -71,19 +68,16 @@ fn collider_for(shape: &Shape2) -> ColliderBuilder {
     }
 }
 
-/// A person's rapier handles: the torso body and one leg collider per leg and layer
-/// (`legs[leg * layers + k]`, `None` where the layer is above the hip).
+/// A person's rapier handle: the torso body.
 #[derive(Clone, Debug)]
 pub(crate) struct PersonHandles {
     body: RigidBodyHandle,
-    legs: Vec<Option<ColliderHandle>>,
 }
 
 /// The rapier world of a simulation.
 pub(crate) struct World {
     pw: PhysicsWorld,
     robot: RigidBodyHandle,
-    layers: usize,
 }
 
 /// Torso disc radius, metres (pedsim's body radius).
@@ -158,18 +152,11 @@ impl World {
             .friction(0.0)
             .user_data(label_data(KIND_ROBOT, 0, 0));
         let (robot, _) = pw.insert(body, collider);
-        World { pw, robot, layers }
+        World { pw, robot }
     }
 
-    /// Adds a person: a torso disc (dynamic, or fixed when standing) and leg discs
-    /// (`leg_radii[leg * layers + k]`, `None` where not visible).
-    pub(crate) fn add_person(
-        &mut self,
-        id: u32,
-        pos: [f64; 2],
-        standing: bool,
-        leg_radii: &[Option<f64>],
-    ) -> PersonHandles {
+    /// Adds a person: a torso disc (dynamic, or fixed when standing).
+    pub(crate) fn add_person(&mut self, id: u32, pos: [f64; 2], standing: bool) -> PersonHandles {
         let builder = if standing {
             RigidBodyBuilder::fixed()
         } else {
@@ -186,29 +173,12 @@ impl World {
             .density(550.0)
             .user_data(label_data(KIND_BODY, id, 0));
         let (body, _) = self.pw.insert(body, collider);
-        let legs = leg_radii
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                r.map(|r| {
-                    let (leg, k) = (i / self.layers.max(1), i % self.layers.max(1));
-                    let c = ColliderBuilder::ball(r as f32)
-                        .translation(v(pos))
-                        .collision_groups(groups(layer(k)))
-                        .user_data(label_data(KIND_LEG, id, leg as u32));
-                    self.pw.insert_collider(c, None)
-                })
-            })
-            .collect();
-        PersonHandles { body, legs }
+        PersonHandles { body }
     }
 
-    /// Removes a person's torso and legs.
+    /// Removes a person's torso.
     pub(crate) fn remove_person(&mut self, h: &PersonHandles) {
         self.pw.remove_body(h.body);
-        for c in h.legs.iter().flatten() {
-            self.pw.remove_collider(*c);
-        }
     }
 
     /// The torso's position and velocity.
@@ -230,15 +200,6 @@ impl World {
         }
     }
 
-    /// Moves leg `leg`'s cross-section of layer `k`.
-    pub(crate) fn set_leg(&mut self, h: &PersonHandles, leg: usize, k: usize, pos: [f64; 2]) {
-        if let Some(Some(c)) = h.legs.get(leg * self.layers + k)
-            && let Some(c) = self.pw.colliders.get_mut(*c)
-        {
-            c.set_translation(v(pos));
-        }
-    }
-
     /// Where the robot must be after the next step.
     pub(crate) fn set_robot_next(&mut self, p: Pose2) {
         if let Some(b) = self.pw.bodies.get_mut(self.robot) {
@@ -257,24 +218,36 @@ impl World {
         self.pw.detect_collisions(&(), &());
     }
 
-    /// rapier's own ray cast for laser layer `k`: the distance to the first hit within
-    /// `max_range` and its label, excluding the robot.
+    /// rapier's own ray cast for laser layer `k`, excluding the robot, and parry2d's on each
+    /// of `movers` (the people's legs this layer cuts): the distance to the first hit within
+    /// `max_range` and its label.
     pub(crate) fn cast_ray(
         &self,
         k: usize,
         origin: [f64; 2],
         dir: [f64; 2],
         max_range: f64,
+        movers: &[Target],
     ) -> Option<(f64, BeamLabel)> {
         let filter = QueryFilter::default()
             .groups(groups(layer(k)))
             .exclude_rigid_body(self.robot);
         let qp = self.pw.query_pipeline_with_filter(filter);
         let ray = Ray::new(v(origin), v(dir));
-        qp.cast_ray(&ray, max_range as f32, true).map(|(h, toi)| {
+        let mut best = qp.cast_ray(&ray, max_range as f32, true).map(|(h, toi)| {
             let data = self.pw.colliders.get(h).map(|c| c.user_data).unwrap_or(0);
-            (toi as f64, decode_label(data))
-        })
+            (toi, decode_label(data))
+        });
+        for m in movers {
+            let c = collider_for(&m.shape);
+            let max = best.map_or(max_range as f32, |b| b.0);
+            if let Some(toi) = c.shape.cast_ray(&c.position, &ray, max, true)
+                && best.is_none_or(|b| toi < b.0)
+            {
+                best = Some((toi, m.label));
+            }
+        }
+        best.map(|(toi, label)| (toi as f64, label))
     }
 
     /// rapier's ray cast for layer `k` without excluding the robot (for tests: shows that
@@ -325,8 +298,8 @@ mod tests {
             }],
         };
         let mut w = World::new(0.02, &scene, &[0.4], Pose2::new(1.0, 1.0, 0.0), 0);
-        let a = w.add_person(0, [3.0, 2.0], false, &[None, None]);
-        let b = w.add_person(1, [5.0, 1.0], false, &[None, None]);
+        let a = w.add_person(0, [3.0, 2.0], false);
+        let b = w.add_person(1, [5.0, 1.0], false);
         let (mut min_a, mut min_b) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..150 {
             w.set_body_velocity(&a, [1.6, 0.0]);
