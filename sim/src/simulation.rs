@@ -431,13 +431,9 @@ impl Simulation {
             }
             Caster::Rapier => {
                 let legs = self.leg_targets(k, [pose.x, pose.y], 0.0);
-                hits = dirs
-                    .iter()
-                    .map(|d| {
-                        self.world
-                            .cast_ray(k, [pose.x, pose.y], *d, spec.max_range, &legs)
-                    })
-                    .collect();
+                hits = self
+                    .world
+                    .cast_rays(k, [pose.x, pose.y], &dirs, spec.max_range, &legs);
             }
         }
         hits

@@ -7,7 +7,7 @@
 //! the parts of clutter cut by their plane and the legs' cross-sections at their height, and
 //! never the torsos. People's legs are not in the rapier world: they would move every
 //! frame for a caster the simulation does not use; rapier's ray cast meets them as parry2d
-//! shapes cast one by one ([`World::cast_ray`]).
+//! shapes cast one by one ([`World::cast_rays`]).
 
 use qftr_core::scan::Pose2;
 use rapier2d::math::{Pose, Vector};
@@ -218,36 +218,43 @@ impl World {
         self.pw.detect_collisions(&(), &());
     }
 
-    /// rapier's own ray cast for laser layer `k`, excluding the robot, and parry2d's on each
-    /// of `movers` (the people's legs this layer cuts): the distance to the first hit within
-    /// `max_range` and its label.
-    pub(crate) fn cast_ray(
+    /// rapier's own ray casts for laser layer `k`, excluding the robot, and parry2d's on each
+    /// of `movers` (the people's legs this layer cuts): per direction of `dirs`, the distance
+    /// to the first hit within `max_range` and its label.
+    pub(crate) fn cast_rays(
         &self,
         k: usize,
         origin: [f64; 2],
-        dir: [f64; 2],
+        dirs: &[[f64; 2]],
         max_range: f64,
         movers: &[Target],
-    ) -> Option<(f64, BeamLabel)> {
+    ) -> Vec<Option<(f64, BeamLabel)>> {
         let filter = QueryFilter::default()
             .groups(groups(layer(k)))
             .exclude_rigid_body(self.robot);
         let qp = self.pw.query_pipeline_with_filter(filter);
-        let ray = Ray::new(v(origin), v(dir));
-        let mut best = qp.cast_ray(&ray, max_range as f32, true).map(|(h, toi)| {
-            let data = self.pw.colliders.get(h).map(|c| c.user_data).unwrap_or(0);
-            (toi, decode_label(data))
-        });
-        for m in movers {
-            let c = collider_for(&m.shape);
-            let max = best.map_or(max_range as f32, |b| b.0);
-            if let Some(toi) = c.shape.cast_ray(&c.position, &ray, max, true)
-                && best.is_none_or(|b| toi < b.0)
-            {
-                best = Some((toi, m.label));
-            }
-        }
-        best.map(|(toi, label)| (toi as f64, label))
+        let movers: Vec<(ColliderBuilder, BeamLabel)> = movers
+            .iter()
+            .map(|m| (collider_for(&m.shape), m.label))
+            .collect();
+        dirs.iter()
+            .map(|dir| {
+                let ray = Ray::new(v(origin), v(*dir));
+                let mut best = qp.cast_ray(&ray, max_range as f32, true).map(|(h, toi)| {
+                    let data = self.pw.colliders.get(h).map(|c| c.user_data).unwrap_or(0);
+                    (toi, decode_label(data))
+                });
+                for (c, label) in &movers {
+                    let max = best.map_or(max_range as f32, |b| b.0);
+                    if let Some(toi) = c.shape.cast_ray(&c.position, &ray, max, true)
+                        && best.is_none_or(|b| toi < b.0)
+                    {
+                        best = Some((toi, *label));
+                    }
+                }
+                best.map(|(toi, label)| (toi as f64, label))
+            })
+            .collect()
     }
 
     /// rapier's ray cast for layer `k` without excluding the robot (for tests: shows that
