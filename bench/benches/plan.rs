@@ -18,8 +18,8 @@
 //!
 //! Measured on the 2-vCPU dev machine (shared, loaded): a scan 12.6 us / 5.6 us / 7.5 us in
 //! the 24 x 15, 48 x 30 and 96 x 60 plans (what the laser sees nearby sets the cost, not the
-//! plan); one simulated second of the 60 x 50 plan with 30 people 3.4 ms (about 300x real
-//! time).
+//! plan); one simulated second of the 60 x 50 plan with 30 people 1.67 ms (about 600x real
+//! time), of the 60 x 60 m office map with 30 people 3.10 ms (323x).
 
 use std::hint::black_box;
 

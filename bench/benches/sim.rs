@@ -5,9 +5,10 @@
 //!
 //! Run: `cargo bench -p qftr-bench --bench sim -- --warm-up-time 1 --measurement-time 3`.
 //!
-//! Measured on the 2-vCPU dev machine (shared): one simulated second 0.77 ms still /
-//! 0.86 ms moving (about 1300x / 1160x real time); a laser pair 9.2 us analytic against
-//! 116 us through rapier's query pipeline.
+//! Measured on the 2-vCPU dev machine (shared): one simulated second 0.74 ms still /
+//! 0.74 ms moving (about 1350x real time), 1.46 ms with the physical laser model (690x); a
+//! laser pair 9.3 us analytic against 157 us through rapier's query pipeline (its legs cast
+//! as parry2d balls).
 
 use std::hint::black_box;
 

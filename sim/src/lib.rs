@@ -10,10 +10,11 @@
 //!   [`PersonTruth`].
 //! - [`Scene`]: the static geometry (walls, clutter) for rendering and export.
 //!
-//! Inside, rapier2d holds the bodies (torsos, robot, walls, clutter) and the leg colliders
-//! (one collision-group layer per laser); a hall-specialised caster computes the scans in
-//! `f64` ([`Caster::Analytic`], about 12x faster than [`Caster::Rapier`]) and is tested beam
-//! for beam against rapier's own ray casts: over 99 % of hits agree within 0.1 mm, the rest
+//! Inside, rapier2d holds the bodies (torsos, robot, walls, clutter; one collision-group layer
+//! per laser for what each scan plane cuts); people's legs are not rapier colliders, which
+//! would have to move before every laser frame: [`Caster::Rapier`] casts them as parry2d
+//! shapes. A hall-specialised caster computes the scans in `f64` ([`Caster::Analytic`], about
+//! 17x faster than [`Caster::Rapier`]) and is tested beam for beam against rapier's: over 99 % of hits agree within 0.1 mm, the rest
 //! within rapier's `f32` error (thin legs hit at grazing angles several metres away). One seed drives everything, and the
 //! simulator runs on one thread, so the same configuration and seed give identical frames on
 //! every run and with any rayon pool.
