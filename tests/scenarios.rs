@@ -82,9 +82,14 @@ fn paper_hall_folder_is_deterministic_and_reads_back() {
     assert_eq!(
         Manifest {
             wall_s: 0.0,
+            setup_s: 0.0,
             ..ma.clone()
         },
-        Manifest { wall_s: 0.0, ..mb }
+        Manifest {
+            wall_s: 0.0,
+            setup_s: 0.0,
+            ..mb
+        }
     );
     assert_eq!(
         (ma.scans, ma.frames, ma.seed, ma.simulated_s),

@@ -50,9 +50,13 @@ pub fn run(mut args: Args) -> CmdResult {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&manifest)?);
     } else {
+        // A map's world takes a while to build once; the steps' own pace is what a longer
+        // run of it approaches.
+        let stepping_s = (manifest.wall_s - manifest.setup_s).max(1e-9);
         println!(
             "{}: scenario {} seed {}: {} scans ({} frames, {} s simulated) in {:.3} s \
-             ({:.0}x real time); wrote {}",
+             ({:.0}x real time; the world built in {:.3} s, then {:.0}x, writing included); \
+             wrote {}",
             args.out.display(),
             s.name,
             seed,
@@ -61,6 +65,8 @@ pub fn run(mut args: Args) -> CmdResult {
             manifest.simulated_s,
             manifest.wall_s,
             manifest.simulated_s / manifest.wall_s.max(1e-9),
+            manifest.setup_s,
+            manifest.simulated_s / stepping_s,
             manifest.files.join(", ")
         );
     }

@@ -60,6 +60,7 @@ fn write_into(
 ) -> Result<Manifest, ScenarioError> {
     let start = std::time::Instant::now();
     let mut sim = Simulation::new(&s.sim, seed)?;
+    let setup_s = start.elapsed().as_secs_f64();
     let rig_mounts = sim.rig();
     let rig = rig_of(&sim);
     // The configuration simulated: a `mix` scenario draws its sensors per seed, so the rig's
@@ -198,6 +199,7 @@ fn write_into(
         version: env!("CARGO_PKG_VERSION").to_string(),
         simulated_s: sim.duration_s(),
         wall_s: start.elapsed().as_secs_f64(),
+        setup_s,
         scans,
         frames,
         rig,
@@ -253,9 +255,14 @@ mod tests {
         assert_eq!(
             Manifest {
                 wall_s: 0.0,
+                setup_s: 0.0,
                 ..ma.clone()
             },
-            Manifest { wall_s: 0.0, ..mb }
+            Manifest {
+                wall_s: 0.0,
+                setup_s: 0.0,
+                ..mb
+            }
         );
         assert_ne!(
             std::fs::read(a.join("scans.clf")).unwrap(),

@@ -21,8 +21,13 @@ pub struct Manifest {
     pub version: String,
     /// Simulated time, seconds.
     pub simulated_s: f64,
-    /// Wall-clock time of the run, seconds (the only field that differs between two runs).
+    /// Wall-clock time of the run, seconds (with `setup_s`, the only fields that differ between
+    /// two runs).
     pub wall_s: f64,
+    /// Of `wall_s`, the seconds spent building the world before its first step (a map's
+    /// fields, the walkable region, the people); 0 in manifests written before it was kept.
+    #[serde(default)]
+    pub setup_s: f64,
     /// Laser scans written (laser lines of `scans.clf`, lines of `truth.jsonl`).
     pub scans: usize,
     /// Frames (instants at which one or more lasers sampled).
