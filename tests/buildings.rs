@@ -1,6 +1,7 @@
 //! Floor plans (issue 11): the built-in buildings drive their robot along its route and keep
 //! their walkers walking on a few seeds, a ROS map loads into a plan that simulates and
-//! renders, and a bad map is a clear input error (exit code 2).
+//! renders, and a bad map is a clear input error (exit code 2). The office floor's accuracy
+//! gate (issue 26): its knowledge bases on fresh scenes.
 
 use crate::util::{qftr, qftr_in, text};
 use qftr_scenarios::builtin;
@@ -385,4 +386,58 @@ fn the_large_office_map_drives_its_route_among_thirty_walkers() {
         30
     );
     drives_among_walkers(&s, &map.cleaned(0.0, s.sim.map.close_m));
+}
+
+/// `office-floor` trained with GA seeds 1-3 and tested on fresh scenes 1001-1003: mean pattern
+/// F1 at least 0.965 (measured 0.978; 0.957 with every local minimum a candidate, the built-in
+/// before `perception.min_width_m = 0.06`).
+#[test]
+fn the_office_floor_learns_people_among_chair_legs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut f1 = Vec::new();
+    for ga in ["1", "2", "3"] {
+        let kb = format!("kb{ga}.json");
+        let o = qftr_in(
+            d,
+            &[
+                "train",
+                "--scenario",
+                "office-floor",
+                "--seed",
+                ga,
+                "--out",
+                &kb,
+                "--quiet",
+            ],
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        for fresh in ["1001", "1002", "1003"] {
+            let o = qftr_in(
+                d,
+                &[
+                    "eval",
+                    "--kb",
+                    &kb,
+                    "--scenario",
+                    "office-floor",
+                    "--seed",
+                    fresh,
+                    "--json",
+                ],
+            );
+            assert!(o.status.success(), "{}", text(&o));
+            let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("eval --json");
+            let v = r
+                .pointer("/test_detection/f1")
+                .and_then(|v| v.as_f64())
+                .expect("test_detection.f1");
+            f1.push(v);
+        }
+    }
+    let mean = f1.iter().sum::<f64>() / f1.len() as f64;
+    assert!(
+        mean >= 0.965,
+        "office-floor fresh-scene pattern F1 {mean:.4} fell below 0.965 (measured 0.978): {f1:?}"
+    );
 }
