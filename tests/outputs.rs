@@ -3,7 +3,7 @@
 //!
 //! The wall-time fields (they measure the run, not its results, and are the only bytes that
 //! differ between two runs with the same inputs):
-//! - `manifest.json` (`qftr simulate`): `wall_s`;
+//! - `manifest.json` (`qftr simulate`): `wall_s` and `setup_s`;
 //! - `report.json` (`qftr paper`): `timing_s` (every stage) and `per_fold[].learn_s`
 //!   (and `measure[].seconds` with `--measure`);
 //! - `report.md`: the `## Timing` table and the `learn s` column of the `## Folds` table.
@@ -94,7 +94,9 @@ pub fn strip_wall(name: &str, bytes: &[u8]) -> Vec<u8> {
         .unwrap_or_default();
     match file.as_str() {
         "manifest.json" => strip_json(bytes, |v| {
-            v.as_object_mut().unwrap().remove("wall_s");
+            let o = v.as_object_mut().unwrap();
+            o.remove("wall_s");
+            o.remove("setup_s");
         }),
         "report.json" => strip_json(bytes, |v| {
             let o = v.as_object_mut().unwrap();
@@ -151,9 +153,9 @@ impl SplitMix {
 
 #[test]
 fn stripping_removes_only_the_wall_time_fields() {
-    let a = br#"{"seed": 1, "wall_s": 0.5, "scans": 3}"#;
-    let b = br#"{"seed": 1, "wall_s": 0.7, "scans": 3}"#;
-    let c = br#"{"seed": 1, "wall_s": 0.7, "scans": 4}"#;
+    let a = br#"{"seed": 1, "wall_s": 0.5, "setup_s": 0.1, "scans": 3}"#;
+    let b = br#"{"seed": 1, "wall_s": 0.7, "setup_s": 0.2, "scans": 3}"#;
+    let c = br#"{"seed": 1, "wall_s": 0.7, "setup_s": 0.2, "scans": 4}"#;
     assert_eq!(
         strip_wall("d/manifest.json", a),
         strip_wall("d/manifest.json", b)

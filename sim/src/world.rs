@@ -3,11 +3,11 @@
 //!
 //! Collision groups: group 1 is the physical layer (torsos, the robot, walls and clutter
 //! footprints push each other); group `k + 2` is the scan plane of rig laser `k`. A laser's
-//! rays use the filter `(layer k, layer k)` and exclude the robot's body, so they see walls,
-//! the parts of clutter cut by their plane and the legs' cross-sections at their height, and
-//! never the torsos. People's legs are not in the rapier world: they would move every
-//! frame for a caster the simulation does not use; rapier's ray cast meets them as parry2d
-//! shapes cast one by one ([`World::cast_rays`]).
+//! rays use the filter `(layer k, layer k)` and exclude the robot's body, so they see walls
+//! and the parts of clutter cut by their plane, and never the torsos. People's legs are not in
+//! the rapier world: they would move every frame for a caster the simulation does not use;
+//! rapier's ray cast meets their cross-sections at the laser's height as parry2d shapes, cast
+//! one by one ([`World::cast_rays`]).
 
 use qftr_core::scan::Pose2;
 use rapier2d::math::{Pose, Vector};
