@@ -310,8 +310,12 @@ impl Reader {
                             );
                         }
                         Ok(None) => break,
+                        // Counted, and the draining goes on at the next round (at most 50 ms
+                        // on): a reader that kept failing must not keep the loop from
+                        // seeing a stop.
                         Err(_) => {
                             counts.bad_messages.fetch_add(1, Ordering::Relaxed);
+                            break;
                         }
                     }
                 }
@@ -324,8 +328,12 @@ impl Reader {
                             pending.push_back((Instant::now(), scan_of(&m, k), frame));
                         }
                         Ok(None) => break,
+                        // Counted, and the draining goes on at the next round (at most 50 ms
+                        // on): a reader that kept failing must not keep the loop from
+                        // seeing a stop.
                         Err(_) => {
                             counts.bad_messages.fetch_add(1, Ordering::Relaxed);
+                            break;
                         }
                     }
                 }
