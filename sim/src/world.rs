@@ -32,14 +32,14 @@ fn groups(g: Group) -> InteractionGroups {
     InteractionGroups::new(g, g, InteractionTestMode::And)
 }
 
-// Labels in collider user data: kind << 64 | a << 32 | b.
+// Labels in collider user data: kind << 64 | a << 32 (a: the object's or person's id).
 const KIND_WALL: u128 = 1;
 const KIND_STATIC: u128 = 2;
 const KIND_ROBOT: u128 = 4;
 const KIND_BODY: u128 = 5;
 
-fn label_data(kind: u128, a: u32, b: u32) -> u128 {
-    kind << 64 | u128::from(a) << 32 | u128::from(b)
+fn label_data(kind: u128, a: u32) -> u128 {
+    kind << 64 | u128::from(a) << 32
 }
 
 fn decode_label(data: u128) -> BeamLabel {
@@ -114,21 +114,21 @@ impl World {
             let c = ColliderBuilder::polyline(vertices, Some(indices))
                 .collision_groups(groups(all))
                 .friction(0.0)
-                .user_data(label_data(KIND_WALL, 0, 0));
+                .user_data(label_data(KIND_WALL, 0));
             pw.insert_collider(c, None);
         }
         for w in &scene.walls[map_faces..] {
             let c = collider_for(&Shape2::Segment { a: w[0], b: w[1] })
                 .collision_groups(groups(all))
                 .friction(0.0)
-                .user_data(label_data(KIND_WALL, 0, 0));
+                .user_data(label_data(KIND_WALL, 0));
             pw.insert_collider(c, None);
         }
         for o in &scene.objects {
             let foot = collider_for(&o.footprint)
                 .collision_groups(groups(PHYS))
                 .friction(0.0)
-                .user_data(label_data(KIND_STATIC, o.id, 0));
+                .user_data(label_data(KIND_STATIC, o.id));
             pw.insert_collider(foot, None);
             for part in &o.parts {
                 let g = heights
@@ -141,7 +141,7 @@ impl World {
                 }
                 let c = collider_for(&part.shape)
                     .collision_groups(groups(g))
-                    .user_data(label_data(KIND_STATIC, o.id, 0));
+                    .user_data(label_data(KIND_STATIC, o.id));
                 pw.insert_collider(c, None);
             }
         }
@@ -150,7 +150,7 @@ impl World {
         let collider = ColliderBuilder::cuboid(ROBOT_HALF[0] as f32, ROBOT_HALF[1] as f32)
             .collision_groups(groups(all))
             .friction(0.0)
-            .user_data(label_data(KIND_ROBOT, 0, 0));
+            .user_data(label_data(KIND_ROBOT, 0));
         let (robot, _) = pw.insert(body, collider);
         World { pw, robot }
     }
@@ -171,7 +171,7 @@ impl World {
             .friction(0.0)
             .restitution(0.0)
             .density(550.0)
-            .user_data(label_data(KIND_BODY, id, 0));
+            .user_data(label_data(KIND_BODY, id));
         let (body, _) = self.pw.insert(body, collider);
         PersonHandles { body }
     }
