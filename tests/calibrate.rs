@@ -69,11 +69,18 @@ fn calibrate_writes_a_scenario_that_realism_reproduces() {
     let history = r["history"].as_array().expect("history");
     assert_eq!(history.len(), 4);
     assert_eq!(r["seeds"], serde_json::json!([3, 4]));
-    // The best seen never rises, and is the least summary so far.
+    // The best seen never rises, and is the least objective so far; the objective is the
+    // summary plus the separations, never below it.
     let mut least = f64::INFINITY;
+    let mut best_summary = f64::NAN;
     for e in history {
         let s = e["summary"].as_f64().expect("summary");
-        least = least.min(s);
+        let o = e["objective"].as_f64().expect("objective");
+        assert!(o >= s && o < s + 1.0, "{e}");
+        if o < least {
+            least = o;
+            best_summary = s;
+        }
         assert_eq!(e["best_so_far"].as_f64(), Some(least), "{e}");
         let seeds = e["per_seed"].as_array().expect("per_seed");
         let mean = seeds.iter().map(|v| v.as_f64().expect("f64")).sum::<f64>() / 2.0;
@@ -87,9 +94,10 @@ fn calibrate_writes_a_scenario_that_realism_reproduces() {
         assert_eq!(e["swept"], history[1]["swept"], "{e}");
     }
     assert_eq!(r["sweep_evaluations"], 4);
-    let after = r["after"]["summary"].as_f64().expect("after");
+    let after = r["after"]["objective"].as_f64().expect("after");
     assert_eq!(after, least);
-    assert!(after <= r["before"]["summary"].as_f64().expect("before"));
+    assert_eq!(r["after"]["summary"].as_f64(), Some(best_summary));
+    assert!(after <= r["before"]["objective"].as_f64().expect("before"));
     // A still recording: no odometry or motion key is fitted, and the report says why.
     let kept = r["kept"].as_array().expect("kept");
     let why = |k: &str| {

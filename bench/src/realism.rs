@@ -557,6 +557,49 @@ pub fn ks(a: &[f64], b: &[f64]) -> f64 {
     d
 }
 
+/// How far apart two samples lie when they do not overlap at all, where the KS distance
+/// saturates at 1 and says nothing more: the distance of their means in units of the sum of
+/// their standard deviations, `d`, squashed to `d / (1 + d)` in `[0, 1)`. 0 when the samples
+/// overlap (KS below 1) or either is empty; 1 for two different constants. Approaching the
+/// recording, the separation falls, and it drops to 0 as the samples come to overlap, so that
+/// `ks + separation` ([`search_distance`]) falls all the way in.
+pub fn separation(a: &[f64], b: &[f64]) -> f64 {
+    if a.is_empty() || b.is_empty() || ks(a, b) < 1.0 {
+        return 0.0;
+    }
+    let sd = |v: &[f64], m: f64| {
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+    };
+    let (ma, mb) = (mean(a), mean(b));
+    let spread = sd(a, ma) + sd(b, mb);
+    if spread <= 0.0 {
+        return 1.0;
+    }
+    let d = (ma - mb).abs() / spread;
+    d / (1.0 + d)
+}
+
+/// The distance a search minimises (`qftr calibrate`): the summary plus the mean
+/// [`separation`] over the same statistics. It equals the summary wherever every statistic's
+/// samples overlap; where one's do not, its KS is stuck at 1 however far the simulation
+/// lies, and the separation gives the search a slope back towards the recording.
+pub fn search_distance(real: &Samples, sim: &Samples, report: &RealismReport) -> f64 {
+    let empty = Vec::new();
+    let seps: Vec<f64> = report
+        .stats
+        .iter()
+        .filter(|s| s.in_summary)
+        .map(|s| {
+            let name = s.name.as_str();
+            separation(
+                real.get(name).unwrap_or(&empty),
+                sim.get(name).unwrap_or(&empty),
+            )
+        })
+        .collect();
+    report.summary + mean(&seps)
+}
+
 fn mean(v: &[f64]) -> f64 {
     if v.is_empty() {
         0.0
@@ -815,6 +858,46 @@ mod tests {
         // Leading and trailing no-returns have a hit on one side only.
         assert_eq!(surface_gaps(&[inf, 2.0, 2.0, inf], 0.03, 10.0), 0);
         assert_eq!(surface_gaps(&[], 0.03, 10.0), 0);
+    }
+
+    #[test]
+    fn separation_of_hand_made_samples() {
+        // {1,2} (mean 1.5, sd 0.5) against {4,6} (mean 5, sd 1): d = 3.5 / 1.5, d / (1 + d) = 0.7.
+        assert!((separation(&[1.0, 2.0], &[4.0, 6.0]) - 0.7).abs() < 1e-12);
+        assert!((separation(&[4.0, 6.0], &[1.0, 2.0]) - 0.7).abs() < 1e-12);
+        // Overlapping or touching samples (KS below 1): 0.
+        assert_eq!(separation(&[1.0, 3.0], &[2.0, 4.0]), 0.0);
+        assert_eq!(separation(&[1.0, 2.0], &[2.0, 4.0]), 0.0);
+        assert_eq!(separation(&[], &[2.0]), 0.0);
+        // Two different constants: 1.
+        assert_eq!(separation(&[1.0, 1.0], &[2.0]), 1.0);
+    }
+
+    #[test]
+    fn the_search_distance_is_the_summary_unless_samples_do_not_overlap() {
+        let mut real = Samples::new();
+        let mut sim = Samples::new();
+        real.insert("no_return", vec![0.6, 0.7]);
+        real.insert("blob_beams", vec![5.0, 7.0]);
+        sim.insert("blob_beams", vec![6.0, 8.0]);
+        // no_return overlaps: the search distance is the summary.
+        sim.insert("no_return", vec![0.65, 0.9]);
+        let r = compare(&real, &sim);
+        assert_eq!(search_distance(&real, &sim, &r), r.summary);
+        // no_return far above: KS 1 both times, the same summary, the farther scores worse.
+        sim.insert("no_return", vec![0.8, 0.9]);
+        let r_near = compare(&real, &sim);
+        let near = search_distance(&real, &sim, &r_near);
+        sim.insert("no_return", vec![0.95, 1.0]);
+        let r_far = compare(&real, &sim);
+        let far = search_distance(&real, &sim, &r_far);
+        assert_eq!(r_near.summary, r_far.summary);
+        let s = r_far.summary;
+        // Each separation counts as one of the summary's statistics.
+        let n = r_far.stats.iter().filter(|s| s.in_summary).count() as f64;
+        assert!((near - s - separation(&[0.6, 0.7], &[0.8, 0.9]) / n).abs() < 1e-12);
+        assert!((far - s - separation(&[0.6, 0.7], &[0.95, 1.0]) / n).abs() < 1e-12);
+        assert!(far > near && near > s);
     }
 
     #[test]

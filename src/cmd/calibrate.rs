@@ -127,6 +127,7 @@ pub fn run(args: Args) -> CmdResult {
         args.log.display()
     );
     facts.apply(&mut start);
+    let room_set = facts.apply_room(&mut start, &params);
     let physical_model_set = start.sim.artefacts.model == ArtefactModel::None
         && params.iter().any(|p| p.group == Group::Laser);
     if physical_model_set {
@@ -217,6 +218,25 @@ pub fn run(args: Args) -> CmdResult {
         real.instants.len(),
         report.phases
     );
+    if let Some(room) = facts.room {
+        let d =
+            |v: Option<f64>| v.map_or_else(|| "none in range".to_string(), |v| format!("{v:.2} m"));
+        let set: Vec<String> = room_set
+            .iter()
+            .map(|(k, v)| format!("{k} = {v:.2}"))
+            .collect();
+        println!(
+            "the room (still scanner): a wall ahead {}, left {}, right {}; the search starts at {}",
+            d(room.ahead_m),
+            d(room.left_m),
+            d(room.right_m),
+            if set.is_empty() {
+                "the base's hall".to_string()
+            } else {
+                set.join(", ")
+            }
+        );
+    }
     println!(
         "{:<30} {:>10} {:>10}   {:<20} {:>6} {:>6}",
         "key", "before", "fitted", "statistic", "KS", "after"
@@ -249,6 +269,10 @@ pub fn run(args: Args) -> CmdResult {
     println!(
         "{:<30} {:>10.3} {:>10.3}",
         "inputs", report.before.inputs, report.after.inputs
+    );
+    println!(
+        "{:<30} {:>10.3} {:>10.3}   (what the search minimised: the summary plus the separation of statistics that do not overlap the recording's)",
+        "objective", report.before.objective, report.after.objective
     );
     let kept: Vec<String> = report
         .kept

@@ -1,14 +1,16 @@
 //! What a recording shows directly, which `qftr calibrate` sets rather than fits: the laser
 //! (through [`crate::realism_sim::with_log_rig`], plus its minimum range, the sector its
-//! robot's body blocks and whether its driver reports a missing echo as an error value), and
-//! whether, how long and how fast the robot drives (the run's phases).
+//! robot's body blocks and whether its driver reports a missing echo as an error value),
+//! whether, how long and how fast the robot drives (the run's phases), and for a still
+//! scanner the room it stands in ([`Room`]: where the search over the hall starts).
 
-use qftr_core::scan::{Reading, classify_range};
+use qftr_core::scan::{LaserMount, LaserScan, Reading, classify_range};
 use qftr_scenarios::Scenario;
 use qftr_sim::config::PhaseConfig;
 use serde::Serialize;
 
-use crate::realism::{ScanSequence, inner_error_runs};
+use super::params::{Param, Value};
+use crate::realism::{ScanSequence, inner_error_runs, quantile};
 use crate::realism_sim::{LogRig, with_log_rig};
 
 /// Share of the scans in which a beam must read invalid to be taken for the robot's body.
@@ -20,6 +22,98 @@ pub const ERROR_RUNS_PER_SCAN: f64 = 1.0;
 pub const MOVING_SHARE: f64 = 0.2;
 /// Shortest still lead-in that becomes a phase of its own, seconds.
 pub const LEAD_IN_MIN_S: f64 = 1.0;
+/// Half-width of the sectors (ahead, left, right) a still scanner's room is read in, degrees.
+pub const ROOM_SECTOR_DEG: f64 = 7.5;
+/// Share of the scans in which a beam must hit something (neither an error value nor the
+/// maximum range) for it to have a background; and share of a sector's beams that must have
+/// one for the sector to see a wall.
+pub const ROOM_SEEN_SHARE: f64 = 0.5;
+/// The quantile of a beam's hits taken as its background: people pass in front of a wall and
+/// shorten a beam's range, never lengthen it.
+pub const BACKGROUND_QUANTILE: f64 = 0.9;
+
+/// What a still scanner shows of its room: the static background straight ahead and to each
+/// side of the robot, in metres from the robot's reference point (the laser's mount added).
+/// A still robot stands in the middle of its simulated hall facing along it, so the hall's
+/// length is twice the distance ahead and its width the two sides' sum (or twice the one
+/// side seen). `None` where the sector sees no wall within the scanner's range.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Room {
+    /// The wall straight ahead, metres.
+    pub ahead_m: Option<f64>,
+    /// The wall to the left, metres.
+    pub left_m: Option<f64>,
+    /// The wall to the right, metres.
+    pub right_m: Option<f64>,
+}
+
+impl Room {
+    /// The hall's length and width the room suggests, each when its walls are seen.
+    pub fn hall(&self) -> (Option<f64>, Option<f64>) {
+        let width = match (self.left_m, self.right_m) {
+            (Some(l), Some(r)) => Some(l + r),
+            (Some(d), None) | (None, Some(d)) => Some(2.0 * d),
+            (None, None) => None,
+        };
+        (self.ahead_m.map(|a| 2.0 * a), width)
+    }
+}
+
+/// The room around a still scanner (see [`Room`]) from its scans: each beam's background is
+/// the [`BACKGROUND_QUANTILE`] of its hits when it hits in at least [`ROOM_SEEN_SHARE`] of the
+/// scans; a sector's wall is the median background of its beams when at least that share of
+/// them have one.
+pub fn room(scans: &[&LaserScan], mount: &LaserMount) -> Room {
+    let Some(first) = scans.first() else {
+        return Room::default();
+    };
+    let beams = first.ranges.len();
+    let mut hits: Vec<Vec<f64>> = vec![Vec::new(); beams];
+    for sc in scans {
+        for (i, &r) in sc.ranges.iter().enumerate().take(beams) {
+            if matches!(
+                classify_range(r, sc.range_min, sc.range_max),
+                Reading::Hit(_)
+            ) {
+                hits[i].push(r as f64);
+            }
+        }
+    }
+    let background: Vec<Option<f64>> = hits
+        .iter()
+        .map(|h| {
+            (h.len() as f64 >= ROOM_SEEN_SHARE * scans.len() as f64)
+                .then(|| quantile(h, BACKGROUND_QUANTILE))
+        })
+        .collect();
+    // A sector around `centre` (radians, in the robot's frame): the median background along
+    // the robot's axis of that direction, from the robot's reference point.
+    let sector = |centre: f64| -> Option<f64> {
+        let (mut seen, mut total) = (Vec::new(), 0usize);
+        for (i, b) in background.iter().enumerate() {
+            let a = first.angle_min + first.angle_increment * i as f64 + mount.yaw;
+            let off = (a - centre + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            if off.abs() > ROOM_SECTOR_DEG.to_radians() {
+                continue;
+            }
+            total += 1;
+            if let Some(r) = b {
+                // The beam's end in the robot's frame, along the sector's axis.
+                let (x, y) = (mount.x + r * a.cos(), mount.y + r * a.sin());
+                seen.push(x * centre.cos() + y * centre.sin());
+            }
+        }
+        (total > 0 && seen.len() as f64 >= ROOM_SEEN_SHARE * total as f64)
+            .then(|| quantile(&seen, 0.5))
+    };
+    let half = std::f64::consts::FRAC_PI_2;
+    Room {
+        ahead_m: sector(0.0),
+        left_m: sector(half),
+        right_m: sector(-half),
+    }
+}
 
 /// What the recording shows.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -44,6 +138,8 @@ pub struct LogFacts {
     pub speed_mps: Option<f64>,
     /// The scan period, seconds.
     pub period_s: f64,
+    /// A still scanner's room (`None` when the robot drives).
+    pub room: Option<Room>,
 }
 
 /// Reads the facts off the recording (its poses as `qftr realism` uses them).
@@ -115,6 +211,7 @@ pub fn log_facts(real: &ScanSequence, rig: LogRig) -> LogFacts {
             Some([a_end - inc * (trail as f64 - 0.5), a_end])
         }
     });
+    let room = (!moving).then(|| room(&scans, &rig.mount));
     LogFacts {
         min_range_m: rig.range_min_m,
         rig,
@@ -126,6 +223,7 @@ pub fn log_facts(real: &ScanSequence, rig: LogRig) -> LogFacts {
         lead_in_s,
         speed_mps,
         period_s,
+        room,
     }
 }
 
@@ -175,6 +273,27 @@ impl LogFacts {
         };
     }
 
+    /// Starts the search over a still scanner's hall where the recording shows its walls
+    /// ([`Room::hall`]): `hall.length_m` and `hall.width_m`, each only when it is among the
+    /// keys `fitted` (the search may move it; a key not fitted keeps the base's value),
+    /// clamped into the key's range. Returns the keys set and their values.
+    pub fn apply_room(&self, s: &mut Scenario, fitted: &[&Param]) -> Vec<(&'static str, f64)> {
+        let Some(room) = self.room else {
+            return Vec::new();
+        };
+        let (length, width) = room.hall();
+        let mut set = Vec::new();
+        for (key, v) in [("hall.length_m", length), ("hall.width_m", width)] {
+            let (Some(v), Some(p)) = (v, fitted.iter().find(|p| p.key == key)) else {
+                continue;
+            };
+            let v = v.clamp(p.lo, p.hi);
+            p.set(s, &Value::Float(v));
+            set.push((p.key, v));
+        }
+        set
+    }
+
     /// One line on what the phases are, for the report and the written file.
     pub fn phases_line(&self) -> String {
         match self.speed_mps {
@@ -195,5 +314,112 @@ impl LogFacts {
             ),
             _ => format!("the robot stands still for {:.1} s", self.duration_s),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A still laser 0.2 m ahead of the robot's reference point, 181 beams from -90 to +90
+    /// degrees: a wall 4.8 m ahead of it (seen within 40 degrees), one 3 m to its left (seen
+    /// beyond 60 degrees), nothing to its right; in `people` of the scans someone stands 1.5 m
+    /// in front of the laser.
+    fn scans(n: usize, people: usize) -> Vec<LaserScan> {
+        (0..n)
+            .map(|k| {
+                let ranges = (0..181)
+                    .map(|i| {
+                        let a = (i as f64 - 90.0).to_radians();
+                        if a.abs() < 10f64.to_radians() && k < people {
+                            1.5
+                        } else if a.abs() < 40f64.to_radians() {
+                            (4.8 / a.cos()) as f32
+                        } else if a > 60f64.to_radians() {
+                            (3.0 / a.sin()) as f32
+                        } else {
+                            f32::INFINITY
+                        }
+                    })
+                    .collect();
+                LaserScan {
+                    laser: 0,
+                    timestamp: k as f64 * 0.1,
+                    angle_min: -std::f64::consts::FRAC_PI_2,
+                    angle_increment: 1f64.to_radians(),
+                    range_min: 0.03,
+                    range_max: 5.6,
+                    ranges,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_still_scanners_room_is_read_off_its_background() {
+        let mount = LaserMount {
+            x: 0.2,
+            ..LaserMount::default()
+        };
+        let all = scans(10, 3);
+        let refs: Vec<&LaserScan> = all.iter().collect();
+        let r = room(&refs, &mount);
+        // People shorten three scans of ten: the 90th percentile of the hits is the wall's.
+        let ahead = r.ahead_m.expect("a wall ahead");
+        assert!((ahead - 5.0).abs() < 1e-5, "{ahead}");
+        let left = r.left_m.expect("a wall to the left");
+        assert!((left - 3.0).abs() < 1e-5, "{left}");
+        assert_eq!(r.right_m, None);
+        let (length, width) = r.hall();
+        assert!((length.unwrap() - 10.0).abs() < 1e-5);
+        assert!((width.unwrap() - 6.0).abs() < 1e-5);
+        // Turned a quarter left on the robot, the laser's ahead is the robot's left.
+        let turned = LaserMount {
+            yaw: std::f64::consts::FRAC_PI_2,
+            ..LaserMount::default()
+        };
+        let r = room(&refs, &turned);
+        assert!((r.left_m.unwrap() - 4.8).abs() < 1e-5);
+        assert_eq!(r.ahead_m, None);
+        // No scans: no room.
+        assert_eq!(room(&[], &mount), Room::default());
+    }
+
+    #[test]
+    fn a_room_sets_only_the_fitted_hall_keys_within_their_ranges() {
+        let facts = LogFacts {
+            rig: LogRig {
+                mount: LaserMount::default(),
+                increment_deg: 1.0,
+                beams: 181,
+                range_max_m: 5.6,
+                range_min_m: 0.03,
+                rate_hz: Some(10.0),
+            },
+            min_range_m: 0.03,
+            blocked_deg: None,
+            no_echo_error_value: false,
+            moving: false,
+            duration_s: 1.0,
+            lead_in_s: 1.0,
+            speed_mps: None,
+            period_s: 0.1,
+            room: Some(Room {
+                ahead_m: Some(2.0),
+                left_m: Some(3.0),
+                right_m: Some(4.0),
+            }),
+        };
+        let mut s = qftr_scenarios::resolve("paper-hall").expect("paper-hall");
+        let width_before = s.sim.hall.width_m;
+        let length = crate::calibrate::PARAMS
+            .iter()
+            .find(|p| p.key == "hall.length_m")
+            .expect("hall.length_m");
+        // Only the length is fitted: 4 m is below its range, which starts at 10 m.
+        let set = facts.apply_room(&mut s, &[length]);
+        assert_eq!(set, vec![("hall.length_m", length.lo)]);
+        assert_eq!(s.sim.hall.length_m, length.lo);
+        assert_eq!(s.sim.hall.width_m, width_before);
     }
 }

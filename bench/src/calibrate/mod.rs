@@ -8,14 +8,17 @@
 //! - [`params`]: the calibratable keys, their groups (laser artefacts, odometry, motion, crowd,
 //!   structure), ranges and the statistic each moves most.
 //! - [`nelder_mead`]: the derivative-free optimiser, stepped by its caller.
-//! - [`search`]: the objective (the summary averaged over seeds, the seeds' runs in parallel)
-//!   and the budgeted search (a sweep of each key, then Nelder-Mead) keeping the best point
-//!   seen.
+//! - [`search`]: the objective (the summary plus any saturated statistic's separation,
+//!   averaged over seeds, the seeds' runs in parallel) and the budgeted search (a sweep of each
+//!   key, then Nelder-Mead) keeping the best point seen.
 //! - [`output`]: the scenario file that `extends` the base, and `calibrate.json`;
 //!   [`plot`]: `calibrate.png`.
 //!
-//! The plain summary is the objective, unweighted: it is what `qftr realism` reports, so the
-//! written scenario can be checked with it, and no statistic's weight is chosen by hand.
+//! The statistics are unweighted: the objective is `qftr realism`'s summary, so the written
+//! scenario can be checked with it and no statistic's weight is chosen by hand, except where
+//! a statistic's samples do not overlap the recording's at all. Its KS is then 1 however far
+//! off it is, and the objective adds how far ([`crate::realism::separation`], 0 once they
+//! overlap), so that the search can move it back.
 
 pub mod facts;
 pub mod nelder_mead;

@@ -1,5 +1,6 @@
-//! `calibrate.png`: the summary distance over the evaluations (each evaluation a dot, the
-//! best seen a line), and each statistic's histograms: the recording (blue), the scenario
+//! `calibrate.png`: the search's objective over the evaluations (each evaluation a dot, the
+//! best seen a line; the objective is the summary distance wherever every statistic overlaps
+//! the recording's), and each statistic's histograms: the recording (blue), the scenario
 //! before fitting (grey) and after (orange).
 
 use std::path::Path;
@@ -30,14 +31,14 @@ pub fn calibrate_png(
         let n = history.len().max(2) as f64;
         let hi = history
             .iter()
-            .map(|e| e.summary)
+            .map(|e| e.objective)
             .fold(0.0f64, f64::max)
             .max(0.05)
             * 1.05;
         let mut chart = ChartBuilder::on(&top)
             .caption(
                 format!(
-                    "summary distance over {} evaluations: {:.3} -> {:.3}",
+                    "objective over {} evaluations (the summary plus separations); summary {:.3} -> {:.3}",
                     history.len(),
                     before.0.summary,
                     after.0.summary
@@ -52,14 +53,14 @@ pub fn calibrate_png(
         chart
             .configure_mesh()
             .x_desc("evaluation")
-            .y_desc("summary (mean over seeds)")
+            .y_desc("objective (mean over seeds)")
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(|e| draw_err(path, e))?;
         chart
             .draw_series(history.iter().map(|e| {
                 Circle::new(
-                    (e.evaluation as f64, e.summary),
+                    (e.evaluation as f64, e.objective),
                     3,
                     BEFORE_COLOR.mix(0.8).filled(),
                 )

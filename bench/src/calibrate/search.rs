@@ -1,5 +1,6 @@
 //! The search: the objective (the mean over the seeds of `qftr realism`'s summary for the
-//! scenario at a point of the unit box), a sweep of each key then Nelder-Mead stepping through
+//! scenario at a point of the unit box, plus the separation of any statistic whose samples do
+//! not overlap the recording's at all: [`realism::search_distance`]), a sweep of each key then Nelder-Mead stepping through
 //! it within a budget of evaluations, and the best point seen.
 //!
 //! The sweep comes first because Nelder-Mead moves locally and cannot cross the steps of a
@@ -12,7 +13,14 @@
 //! One evaluation is one point run with every seed; the points a step asks for and their
 //! seeds run in parallel (rayon), each a pure function of its point and seed, collected in
 //! order, so the result is the same bytes whatever the number of threads. A point whose
-//! scenario the simulator refuses (a crowd that cannot fit the hall) scores 1, the worst KS.
+//! scenario the simulator refuses (a crowd that cannot fit the hall) scores 1, the worst KS
+//! (its objective 2, above any separation).
+//!
+//! Why not the plain summary: a KS distance saturates. When a statistic's simulated samples
+//! all lie on one side of the recording's (leigh-still-demo's `no_return`: 66.5 % of its beams
+//! see nothing, the still lobby's 90 %), its KS is 1 however far off the simulation is, and the
+//! search has no slope to follow back; the separation gives it one and is 0 once the samples
+//! overlap, where the objective is the summary again.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -78,9 +86,12 @@ pub struct Evaluation {
     pub values: Vec<Value>,
     /// Mean summary over the seeds.
     pub summary: f64,
+    /// Mean objective over the seeds: the summary plus the separations
+    /// ([`realism::search_distance`]); what the search minimises.
+    pub objective: f64,
     /// Each seed's summary.
     pub per_seed: Vec<f64>,
-    /// The best summary seen up to and including this evaluation.
+    /// The least objective seen up to and including this evaluation.
     pub best_so_far: f64,
     /// Why a simulation failed (its seeds score 1).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -92,6 +103,8 @@ pub struct Evaluation {
 pub struct PointReport {
     /// Mean summary over the seeds.
     pub summary: f64,
+    /// Mean objective over the seeds ([`realism::search_distance`]).
+    pub objective: f64,
     /// Each seed's summary (the first is what `qftr realism` gives with the first seed).
     pub per_seed: Vec<f64>,
     /// Mean `inputs` over the seeds.
@@ -116,7 +129,7 @@ impl PointReport {
 pub struct Found {
     /// Every evaluation, in order.
     pub history: Vec<Evaluation>,
-    /// The index of the best evaluation (the earliest of equals).
+    /// The index of the best evaluation (the least objective, the earliest of equals).
     pub best: usize,
     /// The start's comparison.
     pub before: PointReport,
@@ -137,19 +150,30 @@ pub struct Found {
 /// One point's runs, one per seed.
 #[derive(Clone)]
 struct PointRuns {
-    runs: Vec<Result<(RealismReport, Samples), String>>,
+    /// Each seed's comparison, samples and objective.
+    runs: Vec<Result<(RealismReport, Samples, f64), String>>,
 }
 
 impl PointRuns {
     fn per_seed(&self) -> Vec<f64> {
         self.runs
             .iter()
-            .map(|r| r.as_ref().map_or(1.0, |(rep, _)| rep.summary))
+            .map(|r| r.as_ref().map_or(1.0, |(rep, _, _)| rep.summary))
             .collect()
     }
 
     fn summary(&self) -> f64 {
         let v = self.per_seed();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    }
+
+    /// The mean objective over the seeds, 2 for a failed seed.
+    fn objective(&self) -> f64 {
+        let v: Vec<f64> = self
+            .runs
+            .iter()
+            .map(|r| r.as_ref().map_or(2.0, |(_, _, o)| *o))
+            .collect();
         v.iter().sum::<f64>() / v.len().max(1) as f64
     }
 
@@ -162,7 +186,7 @@ impl PointRuns {
             .runs
             .iter()
             .filter_map(|r| r.as_ref().ok())
-            .map(|(r, _)| r)
+            .map(|(r, _, _)| r)
             .collect();
         let per_seed = self.per_seed();
         let k = ok.len().max(1) as f64;
@@ -182,6 +206,7 @@ impl PointRuns {
         };
         PointReport {
             summary: self.summary(),
+            objective: self.objective(),
             per_seed,
             inputs: ok.iter().map(|r| r.inputs).sum::<f64>() / k,
             stats,
@@ -191,7 +216,7 @@ impl PointRuns {
     /// The first seed's samples (empty when it failed).
     fn first_samples(&self) -> Samples {
         match self.runs.first() {
-            Some(Ok((_, s))) => s.clone(),
+            Some(Ok((_, s, _))) => s.clone(),
             _ => Samples::new(),
         }
     }
@@ -230,16 +255,15 @@ impl Search<'_> {
         let jobs: Vec<(usize, u64)> = (0..points.len())
             .flat_map(|i| self.seeds.iter().map(move |s| (i, *s)))
             .collect();
-        let mut results: Vec<Result<(RealismReport, Samples), String>> = jobs
+        let mut results: Vec<Result<(RealismReport, Samples, f64), String>> = jobs
             .par_iter()
             .map(|&(i, seed)| {
                 let s = self.scenario_with(&points[i]);
                 simulated_statistics(&s, seed, self.perception)
                     .map(|(samples, _)| {
-                        (
-                            realism::compare_observed(self.real, &samples, self.unobserved),
-                            samples,
-                        )
+                        let r = realism::compare_observed(self.real, &samples, self.unobserved);
+                        let objective = realism::search_distance(self.real, &samples, &r);
+                        (r, samples, objective)
                     })
                     .map_err(|e| e.to_string())
             })
@@ -375,7 +399,7 @@ struct Tally {
 
 impl Tally {
     /// Evaluates `points` (as many as the budget leaves room for, in parallel), records each
-    /// in order and returns their summaries.
+    /// in order and returns their objectives.
     fn evaluate(
         &mut self,
         search: &Search<'_>,
@@ -388,22 +412,23 @@ impl Tally {
         let runs = search.run_points(&points);
         let mut values = Vec::with_capacity(runs.len());
         for (v, r) in points.into_iter().zip(runs) {
-            let summary = r.summary();
-            values.push(summary);
+            let objective = r.objective();
+            values.push(objective);
             let improves = self
                 .best
                 .as_ref()
-                .is_none_or(|(_, b)| summary < b.summary());
+                .is_none_or(|(_, b)| objective < b.objective());
             let e = Evaluation {
                 evaluation: self.history.len(),
                 stage,
                 swept,
                 values: v,
-                summary,
+                summary: r.summary(),
+                objective,
                 per_seed: r.per_seed(),
                 best_so_far: match &self.best {
-                    Some((_, b)) if !improves => b.summary(),
-                    _ => summary,
+                    Some((_, b)) if !improves => b.objective(),
+                    _ => objective,
                 },
                 error: r.error(),
             };
