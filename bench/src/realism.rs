@@ -564,7 +564,15 @@ pub fn ks(a: &[f64], b: &[f64]) -> f64 {
 /// recording, the separation falls, and it drops to 0 as the samples come to overlap, so that
 /// `ks + separation` ([`search_distance`]) falls all the way in.
 pub fn separation(a: &[f64], b: &[f64]) -> f64 {
-    if a.is_empty() || b.is_empty() || ks(a, b) < 1.0 {
+    let range = |v: &[f64]| {
+        v.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(*x), hi.max(*x))
+            })
+    };
+    let ((a_lo, a_hi), (b_lo, b_hi)) = (range(a), range(b));
+    // Wholly apart (the KS distance 1) exactly when one's largest is below the other's least.
+    if a.is_empty() || b.is_empty() || !(a_hi < b_lo || b_hi < a_lo) {
         return 0.0;
     }
     let sd = |v: &[f64], m: f64| {
@@ -871,6 +879,20 @@ mod tests {
         assert_eq!(separation(&[], &[2.0]), 0.0);
         // Two different constants: 1.
         assert_eq!(separation(&[1.0, 1.0], &[2.0]), 1.0);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn separation_is_positive_exactly_where_ks_saturates(
+            a in proptest::collection::vec(0i32..20, 1..8),
+            b in proptest::collection::vec(0i32..20, 1..8),
+        ) {
+            let a: Vec<f64> = a.into_iter().map(f64::from).collect();
+            let b: Vec<f64> = b.into_iter().map(f64::from).collect();
+            let s = separation(&a, &b);
+            proptest::prop_assert_eq!(s > 0.0, ks(&a, &b) == 1.0);
+            proptest::prop_assert!((0.0..=1.0).contains(&s));
+        }
     }
 
     #[test]

@@ -149,8 +149,9 @@ impl<W: Write> CarmenWriter<W> {
         // fov is first to last beam; a single beam has none, and a fov of 0 reads back as
         // nothing, so it is written in the drivers' `n * increment` form the reader also takes.
         let fov = scan.angle_increment * (n.max(2) - 1) as f64;
-        let head = format!("ROBOTLASER{} 0", scan.laser + 1);
-        let mut l = Line::new(&mut self.line, &head);
+        let mut l = Line::new(&mut self.line, "ROBOTLASER");
+        l.text(itoa::Buffer::new().format(scan.laser + 1));
+        l.text(" 0");
         for x in [scan.angle_min, fov, scan.angle_increment] {
             l.num(x);
         }
