@@ -148,6 +148,34 @@ fn calibrate_writes_a_scenario_that_realism_reproduces() {
     let real: serde_json::Value = serde_json::from_slice(&o.stdout).expect("realism --json");
     assert_eq!(real["summary"], r["after"]["per_seed"][0]);
 
+    // The best is scored again on as many seeds the search never saw (5 and 6 after 3 and 4):
+    // `qftr realism --seed 5` gives the first of them.
+    assert_eq!(r["held_out_seeds"], serde_json::json!([5, 6]));
+    let held = &r["held_out"]["after"];
+    assert_eq!(held["per_seed"].as_array().map(Vec::len), Some(2));
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "realism",
+            "--log",
+            log.to_str().expect("utf-8"),
+            "--scenario",
+            "a/fit.toml",
+            "--seed",
+            "5",
+            "--out",
+            "r5",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let real: serde_json::Value = serde_json::from_slice(&o.stdout).expect("realism --json");
+    assert_eq!(real["summary"], held["per_seed"][0]);
+    assert!(
+        toml.contains("# On seeds the search never saw (5, 6): "),
+        "{toml}"
+    );
+
     // One thread: the same bytes.
     let o = calibrate(tmp.path(), &log, "1", "b/fit.toml");
     assert!(o.status.success(), "{}", stderr(&o));

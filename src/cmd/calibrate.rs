@@ -12,7 +12,7 @@ use qftr_bench::calibrate::output::{fitted_rows, kept_rows};
 use qftr_bench::calibrate::params::fmt_short;
 use qftr_bench::calibrate::plot::calibrate_png;
 use qftr_bench::calibrate::{
-    CalibrateReport, Group, Search, choose_params, log_facts, scenario_toml,
+    CalibrateReport, Group, HeldOut, Search, choose_params, log_facts, scenario_toml,
 };
 use qftr_bench::realism;
 use qftr_bench::realism_sim::log_rig;
@@ -97,6 +97,11 @@ pub fn run(args: Args) -> CmdResult {
         .map(|k| args.seed.checked_add(k))
         .collect::<Option<_>>()
         .ok_or_else(|| InputError("--seed + --seeds overflows a 64-bit seed".into()))?;
+    // As many seeds again, which the search never sees, to score the start and the best on.
+    let held_out: Vec<u64> = (args.seeds as u64..2 * args.seeds as u64)
+        .map(|k| args.seed.checked_add(k))
+        .collect::<Option<_>>()
+        .ok_or_else(|| InputError("--seed + 2 --seeds overflows a 64-bit seed".into()))?;
     // The names first (a typo is reported before the recording is read).
     choose_params(args.params.as_deref(), true).map_err(|e| InputError(e.to_string()))?;
     let base = qftr_scenarios::resolve(&args.base).map_err(scenario_error)?;
@@ -144,6 +149,7 @@ pub fn run(args: Args) -> CmdResult {
         unobserved,
         params: params.clone(),
         seeds: seeds.clone(),
+        held_out: held_out.clone(),
         budget: args.budget,
     };
     let bar = qftr_bench::progress::bar("calibrate", args.budget as u64, false);
@@ -172,6 +178,11 @@ pub fn run(args: Args) -> CmdResult {
         kept: kept_rows(&params, &start, &facts, args.params.is_some()),
         before: found.before.clone(),
         after: found.after.clone(),
+        held_out_seeds: held_out.clone(),
+        held_out: found
+            .held_out
+            .clone()
+            .map(|(before, after)| HeldOut { before, after }),
         history: found.history.clone(),
     };
     let text = scenario_toml(&extends_of(&args.base, &args.out), &found.scenario, &report)
@@ -274,6 +285,19 @@ pub fn run(args: Args) -> CmdResult {
         "{:<30} {:>10.3} {:>10.3}   (what the search minimised: the summary plus the separation of statistics that do not overlap the recording's)",
         "objective", report.before.objective, report.after.objective
     );
+    if let Some(h) = &report.held_out {
+        println!(
+            "{:<30} {:>10.3} {:>10.3}   (the summary on seeds {}, which the search never saw)",
+            "held out",
+            h.before.summary,
+            h.after.summary,
+            held_out
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let kept: Vec<String> = report
         .kept
         .iter()

@@ -29,7 +29,7 @@ pub mod search;
 
 pub use facts::{LogFacts, log_facts};
 pub use nelder_mead::NelderMead;
-pub use output::{CalibrateReport, scenario_toml};
+pub use output::{CalibrateReport, HeldOut, scenario_toml};
 pub use params::{Group, PARAMS, Param, Value};
 pub use search::{Evaluation, Found, PointReport, Search, Stage};
 

@@ -79,8 +79,22 @@ pub struct CalibrateReport {
     pub before: PointReport,
     /// The best's comparison.
     pub after: PointReport,
+    /// The seeds the search never saw.
+    pub held_out_seeds: Vec<u64>,
+    /// The start's and the best's comparisons on them (`before`, `after`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held_out: Option<HeldOut>,
     /// Every evaluation.
     pub history: Vec<Evaluation>,
+}
+
+/// The start and the best scored on seeds the search never saw.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HeldOut {
+    /// The start's comparison.
+    pub before: PointReport,
+    /// The best's comparison.
+    pub after: PointReport,
 }
 
 /// The report's fitted rows.
@@ -171,6 +185,19 @@ pub fn scenario_toml(
         report.seeds.first().copied().unwrap_or(report.seed),
         report.after.per_seed.first().copied().unwrap_or(1.0),
     ));
+    if let Some(h) = &report.held_out {
+        t.push_str(&format!(
+            "# On seeds the search never saw ({}): {:.3} -> {:.3}.\n",
+            report
+                .held_out_seeds
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
+            h.before.summary,
+            h.after.summary
+        ));
+    }
     t.push_str(&format!("extends = {}\n", q(extends)));
     t.push_str(&format!("name = {}\n", q(&fitted.name)));
     t.push_str(&format!("description = {}\n", q(&fitted.description)));

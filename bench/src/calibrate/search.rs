@@ -68,6 +68,9 @@ pub struct Search<'a> {
     pub params: Vec<&'static Param>,
     /// The simulation seeds each point is averaged over.
     pub seeds: Vec<u64>,
+    /// Seeds the search never sees, on which the start and the best are scored once it is
+    /// done ([`Found::held_out`]); none to skip.
+    pub held_out: Vec<u64>,
     /// Evaluations at most.
     pub budget: usize,
 }
@@ -145,6 +148,10 @@ pub struct Found {
     pub restarts: usize,
     /// Evaluations the sweep made (the start's included).
     pub sweep_evaluations: usize,
+    /// The start's and the best's comparisons on [`Search::held_out`]'s seeds, which the
+    /// search never saw: a best chosen among many points on the same seeds fits those seeds'
+    /// chance a little, and these say how much (`None` without held-out seeds).
+    pub held_out: Option<(PointReport, PointReport)>,
 }
 
 /// One point's runs, one per seed.
@@ -251,9 +258,14 @@ impl Search<'_> {
 
     /// Runs every point with every seed, in parallel, results in order.
     fn run_points(&self, points: &[Vec<Value>]) -> Vec<PointRuns> {
-        let k = self.seeds.len();
+        self.run_points_with(points, &self.seeds)
+    }
+
+    /// Runs every point with every one of `seeds`, in parallel, results in order.
+    fn run_points_with(&self, points: &[Vec<Value>], seeds: &[u64]) -> Vec<PointRuns> {
+        let k = seeds.len();
         let jobs: Vec<(usize, u64)> = (0..points.len())
-            .flat_map(|i| self.seeds.iter().map(move |s| (i, *s)))
+            .flat_map(|i| seeds.iter().map(move |s| (i, *s)))
             .collect();
         let mut results: Vec<Result<(RealismReport, Samples, f64), String>> = jobs
             .par_iter()
@@ -376,7 +388,16 @@ impl Search<'_> {
         let scenario = history
             .get(best_index)
             .map_or_else(|| self.start.clone(), |e| self.scenario_with(&e.values));
+        let held_out = (!self.held_out.is_empty()).then(|| {
+            let best_values = history
+                .get(best_index)
+                .map_or_else(|| self.start_values(), |e| e.values.clone());
+            let runs = self.run_points_with(&[self.start_values(), best_values], &self.held_out);
+            let report = |r: &PointRuns| r.report(self.real, self.unobserved);
+            (report(&runs[0]), report(&runs[1]))
+        });
         Found {
+            held_out,
             before: before.report(self.real, self.unobserved),
             after: best_runs.report(self.real, self.unobserved),
             before_samples: before.first_samples(),
