@@ -131,46 +131,33 @@ fn calibrate_writes_a_scenario_that_realism_reproduces() {
 
     // `qftr realism` on the written scenario (its seed is the first one) gives the first
     // seed's summary of the best evaluation, bit for bit.
-    let o = qftr_in(
-        tmp.path(),
-        &[
+    let realism = |seed: &[&str], out: &str| -> serde_json::Value {
+        let mut args = vec![
             "realism",
             "--log",
             log.to_str().expect("utf-8"),
             "--scenario",
             "a/fit.toml",
             "--out",
-            "r",
+            out,
             "--json",
-        ],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let real: serde_json::Value = serde_json::from_slice(&o.stdout).expect("realism --json");
-    assert_eq!(real["summary"], r["after"]["per_seed"][0]);
+        ];
+        args.extend_from_slice(seed);
+        let o = qftr_in(tmp.path(), &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice(&o.stdout).expect("realism --json")
+    };
+    assert_eq!(realism(&[], "r")["summary"], r["after"]["per_seed"][0]);
 
     // The best is scored again on as many seeds the search never saw (5 and 6 after 3 and 4):
     // `qftr realism --seed 5` gives the first of them.
     assert_eq!(r["held_out_seeds"], serde_json::json!([5, 6]));
     let held = &r["held_out"]["after"];
     assert_eq!(held["per_seed"].as_array().map(Vec::len), Some(2));
-    let o = qftr_in(
-        tmp.path(),
-        &[
-            "realism",
-            "--log",
-            log.to_str().expect("utf-8"),
-            "--scenario",
-            "a/fit.toml",
-            "--seed",
-            "5",
-            "--out",
-            "r5",
-            "--json",
-        ],
+    assert_eq!(
+        realism(&["--seed", "5"], "r5")["summary"],
+        held["per_seed"][0]
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let real: serde_json::Value = serde_json::from_slice(&o.stdout).expect("realism --json");
-    assert_eq!(real["summary"], held["per_seed"][0]);
     assert!(
         toml.contains("# On seeds the search never saw (5, 6): "),
         "{toml}"

@@ -8,7 +8,7 @@ use std::time::Instant;
 use super::common::scenario_error;
 use super::realism::{real_sequence, realism_sim_error};
 use super::{CmdResult, InputError, Outcome};
-use qftr_bench::calibrate::output::{fitted_rows, kept_rows};
+use qftr_bench::calibrate::output::{fitted_rows, kept_rows, seed_list};
 use qftr_bench::calibrate::params::fmt_short;
 use qftr_bench::calibrate::plot::calibrate_png;
 use qftr_bench::calibrate::{
@@ -268,11 +268,7 @@ pub fn run(args: Args) -> CmdResult {
         "summary",
         report.before.summary,
         report.after.summary,
-        seeds
-            .iter()
-            .map(u64::to_string)
-            .collect::<Vec<_>>()
-            .join(", "),
+        seed_list(&seeds),
         seeds[0],
         report.before.per_seed.first().copied().unwrap_or(1.0),
         report.after.per_seed.first().copied().unwrap_or(1.0),
@@ -291,11 +287,7 @@ pub fn run(args: Args) -> CmdResult {
             "held out",
             h.before.summary,
             h.after.summary,
-            held_out
-                .iter()
-                .map(u64::to_string)
-                .collect::<Vec<_>>()
-                .join(", ")
+            seed_list(&held_out)
         );
     }
     let kept: Vec<String> = report

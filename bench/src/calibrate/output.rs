@@ -88,6 +88,15 @@ pub struct CalibrateReport {
     pub history: Vec<Evaluation>,
 }
 
+/// Seeds as the reports list them: `1, 2`.
+pub fn seed_list(seeds: &[u64]) -> String {
+    seeds
+        .iter()
+        .map(u64::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The start and the best scored on seeds the search never saw.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct HeldOut {
@@ -172,12 +181,7 @@ pub fn scenario_toml(
         report.log,
         report.evaluations,
         report.seeds.len(),
-        report
-            .seeds
-            .iter()
-            .map(u64::to_string)
-            .collect::<Vec<_>>()
-            .join(", "),
+        seed_list(&report.seeds),
         report.sweep_evaluations,
         report.fitted.len(),
         report.before.summary,
@@ -188,12 +192,7 @@ pub fn scenario_toml(
     if let Some(h) = &report.held_out {
         t.push_str(&format!(
             "# On seeds the search never saw ({}): {:.3} -> {:.3}.\n",
-            report
-                .held_out_seeds
-                .iter()
-                .map(u64::to_string)
-                .collect::<Vec<_>>()
-                .join(", "),
+            seed_list(&report.held_out_seeds),
             h.before.summary,
             h.after.summary
         ));
