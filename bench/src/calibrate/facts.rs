@@ -4,7 +4,7 @@
 //! whether, how long and how fast the robot drives (the run's phases), and for a still
 //! scanner the room it stands in ([`Room`]: where the search over the hall starts).
 
-use qftr_core::scan::{LaserMount, LaserScan, Reading, classify_range};
+use qftr_core::scan::{LaserMount, LaserScan, Reading, classify_range, normalize_angle};
 use qftr_scenarios::Scenario;
 use qftr_sim::config::PhaseConfig;
 use serde::Serialize;
@@ -92,8 +92,7 @@ pub fn room(scans: &[&LaserScan], mount: &LaserMount) -> Room {
         let (mut seen, mut total) = (Vec::new(), 0usize);
         for (i, b) in background.iter().enumerate() {
             let a = first.angle_min + first.angle_increment * i as f64 + mount.yaw;
-            let off = (a - centre + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                - std::f64::consts::PI;
+            let off = normalize_angle(a - centre);
             if off.abs() > ROOM_SECTOR_DEG.to_radians() {
                 continue;
             }
