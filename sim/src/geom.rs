@@ -59,7 +59,12 @@ pub(crate) fn norm(a: [f64; 2]) -> f64 {
 }
 
 pub(crate) fn rotate(v: [f64; 2], yaw: f64) -> [f64; 2] {
-    let (s, c) = yaw.sin_cos();
+    rotate_by(v, yaw.sin_cos())
+}
+
+/// `v` rotated by the angle whose sine and cosine are `sin_cos` (for many vectors turned by
+/// one angle: one `sin_cos`, the same numbers as [`rotate`]).
+pub(crate) fn rotate_by(v: [f64; 2], (s, c): (f64, f64)) -> [f64; 2] {
     [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 

@@ -19,13 +19,14 @@ pub(crate) struct RasterCaster {
     res: f64,
     w: usize,
     h: usize,
-    /// Per cell, the chessboard distance to the nearest occupied cell in cells (0: occupied),
-    /// capped at 255.
-    clear: Vec<u8>,
-    /// Per cell, how many cells from it along its row (+x, -x) and its column (+y, -y) are
-    /// free, itself included, capped at 65535: a beam along a wall's row skips to the run's
-    /// end or to where it leaves the row, whichever is nearer.
-    runs: Vec<[u16; 4]>,
+    /// Per cell, in one 5-byte record so that a step reads memory once:
+    /// - `[0]`: the chessboard distance to the nearest occupied cell in cells (0: occupied),
+    ///   capped at 255;
+    /// - `[1..5]`: how many cells from it along its row (+x, -x) and its column (+y, -y) are
+    ///   free, itself included, capped at 255: a beam along a wall's row skips to the run's
+    ///   end or to where it leaves the row, whichever is nearer (a capped run ends in free
+    ///   space, and the beam steps on from there).
+    cells: Vec<[u8; 5]>,
 }
 
 /// A little past a border, so that the point found lies in the next cell (in cells).
@@ -83,7 +84,7 @@ impl RasterCaster {
                 }
             }
         }
-        let mut runs = vec![[0u16; 4]; w * h];
+        let mut runs = vec![[0u8; 4]; w * h];
         let free = |k: usize| clear[k] != 0;
         for j in 0..h {
             let row = j * w;
@@ -132,13 +133,17 @@ impl RasterCaster {
                 };
             }
         }
+        let cells = clear
+            .iter()
+            .zip(&runs)
+            .map(|(c, r)| [*c, r[0], r[1], r[2], r[3]])
+            .collect();
         Some(RasterCaster {
             origin: map.origin,
             res: map.resolution,
             w,
             h,
-            clear,
-            runs,
+            cells,
         })
     }
 
@@ -189,21 +194,22 @@ impl RasterCaster {
                 return None;
             }
             let k = j as usize * self.w + i as usize;
-            let r = i64::from(self.clear[k]);
+            let cell = self.cells[k];
+            let r = i64::from(cell[0]);
             if r == 0 {
                 return Some(t * self.res);
             }
             // Three free rectangles hold the cell: the square of cells [i - r + 1, i + r - 1]
             // x [j - r + 1, j + r - 1], the free run along the row and the one along the
             // column. The beam goes on from the farthest of their exits.
-            let along = |up: bool, c: i64, run_up: u16, run_down: u16| {
+            let along = |up: bool, c: i64, run_up: u8, run_down: u8| {
                 if up {
                     c + i64::from(run_up)
                 } else {
                     c - i64::from(run_down) + 1
                 }
             };
-            let run = self.runs[k];
+            let run = [cell[1], cell[2], cell[3], cell[4]];
             let exit_x = |b: i64| (b as f64 - o[0]) * inv[0];
             let exit_y = |b: i64| (b as f64 - o[1]) * inv[1];
             let square = exit_x(if up[0] { i + r } else { i - r + 1 }).min(exit_y(if up[1] {

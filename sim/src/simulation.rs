@@ -394,9 +394,10 @@ impl Simulation {
         }
         let spec = &self.lasers[k];
         let pose = self.laser_pose(k);
+        let turn = pose.theta.sin_cos();
         let dirs: Vec<[f64; 2]> = self.local_dirs[k]
             .iter()
-            .map(|d| crate::geom::rotate(*d, pose.theta))
+            .map(|d| crate::geom::rotate_by(*d, turn))
             .collect();
         match caster {
             Caster::Analytic => {
@@ -575,9 +576,10 @@ impl Simulation {
             _ => ([0.0, 0.0], 0.0),
         };
         self.last_laser_pose[k] = Some((time, pose));
+        let turn = pose.theta.sin_cos();
         let dirs: Vec<[f64; 2]> = self.local_dirs[k]
             .iter()
-            .map(|d| crate::geom::rotate(*d, pose.theta))
+            .map(|d| crate::geom::rotate_by(*d, turn))
             .collect();
         let points: Vec<Option<([f64; 2], BeamLabel)>> = hits
             .iter()

@@ -150,13 +150,19 @@ pub fn frame_lines(frame: &Frame, first_scan: usize) -> Vec<TruthLine> {
                 .people
                 .iter()
                 .map(|p| PersonTruth {
+                    id: p.id,
+                    group: p.group,
+                    position: p.position,
+                    velocity: p.velocity,
+                    standing: p.standing,
                     legs: p
                         .legs
                         .iter()
                         .filter(|l| usize::from(l.laser) == scan.laser)
                         .cloned()
                         .collect(),
-                    ..p.clone()
+                    stop: p.stop,
+                    carried: p.carried,
                 })
                 .collect(),
         })

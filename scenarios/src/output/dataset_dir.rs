@@ -154,11 +154,9 @@ fn write_into(
                     .map_err(&e)?;
             }
             for line in frame_lines(&frame, scans) {
-                let json = serde_json::to_string(&line).map_err(|e| ScenarioError::Write {
-                    path: truth_path.clone(),
-                    source: std::io::Error::other(e),
-                })?;
-                writeln!(t, "{json}").map_err(werr(&truth_path))?;
+                // Straight into the buffered file: no string of the line in between.
+                serde_json::to_writer(&mut *t, &line).map_err(|e| werr(&truth_path)(e.into()))?;
+                t.write_all(b"\n").map_err(werr(&truth_path))?;
             }
         }
         for d in &mut drow {
