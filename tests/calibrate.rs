@@ -174,6 +174,52 @@ fn calibrate_writes_a_scenario_that_realism_reproduces() {
 }
 
 #[test]
+fn the_place_is_swept_last_and_nelder_mead_leaves_it() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let log = demo_slice(tmp.path(), 100);
+    let o = Command::new(env!("CARGO_BIN_EXE_qftr"))
+        .current_dir(tmp.path())
+        .args(["calibrate", "--log", log.to_str().expect("utf-8")])
+        .args(["--base", "still-lobby", "--params"])
+        .args(["hall.layout_seed,artefacts.reach_scale", "--budget", "16"])
+        .args(["--seeds", "1", "--out", "fit.toml", "--json"])
+        .output()
+        .expect("run qftr");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json");
+    let history = r["history"].as_array().expect("history");
+    assert_eq!(history.len(), 16);
+    // The keys in report order: reach_scale, then the place. The start is place 1 (the
+    // first seed); the place's sweep comes after reach_scale's and tries the other seven.
+    let place = |e: &serde_json::Value| e["values"][1].as_i64().expect("a seed");
+    assert_eq!(place(&history[0]), 1);
+    let swept: Vec<&str> = history.iter().filter_map(|e| e["swept"].as_str()).collect();
+    let reach = swept
+        .iter()
+        .take_while(|k| **k == "artefacts.reach_scale")
+        .count();
+    assert!((3..=4).contains(&reach), "{swept:?}");
+    assert_eq!(swept.len(), reach + 7, "{swept:?}");
+    assert!(swept[reach..].iter().all(|k| *k == "hall.layout_seed"));
+    let nm = 1 + reach + 7;
+    let tried: Vec<i64> = history[1 + reach..nm].iter().map(place).collect();
+    assert_eq!(tried, (2..=8).collect::<Vec<_>>());
+    // Nelder-Mead moves reach_scale only.
+    let chosen = place(&history[nm]);
+    for e in &history[nm..] {
+        assert_eq!(e["stage"], "nelder-mead", "{e}");
+        assert_eq!(place(e), chosen, "{e}");
+    }
+    // The written scenario names its place.
+    let best = &history[r["best_evaluation"].as_u64().expect("best") as usize];
+    let toml = std::fs::read_to_string(tmp.path().join("fit.toml")).expect("fit.toml");
+    assert!(
+        toml.contains(&format!("\nlayout_seed = {}\n", place(best))),
+        "{toml}"
+    );
+}
+
+#[test]
 fn calibrate_rejects_bad_input_by_name() {
     let tmp = tempfile::tempdir().expect("tmp");
     let log = shared_dir().join("data/real/leigh-still-demo/scans.clf");

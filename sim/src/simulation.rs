@@ -80,8 +80,10 @@ pub struct Simulation {
     obstacles: crate::spatial::Obstacles,
     /// Per-beam draws of the artefacts.
     art_rng: ChaCha8Rng,
-    /// The run's key for the hashed patch states and materials.
+    /// The run's key for the hashed patch states (and the materials, see `material_key`).
     art_key: u64,
+    /// The key of the surfaces' materials: `art_key`, or the place's with `hall.layout_seed`.
+    material_key: u64,
     /// Per laser: its schedule's delay, physics steps (unsynchronised lasers).
     laser_offset: Vec<u64>,
     /// Per laser: time and world pose at its last scan (its velocity for the sweep).
@@ -117,7 +119,9 @@ impl Simulation {
         };
         let lasers = cfg.laser_specs();
         let heights: Vec<f64> = lasers.iter().map(|l| l.mount.height).collect();
-        let mut plan_rng = stream(seed, STREAM_PLAN);
+        // The place's own draws: from `hall.layout_seed` when set, else from the run's seed.
+        let place = cfg.hall.layout_seed.unwrap_or(seed);
+        let mut plan_rng = stream(place, STREAM_PLAN);
         // Generated buildings draw from the plan's stream; maps and hand walls draw nothing.
         let generated = (cfg.building.kind != crate::config::BuildingKind::None)
             .then(|| crate::building::generate(cfg.building.kind, &cfg.hall, &mut plan_rng));
@@ -128,7 +132,7 @@ impl Simulation {
         };
         let generated = match &plan {
             Some(p) => p.scene(cfg.hall.opening_m),
-            None => crate::hall::generate(&cfg.hall, start.y, &mut stream(seed, STREAM_HALL)),
+            None => crate::hall::generate(&cfg.hall, start.y, &mut stream(place, STREAM_HALL)),
         };
         // A map's cells take its walls' beams (unless a test replaced the scene).
         let (map_caster, map_faces) = match (&scene, &plan) {
@@ -208,6 +212,13 @@ impl Simulation {
         let total_steps = (cfg.duration_s() * cfg.physics.rate_hz).round() as u64;
         let mut setup = stream(seed, STREAM_ARTEFACT_SETUP);
         let art_key: u64 = setup.random();
+        // Which surfaces are dark belongs to the place (the key hashes each surface); when
+        // and where patches drop out belongs to the run.
+        let material_key = if place == seed {
+            art_key
+        } else {
+            stream(place, STREAM_ARTEFACT_SETUP).random()
+        };
         let laser_offset: Vec<u64> = lasers
             .iter()
             .map(|l| {
@@ -233,6 +244,7 @@ impl Simulation {
             laser_offset,
             art_rng: stream(seed, STREAM_ARTEFACTS),
             art_key,
+            material_key,
             odom_err,
             lasers,
             scene,
@@ -619,7 +631,7 @@ impl Simulation {
                 (Some((d, label)), Some((p, _))) if d < max => {
                     let d = d + tau * (v[0] * dirs[j][0] + v[1] * dirs[j][1]);
                     let mat = a
-                        .material(self.art_key, label, p)
+                        .material(self.material_key, label, p)
                         .unwrap_or(material::Material::Matte);
                     let cos = art::incidence_cos(&points, j, dirs[j]);
                     let reach = material::effective_reach(mat, a.reach_scale, cos);

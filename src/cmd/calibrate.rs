@@ -133,6 +133,11 @@ pub fn run(args: Args) -> CmdResult {
     );
     facts.apply(&mut start);
     let room_set = facts.apply_room(&mut start, &params);
+    // One recording shows one place: when the place is fitted, every run of the search (and
+    // of the written scenario) draws it from one seed, the first seed's to start with.
+    if params.iter().any(|p| p.key == "hall.layout_seed") {
+        start.sim.hall.layout_seed = Some(seeds[0]);
+    }
     let physical_model_set = start.sim.artefacts.model == ArtefactModel::None
         && params.iter().any(|p| p.group == Group::Laser);
     if physical_model_set {

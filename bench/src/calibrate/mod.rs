@@ -112,5 +112,16 @@ mod tests {
         let u = Search::sweep_candidates(standing, &Value::Int(4));
         let v: Vec<Value> = u.iter().map(|u| standing.value(*u)).collect();
         assert_eq!(v, vec![Value::Int(1), Value::Int(6), Value::Int(9)]);
+        // The place: every other one of seeds 1..=8, each read back at its own point.
+        let place = params::find("hall.layout_seed").unwrap();
+        let u = Search::sweep_candidates(place, &Value::Int(1));
+        let v: Vec<Value> = u.iter().map(|u| place.value(*u)).collect();
+        assert_eq!(v, (2..=8).map(Value::Int).collect::<Vec<_>>());
+        for (u, v) in u.iter().zip(&v) {
+            assert_eq!(place.unit(v), *u);
+        }
+        assert_eq!(place.value(1.0), Value::Int(8));
+        // Seeds beyond the places (a run from --seed 100) sweep all eight.
+        assert_eq!(Search::sweep_candidates(place, &Value::Int(100)).len(), 8);
     }
 }

@@ -65,6 +65,10 @@ pub enum Scale {
     Int,
     /// One of a few choices: `floor(u n)` (the last for `u = 1`).
     Choice(&'static [&'static str]),
+    /// One of `n` places, seeds `1..=n` (`1 + floor(u n)`): the sweep tries every one, and
+    /// Nelder-Mead leaves it where the sweep put it (neighbouring seeds are unrelated places,
+    /// so there is no slope to follow).
+    Place(u32),
 }
 
 /// One calibratable key.
@@ -112,7 +116,7 @@ use Group::{Crowd, Laser, Motion, Odometry, Structure};
 use Scale::{Int, Linear, Log};
 
 /// Every calibratable key, in report order.
-pub const PARAMS: [Param; 28] = [
+pub const PARAMS: [Param; 29] = [
     p(
         "artefacts.reach_scale",
         Laser,
@@ -365,7 +369,21 @@ pub const PARAMS: [Param; 28] = [
         "blobs_per_scan",
         true,
     ),
+    p(
+        "hall.layout_seed",
+        Structure,
+        1.0,
+        PLACES as f64,
+        Scale::Place(PLACES),
+        "minimum_gap_m",
+        true,
+    ),
 ];
+
+/// The places the sweep of `hall.layout_seed` tries: a recording shows one place, and the
+/// fitted scenario keeps the one of these whose statistics come nearest, so that its every
+/// run (the held-out seeds too) shows that place and differs only in people and noise.
+pub const PLACES: u32 = 8;
 
 /// The key named `key`.
 pub fn find(key: &str) -> Option<&'static Param> {
@@ -472,6 +490,10 @@ impl Param {
                 let i = ((u * c.len() as f64).floor() as usize).min(c.len() - 1);
                 Value::Choice(c[i].to_string())
             }
+            Scale::Place(n) => {
+                let i = ((u * f64::from(n)).floor() as i64).min(i64::from(n) - 1);
+                Value::Int(1 + i)
+            }
         }
     }
 
@@ -481,6 +503,10 @@ impl Param {
             (Scale::Choice(c), Value::Choice(s)) => {
                 let i = c.iter().position(|n| n == s).unwrap_or(0);
                 return (i as f64 + 0.5) / c.len() as f64;
+            }
+            (Scale::Place(n), Value::Int(i)) => {
+                let i = (*i - 1).clamp(0, i64::from(n) - 1);
+                return (i as f64 + 0.5) / f64::from(n);
             }
             (_, Value::Float(x)) => *x,
             (_, Value::Int(i)) => *i as f64,
@@ -540,6 +566,11 @@ impl Param {
             "hall.length_m" => sim.hall.length_m,
             "hall.wall_features_per_10m" => sim.hall.wall_features_per_10m,
             "hall.clutter_per_100m2" => sim.hall.clutter_per_100m2,
+            // Absent (every run its own place) reads as 0.
+            "hall.layout_seed" => {
+                let seed = sim.hall.layout_seed.unwrap_or(0);
+                return Value::Int(i64::try_from(seed).unwrap_or(i64::MAX));
+            }
             _ => 0.0,
         };
         Value::Float(f)
@@ -603,6 +634,11 @@ impl Param {
             "hall.length_m" => sim.hall.length_m = x,
             "hall.wall_features_per_10m" => sim.hall.wall_features_per_10m = x,
             "hall.clutter_per_100m2" => sim.hall.clutter_per_100m2 = x,
+            "hall.layout_seed" => {
+                if let Value::Int(i) = v {
+                    sim.hall.layout_seed = u64::try_from(*i).ok();
+                }
+            }
             _ => {}
         }
     }

@@ -10,6 +10,13 @@
 //! any other key, and keeps the best before it goes on to the next key. Nelder-Mead then
 //! starts from the swept point (its value known, not evaluated again).
 //!
+//! The place (`hall.layout_seed`) is swept last, among [`super::params::PLACES`] seeds, once
+//! every other key is near its fit, and Nelder-Mead leaves it there. A recording shows one
+//! place; a scenario whose every run draws its own place gives statistics that change more
+//! from seed to seed than with any key (leigh-still-7's fit: summaries 0.20-0.34 over six
+//! seeds, 0.25-0.31 and 0.27-0.33 with the place fixed to either of two seeds), so a best
+//! chosen on two seeds fitted those seeds' places and not the recording's.
+//!
 //! One evaluation is one point run with every seed; the points a step asks for and their
 //! seeds run in parallel (rayon), each a pure function of its point and seed, collected in
 //! order, so the result is the same bytes whatever the number of threads. A point whose
@@ -29,7 +36,7 @@ use qftr_core::perception::PerceptionParams;
 use qftr_scenarios::Scenario;
 
 use super::nelder_mead::NelderMead;
-use super::params::{Param, Value};
+use super::params::{Param, Scale, Value};
 use crate::realism::{self, RealismReport, Samples, StatRow};
 use crate::realism_sim::simulated_statistics;
 
@@ -300,7 +307,8 @@ impl Search<'_> {
     /// current value left out.
     pub fn sweep_candidates(p: &Param, current: &Value) -> Vec<f64> {
         let n = match p.scale {
-            super::params::Scale::Choice(c) => c.len(),
+            Scale::Choice(c) => c.len(),
+            Scale::Place(n) => n as usize,
             _ => SWEEP_POINTS,
         };
         let mut out: Vec<f64> = Vec::new();
@@ -312,6 +320,11 @@ impl Search<'_> {
             }
         }
         out
+    }
+
+    /// Whether fitted key `i` is a place (`hall.layout_seed`), which only the sweep moves.
+    fn is_place(&self, i: usize) -> bool {
+        matches!(self.params[i].scale, Scale::Place(_))
     }
 
     /// Searches until the budget is spent, calling `observe` after each evaluation.
@@ -338,6 +351,8 @@ impl Search<'_> {
                 ks(b).total_cmp(&ks(a))
             });
         }
+        // The place last, chosen with every other key near its fit.
+        order.sort_by_key(|&i| self.is_place(i));
         for i in order {
             if t.history.len() >= self.budget {
                 break;
@@ -367,16 +382,33 @@ impl Search<'_> {
             }
         }
         let sweep_evaluations = t.history.len();
-        // Nelder-Mead from the swept point.
-        let mut nm = NelderMead::with_value(&here_u, here_f, INITIAL_STEP);
-        while t.history.len() < self.budget {
-            let asked = nm.ask();
-            let points: Vec<Vec<Value>> = asked.iter().map(|u| self.values(u)).collect();
-            let values = t.evaluate(self, points, Stage::NelderMead, None, observe);
-            if values.len() < asked.len() {
-                break;
+        // Nelder-Mead from the swept point, over every key but the place.
+        let free: Vec<usize> = (0..self.params.len())
+            .filter(|&i| !self.is_place(i))
+            .collect();
+        let mut restarts = 0;
+        if !free.is_empty() {
+            let sub: Vec<f64> = free.iter().map(|&i| here_u[i]).collect();
+            let mut nm = NelderMead::with_value(&sub, here_f, INITIAL_STEP);
+            while t.history.len() < self.budget {
+                let asked = nm.ask();
+                let points: Vec<Vec<Value>> = asked
+                    .iter()
+                    .map(|a| {
+                        let mut u = here_u.clone();
+                        for (k, &i) in free.iter().enumerate() {
+                            u[i] = a[k];
+                        }
+                        self.values(&u)
+                    })
+                    .collect();
+                let values = t.evaluate(self, points, Stage::NelderMead, None, observe);
+                if values.len() < asked.len() {
+                    break;
+                }
+                nm.tell(&values);
             }
-            nm.tell(&values);
+            restarts = nm.restarts;
         }
         let Tally {
             history,
@@ -405,7 +437,7 @@ impl Search<'_> {
             history,
             best: best_index,
             scenario,
-            restarts: nm.restarts,
+            restarts,
             sweep_evaluations,
         }
     }

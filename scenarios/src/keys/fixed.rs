@@ -48,6 +48,11 @@ pub fn fixed_keys() -> Vec<KeyDoc> {
             "static clutter (pillars, table and chair legs, bins) per 100 m^2 of floor",
         ),
         k(
+            "hall.layout_seed",
+            int(0, i64::MAX),
+            "optional: the seed of the place (clutter, wall features, a generated plan, which surfaces are dark), the same in every run; absent: the run's seed",
+        ),
+        k(
             "hall.wall_features_per_10m",
             f(0.0, 10.0),
             "wall-mounted structure (door frames, pilasters, radiators, wall cabinets, fire extinguishers, 0.05-0.3 m deep) per 10 m of each long wall",

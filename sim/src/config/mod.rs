@@ -113,6 +113,12 @@ pub struct HallConfig {
     /// A room type's leg-scale clutter added to the hall (chairs, stools, poles, plant pots,
     /// bags, railings, coat stands; [`crate::clutter`]); default none.
     pub clutter: ClutterStyle,
+    /// The seed of the place itself: the hall's clutter and wall features (or a generated
+    /// building's plan) and which of its surfaces are dark, drawn from this seed instead of
+    /// the run's, so that every run shows the same place (a still scanner's one room) and
+    /// only the people, the noise and the artefacts' moments change. Absent: the run's seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layout_seed: Option<u64>,
 }
 
 /// The crowd.
@@ -327,6 +333,7 @@ impl Default for HallConfig {
             clutter_per_100m2: 3.0,
             wall_features_per_10m: 0.0,
             clutter: ClutterStyle::None,
+            layout_seed: None,
         }
     }
 }

@@ -588,6 +588,42 @@ fn same_seed_gives_byte_identical_frames_on_any_thread_count() {
 }
 
 #[test]
+fn a_layout_seed_keeps_the_place_and_lets_the_people_change() {
+    let mut cfg = short(SimConfig::default(), 2.0);
+    cfg.hall.wall_features_per_10m = 1.0;
+    let objects = |cfg: &SimConfig, seed| Simulation::new(cfg, seed).unwrap().scene().objects;
+    let keys = |cfg: &SimConfig, seed| {
+        let s = Simulation::new(cfg, seed).unwrap();
+        (s.art_key, s.material_key)
+    };
+    // Without it, every run is its own place, its surfaces keyed by the run.
+    assert_ne!(objects(&cfg, 1), objects(&cfg, 2));
+    let (art, material) = keys(&cfg, 1);
+    assert_eq!(art, material);
+    cfg.hall.layout_seed = Some(9);
+    let place = objects(&cfg, 1);
+    assert!(!place.is_empty());
+    assert_eq!(place, objects(&cfg, 2));
+    assert_eq!(
+        keys(&cfg, 1).1,
+        keys(&cfg, 2).1,
+        "the same surfaces are dark"
+    );
+    assert_ne!(
+        keys(&cfg, 1).0,
+        keys(&cfg, 2).0,
+        "patches drop out at other moments"
+    );
+    // The place of layout seed 9 is the place of run 9 without one.
+    let mut plain = cfg.clone();
+    plain.hall.layout_seed = None;
+    assert_eq!(place, objects(&plain, 9));
+    assert_eq!(keys(&cfg, 1).1, keys(&plain, 9).1);
+    // The people are the run's.
+    assert!(frames_json(&cfg, 1) != frames_json(&cfg, 2));
+}
+
+#[test]
 fn bad_values_name_their_key() {
     let mut cfg = SimConfig::default();
     cfg.crowd.people = 10_000;
