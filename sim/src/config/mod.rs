@@ -114,9 +114,10 @@ pub struct HallConfig {
     /// bags, railings, coat stands; [`crate::clutter`]); default none.
     pub clutter: ClutterStyle,
     /// The seed of the place itself: the hall's clutter and wall features (or a generated
-    /// building's plan) and which of its surfaces are dark, drawn from this seed instead of
-    /// the run's, so that every run shows the same place (a still scanner's one room) and
-    /// only the people, the noise and the artefacts' moments change. Absent: the run's seed.
+    /// building's plan and, on a plan, the places walkers head for) and which of its
+    /// surfaces are dark, drawn from this seed instead of the run's, so that every run shows
+    /// the same place (a still scanner's one room) and only the people, the noise and the
+    /// artefacts' moments change. Absent: the run's seed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layout_seed: Option<u64>,
 }
