@@ -398,6 +398,16 @@ impl Simulation {
         self.robot.pose.compose(&self.lasers[k].mount.pose())
     }
 
+    /// Laser `k`'s beam directions in the world with the laser turned to `theta` (one
+    /// `sin_cos` for the scan).
+    fn beam_dirs(&self, k: usize, theta: f64) -> Vec<[f64; 2]> {
+        let turn = theta.sin_cos();
+        self.local_dirs[k]
+            .iter()
+            .map(|d| crate::geom::rotate_by(*d, turn))
+            .collect()
+    }
+
     /// Casts laser `k` in the current state without noise.
     pub fn cast(&self, k: usize, caster: Caster) -> Vec<BeamHit> {
         let mut hits = Vec::new();
@@ -406,11 +416,7 @@ impl Simulation {
         }
         let spec = &self.lasers[k];
         let pose = self.laser_pose(k);
-        let turn = pose.theta.sin_cos();
-        let dirs: Vec<[f64; 2]> = self.local_dirs[k]
-            .iter()
-            .map(|d| crate::geom::rotate_by(*d, turn))
-            .collect();
+        let dirs = self.beam_dirs(k, pose.theta);
         match caster {
             Caster::Analytic => {
                 let divergence = if self.cfg.artefacts.on() {
@@ -588,11 +594,7 @@ impl Simulation {
             _ => ([0.0, 0.0], 0.0),
         };
         self.last_laser_pose[k] = Some((time, pose));
-        let turn = pose.theta.sin_cos();
-        let dirs: Vec<[f64; 2]> = self.local_dirs[k]
-            .iter()
-            .map(|d| crate::geom::rotate_by(*d, turn))
-            .collect();
+        let dirs = self.beam_dirs(k, pose.theta);
         let points: Vec<Option<([f64; 2], BeamLabel)>> = hits
             .iter()
             .zip(&dirs)
