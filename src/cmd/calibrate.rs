@@ -12,7 +12,7 @@ use qftr_bench::calibrate::output::{fitted_rows, kept_rows, seed_list};
 use qftr_bench::calibrate::params::fmt_short;
 use qftr_bench::calibrate::plot::calibrate_png;
 use qftr_bench::calibrate::{
-    CalibrateReport, Group, HeldOut, Search, choose_params, log_facts, scenario_toml,
+    CalibrateReport, Group, Search, choose_params, log_facts, scenario_toml,
 };
 use qftr_bench::realism;
 use qftr_bench::realism_sim::log_rig;
@@ -184,10 +184,7 @@ pub fn run(args: Args) -> CmdResult {
         before: found.before.clone(),
         after: found.after.clone(),
         held_out_seeds: held_out.clone(),
-        held_out: found
-            .held_out
-            .clone()
-            .map(|(before, after)| HeldOut { before, after }),
+        held_out: found.held_out.clone(),
         history: found.history.clone(),
     };
     let text = scenario_toml(&extends_of(&args.base, &args.out), &found.scenario, &report)

@@ -29,9 +29,9 @@ pub mod search;
 
 pub use facts::{LogFacts, log_facts};
 pub use nelder_mead::NelderMead;
-pub use output::{CalibrateReport, HeldOut, scenario_toml};
+pub use output::{CalibrateReport, scenario_toml};
 pub use params::{Group, PARAMS, Param, Value};
-pub use search::{Evaluation, Found, PointReport, Search, Stage};
+pub use search::{Evaluation, Found, HeldOut, PointReport, Search, Stage};
 
 /// The keys named by `list` (comma-separated keys or group names; `None`: the default search),
 /// those the recording cannot show dropped (returned second, with their group's reason

@@ -7,7 +7,7 @@ use qftr_scenarios::Scenario;
 
 use super::facts::LogFacts;
 use super::params::{Group, PARAMS, Param, Value};
-use super::search::{Evaluation, Found, PointReport};
+use super::search::{Evaluation, Found, HeldOut, PointReport};
 
 /// One fitted key in the report.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -95,15 +95,6 @@ pub fn seed_list(seeds: &[u64]) -> String {
         .map(u64::to_string)
         .collect::<Vec<_>>()
         .join(", ")
-}
-
-/// The start and the best scored on seeds the search never saw.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct HeldOut {
-    /// The start's comparison.
-    pub before: PointReport,
-    /// The best's comparison.
-    pub after: PointReport,
 }
 
 /// The report's fitted rows.

@@ -158,7 +158,16 @@ pub struct Found {
     /// The start's and the best's comparisons on [`Search::held_out`]'s seeds, which the
     /// search never saw: a best chosen among many points on the same seeds fits those seeds'
     /// chance a little, and these say how much (`None` without held-out seeds).
-    pub held_out: Option<(PointReport, PointReport)>,
+    pub held_out: Option<HeldOut>,
+}
+
+/// The start and the best scored on seeds the search never saw.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HeldOut {
+    /// The start's comparison.
+    pub before: PointReport,
+    /// The best's comparison.
+    pub after: PointReport,
 }
 
 /// One point's runs, one per seed.
@@ -426,7 +435,10 @@ impl Search<'_> {
                 .map_or_else(|| self.start_values(), |e| e.values.clone());
             let runs = self.run_points_with(&[self.start_values(), best_values], &self.held_out);
             let report = |r: &PointRuns| r.report(self.real, self.unobserved);
-            (report(&runs[0]), report(&runs[1]))
+            HeldOut {
+                before: report(&runs[0]),
+                after: report(&runs[1]),
+            }
         });
         Found {
             held_out,
