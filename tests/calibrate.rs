@@ -220,6 +220,59 @@ fn the_place_is_swept_last_and_nelder_mead_leaves_it() {
 }
 
 #[test]
+fn a_driving_robots_corridor_starts_the_hall_as_wide_as_the_simulated_one() {
+    // `wheelchair` drives its chair along a 5 m hall's centre line, its laser seeing the left
+    // side only (the right is the chair's blocked sector). Its simulated log's corridor is
+    // 2.5 m to the left, so the search over the width starts at 5 m, not at the base's 10 m.
+    let tmp = tempfile::tempdir().expect("tmp");
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "simulate",
+            "--scenario",
+            "wheelchair",
+            "--out",
+            "sim",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = qftr_in(
+        tmp.path(),
+        &[
+            "calibrate",
+            "--log",
+            "sim/scans.clf",
+            "--base",
+            "paper-hall",
+            "--params",
+            "hall.width_m",
+            "--budget",
+            "1",
+            "--seeds",
+            "1",
+            "--out",
+            "fit/f.toml",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json");
+    assert_eq!(r["facts"]["moving"], true);
+    let room = &r["facts"]["room"];
+    let left = room["left_m"].as_f64().expect("a wall to the left");
+    assert!((left - 2.5).abs() < 0.1, "{room}");
+    assert!(
+        room["right_m"].is_null() && room["ahead_m"].is_null(),
+        "{room}"
+    );
+    let width = &r["fitted"][0];
+    assert_eq!(width["key"], "hall.width_m");
+    let start = width["before"].as_f64().expect("the start");
+    assert!((start - 2.0 * left).abs() < 1e-9, "{width}");
+}
+
+#[test]
 fn calibrate_rejects_bad_input_by_name() {
     let tmp = tempfile::tempdir().expect("tmp");
     let log = shared_dir().join("data/real/leigh-still-demo/scans.clf");

@@ -35,7 +35,7 @@ pub struct Args {
     #[arg(long, value_name = "LIST")]
     pub params: Option<String>,
     /// Evaluations at most (one evaluation: every seed's simulation of one point); the sweep
-    /// takes about 4 per key, Nelder-Mead the rest.
+    /// takes about 4-5 per key, Nelder-Mead the rest.
     #[arg(long, value_name = "N", default_value_t = 300)]
     pub budget: usize,
     /// Simulation seeds each evaluation averages over (`--seed`, `--seed` + 1, ...).
@@ -238,11 +238,22 @@ pub fn run(args: Args) -> CmdResult {
             .iter()
             .map(|(k, v)| format!("{k} = {v:.2}"))
             .collect();
+        let seen = if facts.moving {
+            format!(
+                "the corridor (driving): clearance left {}, right {}",
+                d(room.left_m),
+                d(room.right_m)
+            )
+        } else {
+            format!(
+                "the room (still scanner): a wall ahead {}, left {}, right {}",
+                d(room.ahead_m),
+                d(room.left_m),
+                d(room.right_m)
+            )
+        };
         println!(
-            "the room (still scanner): a wall ahead {}, left {}, right {}; the search starts at {}",
-            d(room.ahead_m),
-            d(room.left_m),
-            d(room.right_m),
+            "{seen}; the search starts at {}",
             if set.is_empty() {
                 "the base's hall".to_string()
             } else {

@@ -114,6 +114,46 @@ pub fn room(scans: &[&LaserScan], mount: &LaserMount) -> Room {
     }
 }
 
+/// The corridor a driving robot shows: the clearance to its left and right (see [`Room`]; no
+/// wall ahead, since it drives along). In each scan a side's clearance is the median, along
+/// the robot's axis of that side, of the hits in the side's sector when at least
+/// [`ROOM_SEEN_SHARE`] of the sector's beams hit; the side's wall is the median clearance over
+/// the scans, when at least that share of them see it. A simulated robot drives on its hall's
+/// centre line, so the hall this suggests is as wide as twice the clearance: a robot that
+/// keeps a metre from the wall it passes is simulated in a hall a few metres wide, not in a
+/// wide one whose walls its scanner rarely reaches.
+pub fn corridor(scans: &[&LaserScan], mount: &LaserMount) -> Room {
+    let side = |centre: f64| -> Option<f64> {
+        let mut per_scan = Vec::new();
+        for sc in scans {
+            let (mut seen, mut total) = (Vec::new(), 0usize);
+            for (i, &r) in sc.ranges.iter().enumerate() {
+                let a = sc.angle_min + sc.angle_increment * i as f64 + mount.yaw;
+                if normalize_angle(a - centre).abs() > ROOM_SECTOR_DEG.to_radians() {
+                    continue;
+                }
+                total += 1;
+                if let Reading::Hit(r) = classify_range(r, sc.range_min, sc.range_max) {
+                    let r = f64::from(r);
+                    let (x, y) = (mount.x + r * a.cos(), mount.y + r * a.sin());
+                    seen.push(x * centre.cos() + y * centre.sin());
+                }
+            }
+            if total > 0 && seen.len() as f64 >= ROOM_SEEN_SHARE * total as f64 {
+                per_scan.push(quantile(&seen, 0.5));
+            }
+        }
+        (!scans.is_empty() && per_scan.len() as f64 >= ROOM_SEEN_SHARE * scans.len() as f64)
+            .then(|| quantile(&per_scan, 0.5))
+    };
+    let half = std::f64::consts::FRAC_PI_2;
+    Room {
+        ahead_m: None,
+        left_m: side(half),
+        right_m: side(-half),
+    }
+}
+
 /// What the recording shows.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LogFacts {
@@ -137,7 +177,7 @@ pub struct LogFacts {
     pub speed_mps: Option<f64>,
     /// The scan period, seconds.
     pub period_s: f64,
-    /// A still scanner's room (`None` when the robot drives).
+    /// The room: a still scanner's ([`room`]) or a driving robot's corridor ([`corridor`]).
     pub room: Option<Room>,
 }
 
@@ -210,7 +250,11 @@ pub fn log_facts(real: &ScanSequence, rig: LogRig) -> LogFacts {
             Some([a_end - inc * (trail as f64 - 0.5), a_end])
         }
     });
-    let room = (!moving).then(|| room(&scans, &rig.mount));
+    let room = Some(if moving {
+        corridor(&scans, &rig.mount)
+    } else {
+        room(&scans, &rig.mount)
+    });
     LogFacts {
         min_range_m: rig.range_min_m,
         rig,
@@ -272,8 +316,9 @@ impl LogFacts {
         };
     }
 
-    /// Starts the search over a still scanner's hall where the recording shows its walls
-    /// ([`Room::hall`]): `hall.length_m` and `hall.width_m`, each only when it is among the
+    /// Starts the search over the hall where the recording shows its walls ([`Room::hall`]; a
+    /// driving robot's corridor sets only the width): `hall.length_m` and `hall.width_m`, each
+    /// only when it is among the
     /// keys `fitted` (the search may move it; a key not fitted keeps the base's value),
     /// clamped into the key's range. Returns the keys set and their values.
     pub fn apply_room(&self, s: &mut Scenario, fitted: &[&Param]) -> Vec<(&'static str, f64)> {
@@ -382,6 +427,61 @@ mod tests {
         assert_eq!(r.ahead_m, None);
         // No scans: no room.
         assert_eq!(room(&[], &mount), Room::default());
+    }
+
+    #[test]
+    fn a_driving_robots_corridor_is_its_median_clearance_to_each_side() {
+        // A laser 0.2 m ahead and 0.1 m left of the robot's reference point, 181 beams from
+        // -90 to +90 degrees. The wall to the left is 1.1 m from the laser (1.2 m from the
+        // robot) in 6 scans of 10 and 3.1 m in the others, where it is seen: a person, a
+        // pillar, a gap; to the right, nothing within range.
+        let mount = LaserMount {
+            x: 0.2,
+            y: 0.1,
+            ..LaserMount::default()
+        };
+        let all: Vec<LaserScan> = (0..10)
+            .map(|k| {
+                let wall = if k < 6 { 1.1 } else { 3.1 };
+                let ranges = (0..181)
+                    .map(|i| {
+                        let a = (i as f64 - 90.0).to_radians();
+                        if a > 30f64.to_radians() {
+                            (wall / a.sin()) as f32
+                        } else {
+                            f32::INFINITY
+                        }
+                    })
+                    .collect();
+                LaserScan {
+                    laser: 0,
+                    timestamp: k as f64 * 0.1,
+                    angle_min: -std::f64::consts::FRAC_PI_2,
+                    angle_increment: 1f64.to_radians(),
+                    range_min: 0.03,
+                    range_max: 5.6,
+                    ranges,
+                }
+            })
+            .collect();
+        let refs: Vec<&LaserScan> = all.iter().collect();
+        let c = corridor(&refs, &mount);
+        let left = c.left_m.expect("a wall to the left");
+        assert!((left - 1.2).abs() < 1e-5, "{left}");
+        assert_eq!(c.right_m, None);
+        assert_eq!(c.ahead_m, None);
+        // The hall it suggests: twice the one side seen, no length.
+        let (length, width) = c.hall();
+        assert_eq!(length, None);
+        assert!((width.unwrap() - 2.4).abs() < 1e-5);
+        // Seen in fewer than half the scans, a side has no wall.
+        assert_eq!(corridor(&refs[..0], &mount), Room::default());
+        let mut blind = all.clone();
+        for sc in blind.iter_mut().take(6) {
+            sc.ranges.iter_mut().for_each(|r| *r = f32::INFINITY);
+        }
+        let refs: Vec<&LaserScan> = blind.iter().collect();
+        assert_eq!(corridor(&refs, &mount).left_m, None);
     }
 
     #[test]

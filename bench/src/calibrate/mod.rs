@@ -100,18 +100,34 @@ mod tests {
     }
 
     #[test]
-    fn the_sweep_tries_every_other_choice_and_distinct_points() {
+    fn the_sweep_tries_every_other_choice_zero_and_distinct_points() {
         let motion = params::find("robot.motion").unwrap();
         let u = Search::sweep_candidates(motion, &Value::Choice("straight".into()));
         assert_eq!(u, vec![0.5, 2.5 / 3.0]);
         assert_eq!(motion.value(u[0]), Value::Choice("back-and-forth".into()));
         assert_eq!(motion.value(u[1]), Value::Choice("weave".into()));
-        // crowd.standing over 0..10: 1.25, 3.75, 6.25, 8.75 round to 1, 4, 6, 9; 4 is the
-        // current value.
+        // crowd.standing over 0..10: none first, then 1.25, 3.75, 6.25, 8.75 round to 1, 4,
+        // 6, 9; 4 is the current value.
         let standing = params::find("crowd.standing").unwrap();
         let u = Search::sweep_candidates(standing, &Value::Int(4));
         let v: Vec<Value> = u.iter().map(|u| standing.value(*u)).collect();
-        assert_eq!(v, vec![Value::Int(1), Value::Int(6), Value::Int(9)]);
+        assert_eq!(
+            v,
+            vec![Value::Int(0), Value::Int(1), Value::Int(6), Value::Int(9)]
+        );
+        // Already none: the middles only.
+        assert_eq!(Search::sweep_candidates(standing, &Value::Int(0)).len(), 4);
+        // Random error readings over 0..0.02: none, then the four middles.
+        let invalid = params::find("artefacts.invalid_prob").unwrap();
+        let v: Vec<Value> = Search::sweep_candidates(invalid, &Value::Float(0.002))
+            .iter()
+            .map(|u| invalid.value(*u))
+            .collect();
+        assert_eq!(v[0], Value::Float(0.0));
+        assert_eq!(v.len(), 5);
+        // A log-scaled range never reaches zero: its middles only.
+        let reach = params::find("artefacts.reach_scale").unwrap();
+        assert_eq!(Search::sweep_candidates(reach, &Value::Float(1.0)).len(), 4);
         // The place: every other one of seeds 1..=8, each read back at its own point.
         let place = params::find("hall.layout_seed").unwrap();
         let u = Search::sweep_candidates(place, &Value::Int(1));

@@ -313,7 +313,10 @@ impl Search<'_> {
 
     /// The points of the unit interval the sweep tries for `p`, whose value is `current`:
     /// every other choice's middle, or the middles of [`SWEEP_POINTS`] parts, those giving the
-    /// current value left out.
+    /// current value left out. A key whose range starts at zero (an artefact, an error, a
+    /// crowd or clutter that may not be there at all) is tried at zero first: no middle
+    /// reaches it, and a recording without, say, random error readings otherwise keeps the
+    /// base's few until Nelder-Mead happens on zero.
     pub fn sweep_candidates(p: &Param, current: &Value) -> Vec<f64> {
         let n = match p.scale {
             Scale::Choice(c) => c.len(),
@@ -321,6 +324,10 @@ impl Search<'_> {
             _ => SWEEP_POINTS,
         };
         let mut out: Vec<f64> = Vec::new();
+        if matches!(p.scale, Scale::Linear | Scale::Int) && p.lo == 0.0 && p.value(0.0) != *current
+        {
+            out.push(0.0);
+        }
         for j in 0..n {
             let u = (j as f64 + 0.5) / n as f64;
             let v = p.value(u);
