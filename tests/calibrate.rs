@@ -220,6 +220,49 @@ fn the_place_is_swept_last_and_nelder_mead_leaves_it() {
 }
 
 #[test]
+fn each_round_sweeps_again_from_the_best_so_far() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let log = demo_slice(tmp.path(), 100);
+    let o = Command::new(env!("CARGO_BIN_EXE_qftr"))
+        .current_dir(tmp.path())
+        .args(["calibrate", "--log", log.to_str().expect("utf-8")])
+        .args(["--base", "still-lobby", "--params"])
+        .args(["artefacts.reach_scale,crowd.people", "--budget", "40"])
+        .args([
+            "--rounds", "2", "--seeds", "1", "--out", "fit.toml", "--json",
+        ])
+        .output()
+        .expect("run qftr");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json");
+    let history = r["history"].as_array().expect("history");
+    assert_eq!(history.len(), 40);
+    // Two rounds of 20: each a sweep, then Nelder-Mead.
+    assert_eq!(r["round_starts"], serde_json::json!([0, 20]));
+    let stage = |e: &serde_json::Value| e["stage"].as_str().expect("stage").to_string();
+    let swept = r["sweep_evaluations"].as_u64().expect("sweep") as usize;
+    assert!(history[1..swept].iter().all(|e| stage(e) == "sweep"));
+    assert!(history[swept..20].iter().all(|e| stage(e) == "nelder-mead"));
+    assert_eq!(stage(&history[20]), "sweep");
+    // The second round's first key is swept from the first round's best: its points differ
+    // from the best in that key alone.
+    let objective = |e: &serde_json::Value| e["objective"].as_f64().expect("objective");
+    let best = history[..20]
+        .iter()
+        .min_by(|a, b| objective(a).total_cmp(&objective(b)))
+        .expect("a best");
+    let key = history[20]["swept"].clone();
+    let k = if key == "artefacts.reach_scale" { 0 } else { 1 };
+    for e in history[20..].iter().take_while(|e| e["swept"] == key) {
+        assert_eq!(e["values"][1 - k], best["values"][1 - k], "{e}");
+        assert_ne!(e["values"][k], best["values"][k], "{e}");
+    }
+    assert_eq!(stage(&history[39]), "nelder-mead");
+    let toml = std::fs::read_to_string(tmp.path().join("fit.toml")).expect("fit.toml");
+    assert!(toml.contains("in 2 rounds of a sweep"), "{toml}");
+}
+
+#[test]
 fn a_driving_robots_corridor_starts_the_hall_as_wide_as_the_simulated_one() {
     // `wheelchair` drives its chair along a 5 m hall's centre line, its laser seeing the left
     // side only (the right is the chair's blocked sector). Its simulated log's corridor is
@@ -280,7 +323,7 @@ fn calibrate_rejects_bad_input_by_name() {
     let bad = tmp.path().join("bad.clf");
     std::fs::write(&bad, "ROBOTLASER1 0 -1.57 3.14 oops\n").expect("bad");
     // (base, out, extra arguments, what the error names)
-    let cases: [(&str, &str, &[&str], &str); 5] = [
+    let cases: [(&str, &str, &[&str], &str); 7] = [
         (
             "paper-hall",
             "fit.toml",
@@ -289,6 +332,13 @@ fn calibrate_rejects_bad_input_by_name() {
         ),
         ("paper-hall", "fit.toml", &["--budget", "0"], "--budget"),
         ("paper-hall", "fit.toml", &["--seeds", "0"], "--seeds"),
+        ("paper-hall", "fit.toml", &["--rounds", "0"], "--rounds"),
+        (
+            "paper-hall",
+            "fit.toml",
+            &["--budget", "3", "--rounds", "4"],
+            "--rounds 4",
+        ),
         ("no-such-hall", "fit.toml", &[], "no-such-hall"),
         ("paper-hall", "fit.txt", &[], ".toml"),
     ];

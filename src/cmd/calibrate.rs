@@ -38,6 +38,10 @@ pub struct Args {
     /// takes about 4-5 per key, Nelder-Mead the rest.
     #[arg(long, value_name = "N", default_value_t = 300)]
     pub budget: usize,
+    /// Rounds sharing the budget equally: each sweeps every key again from the best point so
+    /// far, then runs Nelder-Mead from there.
+    #[arg(long, value_name = "R", default_value_t = 1)]
+    pub rounds: usize,
     /// Simulation seeds each evaluation averages over (`--seed`, `--seed` + 1, ...).
     #[arg(long, value_name = "K", default_value_t = 2)]
     pub seeds: usize,
@@ -85,6 +89,13 @@ pub fn run(args: Args) -> CmdResult {
     }
     if args.seeds == 0 {
         return Err(InputError("--seeds must be at least 1".into()).into());
+    }
+    if args.rounds == 0 || args.rounds > args.budget {
+        return Err(InputError(format!(
+            "--rounds {}: at least 1 and at most --budget ({})",
+            args.rounds, args.budget
+        ))
+        .into());
     }
     if args.out.extension().is_none_or(|e| e != "toml") {
         return Err(InputError(format!(
@@ -156,6 +167,7 @@ pub fn run(args: Args) -> CmdResult {
         seeds: seeds.clone(),
         held_out: held_out.clone(),
         budget: args.budget,
+        rounds: args.rounds,
     };
     let bar = qftr_bench::progress::bar("calibrate", args.budget as u64, false);
     let found = search.run(&mut |e| {
@@ -175,6 +187,7 @@ pub fn run(args: Args) -> CmdResult {
         evaluations: found.history.len(),
         restarts: found.restarts,
         sweep_evaluations: found.sweep_evaluations,
+        round_starts: found.round_starts.clone(),
         best_evaluation: found.best,
         phases: facts.phases_line(),
         facts: facts.clone(),
@@ -313,9 +326,23 @@ pub fn run(args: Args) -> CmdResult {
         println!("  (odometry errors and motion: the recording's robot does not move)");
     }
     println!(
-        "{} evaluations ({} of the start and the sweep, {} Nelder-Mead restarts, best #{}) of {} seed(s) in {:.1} s ({} s per evaluation); wrote {}, {} and {}",
+        "{} evaluations ({} of the start and the sweep{}, {} Nelder-Mead restarts, best #{}) of {} seed(s) in {:.1} s ({} s per evaluation); wrote {}, {} and {}",
         report.evaluations,
         report.sweep_evaluations,
+        if report.round_starts.len() > 1 {
+            format!(
+                "; {} rounds, from #{}",
+                report.round_starts.len(),
+                report
+                    .round_starts
+                    .iter()
+                    .map(|r| r.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", #")
+            )
+        } else {
+            String::new()
+        },
         report.restarts,
         report.best_evaluation,
         seeds.len(),

@@ -60,8 +60,10 @@ pub struct CalibrateReport {
     pub evaluations: usize,
     /// Nelder-Mead's restarts.
     pub restarts: usize,
-    /// Evaluations of the start and the sweep (the rest are Nelder-Mead's).
+    /// Evaluations of the start and the first round's sweep.
     pub sweep_evaluations: usize,
+    /// The evaluation each round began at (`--rounds`; one round: `[0]`).
+    pub round_starts: Vec<usize>,
     /// The best evaluation's index.
     pub best_evaluation: usize,
     /// What the recording shows, set rather than fitted.
@@ -167,12 +169,17 @@ pub fn scenario_toml(
     let mut t = String::new();
     t.push_str(&format!(
         "# Calibrated by `qftr calibrate` against the raw scans of {} (no annotations read):\n\
-         # {} evaluations of {} seed(s) ({}), a sweep ({}) then Nelder-Mead over {} keys; summary\n\
+         # {} evaluations of {} seed(s) ({}), {}a sweep ({}) then Nelder-Mead over {} keys; summary\n\
          # distance of `qftr realism` {:.3} -> {:.3} (mean over the seeds; seed {}: {:.3}).\n",
         report.log,
         report.evaluations,
         report.seeds.len(),
         seed_list(&report.seeds),
+        if report.round_starts.len() > 1 {
+            format!("in {} rounds of ", report.round_starts.len())
+        } else {
+            String::new()
+        },
         report.sweep_evaluations,
         report.fitted.len(),
         report.before.summary,

@@ -80,6 +80,9 @@ pub struct Search<'a> {
     pub held_out: Vec<u64>,
     /// Evaluations at most.
     pub budget: usize,
+    /// Rounds the budget is shared among: each sweeps every key from the best point so far,
+    /// then runs Nelder-Mead from there (1: one sweep, then Nelder-Mead to the budget).
+    pub rounds: usize,
 }
 
 /// One evaluation in the history.
@@ -153,8 +156,10 @@ pub struct Found {
     pub scenario: Scenario,
     /// Nelder-Mead's restarts.
     pub restarts: usize,
-    /// Evaluations the sweep made (the start's included).
+    /// Evaluations the first round's sweep made (the start's included).
     pub sweep_evaluations: usize,
+    /// The evaluation each round began at (the first: 0, the start).
+    pub round_starts: Vec<usize>,
     /// The start's and the best's comparisons on [`Search::held_out`]'s seeds, which the
     /// search never saw: a best chosen among many points on the same seeds fits those seeds'
     /// chance a little, and these say how much (`None` without held-out seeds).
@@ -343,6 +348,86 @@ impl Search<'_> {
         matches!(self.params[i].scale, Scale::Place(_))
     }
 
+    /// One sweep over the keys `order` from `here` (see [`Search::sweep_candidates`]) until
+    /// `until` evaluations: each key's candidates evaluated together, the first of the least
+    /// replacing the key's value when it beats the point so far.
+    fn sweep(
+        &self,
+        t: &mut Tally,
+        order: &[usize],
+        here: &mut Here,
+        until: usize,
+        observe: &mut dyn FnMut(&Evaluation),
+    ) {
+        for &i in order {
+            if t.history.len() >= until {
+                break;
+            }
+            let p = self.params[i];
+            let mut units = Self::sweep_candidates(p, &here.values[i]);
+            units.truncate(until - t.history.len());
+            let points: Vec<Vec<Value>> = units
+                .iter()
+                .map(|u| {
+                    let mut v = here.values.clone();
+                    v[i] = p.value(*u);
+                    v
+                })
+                .collect();
+            let f = t.evaluate(self, points.clone(), Stage::Sweep, Some(p.key), observe);
+            // The first of the least, if it beats the point so far.
+            let mut pick: Option<usize> = None;
+            for (j, v) in f.iter().enumerate() {
+                if *v < pick.map_or(here.f, |k| f[k]) {
+                    pick = Some(j);
+                }
+            }
+            if let Some(j) = pick {
+                here.f = f[j];
+                here.u[i] = units[j];
+                here.values = points[j].clone();
+            }
+        }
+    }
+
+    /// Nelder-Mead from `here` over the keys `free` until `until` evaluations; returns its
+    /// restarts.
+    fn nelder_mead(
+        &self,
+        t: &mut Tally,
+        free: &[usize],
+        here: &Here,
+        until: usize,
+        observe: &mut dyn FnMut(&Evaluation),
+    ) -> usize {
+        if free.is_empty() || t.history.len() >= until {
+            return 0;
+        }
+        let sub: Vec<f64> = free.iter().map(|&i| here.u[i]).collect();
+        let mut nm = NelderMead::with_value(&sub, here.f, INITIAL_STEP);
+        while t.history.len() < until {
+            let asked = nm.ask();
+            let room = until - t.history.len();
+            let points: Vec<Vec<Value>> = asked
+                .iter()
+                .take(room)
+                .map(|a| {
+                    let mut u = here.u.clone();
+                    for (k, &i) in free.iter().enumerate() {
+                        u[i] = a[k];
+                    }
+                    self.values(&u)
+                })
+                .collect();
+            let values = t.evaluate(self, points, Stage::NelderMead, None, observe);
+            if values.len() < asked.len() {
+                break;
+            }
+            nm.tell(&values);
+        }
+        nm.restarts
+    }
+
     /// Searches until the budget is spent, calling `observe` after each evaluation.
     pub fn run(&self, observe: &mut dyn FnMut(&Evaluation)) -> Found {
         let mut t = Tally {
@@ -351,11 +436,15 @@ impl Search<'_> {
             before: None,
         };
         // The start.
-        let mut here_values = self.start_values();
-        let mut here_u = self.start_point();
-        let f0 = t.evaluate(self, vec![here_values.clone()], Stage::Start, None, observe);
-        let mut here_f = f0.first().copied().unwrap_or(1.0);
-        // The sweep, the keys whose statistic is farthest first (ties in the keys' order).
+        let values = self.start_values();
+        let f0 = t.evaluate(self, vec![values.clone()], Stage::Start, None, observe);
+        let mut here = Here {
+            u: self.start_point(),
+            f: f0.first().copied().unwrap_or(1.0),
+            values,
+        };
+        // The sweep's order: the keys whose statistic is farthest at the start first (ties in
+        // the keys' order), the place last, chosen with every other key near its fit.
         let start_report = t
             .before
             .as_ref()
@@ -367,64 +456,44 @@ impl Search<'_> {
                 ks(b).total_cmp(&ks(a))
             });
         }
-        // The place last, chosen with every other key near its fit.
         order.sort_by_key(|&i| self.is_place(i));
-        for i in order {
-            if t.history.len() >= self.budget {
-                break;
-            }
-            let p = self.params[i];
-            let units = Self::sweep_candidates(p, &here_values[i]);
-            let points: Vec<Vec<Value>> = units
-                .iter()
-                .map(|u| {
-                    let mut v = here_values.clone();
-                    v[i] = p.value(*u);
-                    v
-                })
-                .collect();
-            let f = t.evaluate(self, points.clone(), Stage::Sweep, Some(p.key), observe);
-            // The first of the least, if it beats the point so far.
-            let mut pick: Option<usize> = None;
-            for (j, v) in f.iter().enumerate() {
-                if *v < pick.map_or(here_f, |k| f[k]) {
-                    pick = Some(j);
-                }
-            }
-            if let Some(j) = pick {
-                here_f = f[j];
-                here_u[i] = units[j];
-                here_values = points[j].clone();
-            }
-        }
-        let sweep_evaluations = t.history.len();
-        // Nelder-Mead from the swept point, over every key but the place.
+        // Nelder-Mead moves every key but the place.
         let free: Vec<usize> = (0..self.params.len())
             .filter(|&i| !self.is_place(i))
             .collect();
+        // Each round, an equal share of the budget: the sweep from the best point so far,
+        // then Nelder-Mead from the swept point.
+        let rounds = self.rounds.max(1);
         let mut restarts = 0;
-        if !free.is_empty() {
-            let sub: Vec<f64> = free.iter().map(|&i| here_u[i]).collect();
-            let mut nm = NelderMead::with_value(&sub, here_f, INITIAL_STEP);
-            while t.history.len() < self.budget {
-                let asked = nm.ask();
-                let points: Vec<Vec<Value>> = asked
-                    .iter()
-                    .map(|a| {
-                        let mut u = here_u.clone();
-                        for (k, &i) in free.iter().enumerate() {
-                            u[i] = a[k];
-                        }
-                        self.values(&u)
-                    })
-                    .collect();
-                let values = t.evaluate(self, points, Stage::NelderMead, None, observe);
-                if values.len() < asked.len() {
-                    break;
-                }
-                nm.tell(&values);
+        let mut sweep_evaluations = 0;
+        let mut round_starts = Vec::new();
+        for round in 0..rounds {
+            let until = self.budget * (round + 1) / rounds;
+            if t.history.len() >= until {
+                continue;
             }
-            restarts = nm.restarts;
+            if round > 0
+                && let Some((k, runs)) = &t.best
+            {
+                let values = t.history[*k].values.clone();
+                here = Here {
+                    u: self
+                        .params
+                        .iter()
+                        .zip(&values)
+                        .map(|(p, v)| p.unit(v))
+                        .collect(),
+                    f: runs.objective(),
+                    values,
+                };
+            }
+            // The first round began with the start.
+            round_starts.push(if round == 0 { 0 } else { t.history.len() });
+            self.sweep(&mut t, &order, &mut here, until, observe);
+            if round == 0 {
+                sweep_evaluations = t.history.len();
+            }
+            restarts += self.nelder_mead(&mut t, &free, &here, until, observe);
         }
         let Tally {
             history,
@@ -458,8 +527,16 @@ impl Search<'_> {
             scenario,
             restarts,
             sweep_evaluations,
+            round_starts,
         }
     }
+}
+
+/// Where the search stands: the point's values, its place in the unit box and its objective.
+struct Here {
+    values: Vec<Value>,
+    u: Vec<f64>,
+    f: f64,
 }
 
 /// The evaluations so far: the history, the best and the start's runs.
