@@ -55,6 +55,21 @@ fn calibrate(dir: &Path, log: &Path, threads: &str, out: &str) -> Output {
         .expect("run qftr")
 }
 
+/// `qftr calibrate --json` of `log` from `still-lobby` with one seed, writing `fit.toml` in
+/// `dir`: `--params` and then `extra`.
+fn calibrate_still_lobby(dir: &Path, log: &Path, extra: &[&str]) -> serde_json::Value {
+    let o = Command::new(env!("CARGO_BIN_EXE_qftr"))
+        .current_dir(dir)
+        .args(["calibrate", "--log", log.to_str().expect("utf-8")])
+        .args(["--base", "still-lobby", "--seeds", "1", "--out", "fit.toml"])
+        .args(["--json", "--params"])
+        .args(extra)
+        .output()
+        .expect("run qftr");
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_slice(&o.stdout).expect("--json")
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -177,16 +192,11 @@ fn calibrate_writes_a_scenario_that_realism_reproduces() {
 fn the_place_is_swept_last_and_nelder_mead_leaves_it() {
     let tmp = tempfile::tempdir().expect("tmp");
     let log = demo_slice(tmp.path(), 100);
-    let o = Command::new(env!("CARGO_BIN_EXE_qftr"))
-        .current_dir(tmp.path())
-        .args(["calibrate", "--log", log.to_str().expect("utf-8")])
-        .args(["--base", "still-lobby", "--params"])
-        .args(["hall.layout_seed,artefacts.reach_scale", "--budget", "16"])
-        .args(["--seeds", "1", "--out", "fit.toml", "--json"])
-        .output()
-        .expect("run qftr");
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json");
+    let r = calibrate_still_lobby(
+        tmp.path(),
+        &log,
+        &["hall.layout_seed,artefacts.reach_scale", "--budget", "16"],
+    );
     let history = r["history"].as_array().expect("history");
     assert_eq!(history.len(), 16);
     // The keys in report order: reach_scale, then the place. The start is place 1 (the
@@ -223,18 +233,17 @@ fn the_place_is_swept_last_and_nelder_mead_leaves_it() {
 fn each_round_sweeps_again_from_the_best_so_far() {
     let tmp = tempfile::tempdir().expect("tmp");
     let log = demo_slice(tmp.path(), 100);
-    let o = Command::new(env!("CARGO_BIN_EXE_qftr"))
-        .current_dir(tmp.path())
-        .args(["calibrate", "--log", log.to_str().expect("utf-8")])
-        .args(["--base", "still-lobby", "--params"])
-        .args(["artefacts.reach_scale,crowd.people", "--budget", "40"])
-        .args([
-            "--rounds", "2", "--seeds", "1", "--out", "fit.toml", "--json",
-        ])
-        .output()
-        .expect("run qftr");
-    assert!(o.status.success(), "{}", stderr(&o));
-    let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json");
+    let r = calibrate_still_lobby(
+        tmp.path(),
+        &log,
+        &[
+            "artefacts.reach_scale,crowd.people",
+            "--budget",
+            "40",
+            "--rounds",
+            "2",
+        ],
+    );
     let history = r["history"].as_array().expect("history");
     assert_eq!(history.len(), 40);
     // Two rounds of 20: each a sweep, then Nelder-Mead.

@@ -365,6 +365,19 @@ impl LogFacts {
 mod tests {
     use super::*;
 
+    /// Scan `k` (at 10 Hz) of a laser of 181 beams from -90 to +90 degrees, 0.03-5.6 m.
+    fn scan_of(k: usize, ranges: Vec<f32>) -> LaserScan {
+        LaserScan {
+            laser: 0,
+            timestamp: k as f64 * 0.1,
+            angle_min: -std::f64::consts::FRAC_PI_2,
+            angle_increment: 1f64.to_radians(),
+            range_min: 0.03,
+            range_max: 5.6,
+            ranges,
+        }
+    }
+
     /// A still laser 0.2 m ahead of the robot's reference point, 181 beams from -90 to +90
     /// degrees: a wall 4.8 m ahead of it (seen within 40 degrees), one 3 m to its left (seen
     /// beyond 60 degrees), nothing to its right; in `people` of the scans someone stands 1.5 m
@@ -386,15 +399,7 @@ mod tests {
                         }
                     })
                     .collect();
-                LaserScan {
-                    laser: 0,
-                    timestamp: k as f64 * 0.1,
-                    angle_min: -std::f64::consts::FRAC_PI_2,
-                    angle_increment: 1f64.to_radians(),
-                    range_min: 0.03,
-                    range_max: 5.6,
-                    ranges,
-                }
+                scan_of(k, ranges)
             })
             .collect()
     }
@@ -453,15 +458,7 @@ mod tests {
                         }
                     })
                     .collect();
-                LaserScan {
-                    laser: 0,
-                    timestamp: k as f64 * 0.1,
-                    angle_min: -std::f64::consts::FRAC_PI_2,
-                    angle_increment: 1f64.to_radians(),
-                    range_min: 0.03,
-                    range_max: 5.6,
-                    ranges,
-                }
+                scan_of(k, ranges)
             })
             .collect();
         let refs: Vec<&LaserScan> = all.iter().collect();
