@@ -59,6 +59,19 @@ impl Room {
     }
 }
 
+/// Whether a beam at `angle` (radians, in the robot's frame) lies in the sector of
+/// [`ROOM_SECTOR_DEG`] either side of `centre`.
+fn in_sector(angle: f64, centre: f64) -> bool {
+    normalize_angle(angle - centre).abs() <= ROOM_SECTOR_DEG.to_radians()
+}
+
+/// How far the end of a beam at `angle` and range `r` lies from the robot's reference point
+/// along the axis at `centre` (the laser's mount added), metres.
+fn along(mount: &LaserMount, angle: f64, r: f64, centre: f64) -> f64 {
+    let (x, y) = (mount.x + r * angle.cos(), mount.y + r * angle.sin());
+    x * centre.cos() + y * centre.sin()
+}
+
 /// The room around a still scanner (see [`Room`]) from its scans: each beam's background is
 /// the [`BACKGROUND_QUANTILE`] of its hits when it hits in at least [`ROOM_SEEN_SHARE`] of the
 /// scans; a sector's wall is the median background of its beams when at least that share of
@@ -92,15 +105,12 @@ pub fn room(scans: &[&LaserScan], mount: &LaserMount) -> Room {
         let (mut seen, mut total) = (Vec::new(), 0usize);
         for (i, b) in background.iter().enumerate() {
             let a = first.angle_min + first.angle_increment * i as f64 + mount.yaw;
-            let off = normalize_angle(a - centre);
-            if off.abs() > ROOM_SECTOR_DEG.to_radians() {
+            if !in_sector(a, centre) {
                 continue;
             }
             total += 1;
             if let Some(r) = b {
-                // The beam's end in the robot's frame, along the sector's axis.
-                let (x, y) = (mount.x + r * a.cos(), mount.y + r * a.sin());
-                seen.push(x * centre.cos() + y * centre.sin());
+                seen.push(along(mount, a, *r, centre));
             }
         }
         (total > 0 && seen.len() as f64 >= ROOM_SEEN_SHARE * total as f64)
@@ -129,14 +139,12 @@ pub fn corridor(scans: &[&LaserScan], mount: &LaserMount) -> Room {
             let (mut seen, mut total) = (Vec::new(), 0usize);
             for (i, &r) in sc.ranges.iter().enumerate() {
                 let a = sc.angle_min + sc.angle_increment * i as f64 + mount.yaw;
-                if normalize_angle(a - centre).abs() > ROOM_SECTOR_DEG.to_radians() {
+                if !in_sector(a, centre) {
                     continue;
                 }
                 total += 1;
                 if let Reading::Hit(r) = classify_range(r, sc.range_min, sc.range_max) {
-                    let r = f64::from(r);
-                    let (x, y) = (mount.x + r * a.cos(), mount.y + r * a.sin());
-                    seen.push(x * centre.cos() + y * centre.sin());
+                    seen.push(along(mount, a, f64::from(r), centre));
                 }
             }
             if total > 0 && seen.len() as f64 >= ROOM_SEEN_SHARE * total as f64 {
