@@ -43,6 +43,8 @@ fn calibrate(dir: &Path, log: &Path, threads: &str, out: &str) -> Output {
             "crowd.people,artefacts.reach_scale",
             "--budget",
             "4",
+            "--rounds",
+            "1",
             "--seeds",
             "2",
             "--seed",
@@ -195,7 +197,13 @@ fn the_place_is_swept_last_and_nelder_mead_leaves_it() {
     let r = calibrate_still_lobby(
         tmp.path(),
         &log,
-        &["hall.layout_seed,artefacts.reach_scale", "--budget", "16"],
+        &[
+            "hall.layout_seed,artefacts.reach_scale",
+            "--budget",
+            "16",
+            "--rounds",
+            "1",
+        ],
     );
     let history = r["history"].as_array().expect("history");
     assert_eq!(history.len(), 16);
@@ -233,16 +241,11 @@ fn the_place_is_swept_last_and_nelder_mead_leaves_it() {
 fn each_round_sweeps_again_from_the_best_so_far() {
     let tmp = tempfile::tempdir().expect("tmp");
     let log = demo_slice(tmp.path(), 100);
+    // Without --rounds: two rounds, the default.
     let r = calibrate_still_lobby(
         tmp.path(),
         &log,
-        &[
-            "artefacts.reach_scale,crowd.people",
-            "--budget",
-            "40",
-            "--rounds",
-            "2",
-        ],
+        &["artefacts.reach_scale,crowd.people", "--budget", "40"],
     );
     let history = r["history"].as_array().expect("history");
     assert_eq!(history.len(), 40);
@@ -310,6 +313,8 @@ fn a_driving_robots_corridor_starts_the_hall_as_wide_as_the_simulated_one() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json");
+    // Without --rounds a budget of one evaluation is still accepted: the default of two
+    // rounds is capped by the budget (here the start alone).
     assert_eq!(r["facts"]["moving"], true);
     let room = &r["facts"]["room"];
     let left = room["left_m"].as_f64().expect("a wall to the left");

@@ -18,6 +18,12 @@ use qftr_bench::realism;
 use qftr_bench::realism_sim::log_rig;
 use qftr_sim::artefacts::ArtefactModel;
 
+/// Rounds of the search when `--rounds` is not given (fewer only when the budget is smaller).
+/// Chosen on simulated logs: at the default budget of 300, two rounds of 150 fitted each of
+/// three scenarios' logs at least as well on held-out seeds as one of 300
+/// (docs/calibrate.md#one-round-or-two).
+pub const DEFAULT_ROUNDS: usize = 2;
+
 /// Arguments of `qftr calibrate`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -39,9 +45,9 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = 300)]
     pub budget: usize,
     /// Rounds sharing the budget equally: each sweeps every key again from the best point so
-    /// far, then runs Nelder-Mead from there.
-    #[arg(long, value_name = "R", default_value_t = 1)]
-    pub rounds: usize,
+    /// far, then runs Nelder-Mead from there (default: 2, or 1 with a budget of 1).
+    #[arg(long, value_name = "R")]
+    pub rounds: Option<usize>,
     /// Simulation seeds each evaluation averages over (`--seed`, `--seed` + 1, ...).
     #[arg(long, value_name = "K", default_value_t = 2)]
     pub seeds: usize,
@@ -90,10 +96,11 @@ pub fn run(args: Args) -> CmdResult {
     if args.seeds == 0 {
         return Err(InputError("--seeds must be at least 1".into()).into());
     }
-    if args.rounds == 0 || args.rounds > args.budget {
+    let rounds = args.rounds.unwrap_or(DEFAULT_ROUNDS.min(args.budget));
+    if rounds == 0 || rounds > args.budget {
         return Err(InputError(format!(
-            "--rounds {}: at least 1 and at most --budget ({})",
-            args.rounds, args.budget
+            "--rounds {rounds}: at least 1 and at most --budget ({})",
+            args.budget
         ))
         .into());
     }
@@ -167,7 +174,7 @@ pub fn run(args: Args) -> CmdResult {
         seeds: seeds.clone(),
         held_out: held_out.clone(),
         budget: args.budget,
-        rounds: args.rounds,
+        rounds,
     };
     let bar = qftr_bench::progress::bar("calibrate", args.budget as u64, false);
     let found = search.run(&mut |e| {
