@@ -62,7 +62,8 @@ pub struct CalibrateReport {
     pub restarts: usize,
     /// Evaluations of the start and the first round's sweep.
     pub sweep_evaluations: usize,
-    /// The evaluation each round began at (`--rounds`; one round: `[0]`).
+    /// The evaluation each round began at (`--rounds`; one round: `[0]`; none when the start
+    /// alone spends the budget).
     pub round_starts: Vec<usize>,
     /// The best evaluation's index.
     pub best_evaluation: usize,
