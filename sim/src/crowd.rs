@@ -281,6 +281,11 @@ fn people_forces(
             continue;
         }
         let d = sub(p.pos, q.pos);
+        // Most pairs are far apart: the square settles them without a root (the margin keeps
+        // every pair whose rounded root is within 3 m).
+        if d[0] * d[0] + d[1] * d[1] > 9.0 + 1e-9 {
+            continue;
+        }
         let dist = norm(d);
         if !(1e-9..=3.0).contains(&dist) {
             continue;

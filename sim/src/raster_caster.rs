@@ -29,6 +29,18 @@ pub(crate) struct RasterCaster {
     cells: Vec<[u8; 5]>,
 }
 
+/// The lesser of two exits. No exit is NaN: a zero direction component makes every exit on
+/// its axis +inf, as the cell holds the ray there (`k >= 1` cells out is past it), so a plain
+/// comparison gives `f64::min`'s value without its NaN handling, which the step loop pays for.
+fn least(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
+}
+
+/// The greater of two exits (see [`least`]).
+fn most(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
 /// A little past a border, so that the point found lies in the next cell (in cells).
 const NUDGE: f64 = 1e-9;
 
@@ -176,25 +188,22 @@ impl RasterCaster {
                 t1 = t1.min(a.max(b));
             }
         }
-        // Per axis: the reciprocal of the direction (infinite along the other axis) and
-        // which border of a square the ray leaves it by (the upper one going up).
+        // Per axis: the reciprocal of the direction (infinite along the other axis), the way
+        // the ray goes (`s`, +1 or -1) and which border of a square `k` cells out it leaves by:
+        // `i + s * k + c`, the upper one (`c` = 0) going up, the lower one (`c` = 1) going down.
+        // Along an axis (a zero component), the upper border: an infinite exit on that axis.
         let recip = |d: f64| if d == 0.0 { f64::INFINITY } else { 1.0 / d };
         let inv = [recip(dir[0]), recip(dir[1])];
-        // Along an axis (a zero component), the upper border: an infinite exit on that axis.
-        let up = [dir[0] >= 0.0, dir[1] >= 0.0];
-        let (wi, hi) = (self.w as i64, self.h as i64);
+        let (sx, cx, run_x) = if dir[0] >= 0.0 { (1, 0, 1) } else { (-1, 1, 2) };
+        let (sy, cy, run_y) = if dir[1] >= 0.0 { (1, 0, 3) } else { (-1, 1, 4) };
         while t <= t1 {
             let p = [o[0] + dir[0] * (t + NUDGE), o[1] + dir[1] * (t + NUDGE)];
             // In the map (the clip above keeps p within a nudge of it): truncation is floor.
-            if p[0] < 0.0 || p[1] < 0.0 {
+            if !(p[0] >= 0.0 && p[1] >= 0.0 && p[0] < w && p[1] < h) {
                 return None;
             }
             let (i, j) = (p[0] as i64, p[1] as i64);
-            if i >= wi || j >= hi {
-                return None;
-            }
-            let k = j as usize * self.w + i as usize;
-            let cell = self.cells[k];
+            let cell = self.cells.get(j as usize * self.w + i as usize)?;
             let r = i64::from(cell[0]);
             if r == 0 {
                 return Some(t * self.res);
@@ -202,26 +211,12 @@ impl RasterCaster {
             // Three free rectangles hold the cell: the square of cells [i - r + 1, i + r - 1]
             // x [j - r + 1, j + r - 1], the free run along the row and the one along the
             // column. The beam goes on from the farthest of their exits.
-            let along = |up: bool, c: i64, run_up: u8, run_down: u8| {
-                if up {
-                    c + i64::from(run_up)
-                } else {
-                    c - i64::from(run_down) + 1
-                }
-            };
-            let run = [cell[1], cell[2], cell[3], cell[4]];
-            let exit_x = |b: i64| (b as f64 - o[0]) * inv[0];
-            let exit_y = |b: i64| (b as f64 - o[1]) * inv[1];
-            let square = exit_x(if up[0] { i + r } else { i - r + 1 }).min(exit_y(if up[1] {
-                j + r
-            } else {
-                j - r + 1
-            }));
-            let row =
-                exit_x(along(up[0], i, run[0], run[1])).min(exit_y(if up[1] { j + 1 } else { j }));
-            let column =
-                exit_y(along(up[1], j, run[2], run[3])).min(exit_x(if up[0] { i + 1 } else { i }));
-            let exit = square.max(row).max(column);
+            let exit_x = |k: i64| ((i + sx * k + cx) as f64 - o[0]) * inv[0];
+            let exit_y = |k: i64| ((j + sy * k + cy) as f64 - o[1]) * inv[1];
+            let square = least(exit_x(r), exit_y(r));
+            let row = least(exit_x(i64::from(cell[run_x])), exit_y(1));
+            let column = least(exit_y(i64::from(cell[run_y])), exit_x(1));
+            let exit = most(most(square, row), column);
             t = if exit > t + NUDGE { exit } else { t + NUDGE };
         }
         None
