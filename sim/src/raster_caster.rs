@@ -29,9 +29,11 @@ pub(crate) struct RasterCaster {
     cells: Vec<[u8; 5]>,
 }
 
-/// The lesser of two exits. No exit is NaN: a zero direction component makes every exit on
-/// its axis +inf, as the cell holds the ray there (`k >= 1` cells out is past it), so a plain
-/// comparison gives `f64::min`'s value without its NaN handling, which the step loop pays for.
+/// The lesser of two exits. No exit is NaN, so a plain comparison gives `f64::min`'s value
+/// without its NaN handling, a third of a step's instructions. A zero direction component makes
+/// every exit on its axis +inf: the cell holds the ray's line there, and `k >= 1` cells out is
+/// past it. Any other component, a beam's cosine or sine, is far from the subnormals whose
+/// reciprocal would be infinite.
 fn least(a: f64, b: f64) -> f64 {
     if a < b { a } else { b }
 }
