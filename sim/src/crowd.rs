@@ -28,6 +28,8 @@ const TAU_RELAX: f64 = 0.5;
 /// Person-person repulsion strength (m/s^2) and range (m).
 const A_PEOPLE: f64 = 2.0;
 const B_PEOPLE: f64 = 0.3;
+/// Beyond this distance other people exert no force, metres.
+const PEOPLE_RANGE_M: f64 = 3.0;
 /// Body-force gain (m/s^2 per metre of overlap) and the margin at which it starts.
 const K_BODY: f64 = 60.0;
 const CONTACT_MARGIN: f64 = 0.05;
@@ -282,12 +284,12 @@ fn people_forces(
         }
         let d = sub(p.pos, q.pos);
         // Most pairs are far apart: the square settles them without a root (the margin keeps
-        // every pair whose rounded root is within 3 m).
-        if d[0] * d[0] + d[1] * d[1] > 9.0 + 1e-9 {
+        // every pair whose rounded root is within range).
+        if d[0] * d[0] + d[1] * d[1] > PEOPLE_RANGE_M * PEOPLE_RANGE_M + 1e-9 {
             continue;
         }
         let dist = norm(d);
-        if !(1e-9..=3.0).contains(&dist) {
+        if !(1e-9..=PEOPLE_RANGE_M).contains(&dist) {
             continue;
         }
         let nij = scale(d, 1.0 / dist);

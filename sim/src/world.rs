@@ -99,9 +99,9 @@ impl World {
         let mut pw = PhysicsWorld::new();
         pw.gravity = Vector::ZERO;
         // No incremental re-optimisation of the broad phase's tree: it re-balanced the tree
-        // every step for the few dozen moving leaves of a scene of static ones (7 % of a large
-        // map's run). The tree's shape is only the broad phase's speed: every simulated byte
-        // stayed the same (the large map over 600 s, six built-ins).
+        // every step for the few dozen moving leaves of a scene of static ones (leaving it out
+        // takes 8 % off a large map's physics). The tree's shape is only the broad phase's
+        // speed: every simulated byte stayed the same (the large map over 600 s, six built-ins).
         pw.broad_phase = BroadPhaseBvh::with_optimization_strategy(BvhOptimizationStrategy::None);
         pw.integration_parameters.dt = dt as f32;
         // People are stiff: contacts between two bodies as firm as against a wall.
