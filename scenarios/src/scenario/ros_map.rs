@@ -1,10 +1,19 @@
 //! ROS `map_server` maps as floor plans: the YAML file (`image`, `resolution`, `origin`,
 //! `negate`, `occupied_thresh`, `free_thresh`, optional `mode`) and its PGM or PNG image,
-//! read as `map_server` reads them: a pixel's occupancy is `p = (255 - v) / 255` (`v / 255`
-//! with `negate: 1`); `p > occupied_thresh` is occupied, `p < free_thresh` free, anything
-//! between unknown. The image's top row is the map's far edge (`y` grows upwards from
-//! `origin`, the lower-left pixel's corner). The map's yaw must be 0 (a rotated map is rare and
-//! the simulator's frame is the map's).
+//! read as nav2's `map_io` (and ROS 1's `map_server`) read them:
+//! - a pixel's shade is the mean of its red, green and blue (0 black, 1 white) and its
+//!   occupancy `p = 1 - shade` (`shade` with `negate: 1`);
+//! - `trinary` (the default): `p > occupied_thresh` is occupied, `p < free_thresh` free,
+//!   anything between unknown;
+//! - `scale`: the same, and a pixel that is not opaque is unknown;
+//! - `raw`: the pixel's value `round(shade * 255)` is the occupancy in percent (0 to 100,
+//!   anything above unknown), read against the thresholds as `p = value / 100`.
+//!
+//! Keys the map server does not read (another tool's `elevation_image`, say) are ignored, as
+//! the map server ignores them; `mode` is read in any case and `negate` as 0 / 1 or false /
+//! true. The image's top row is the map's far edge (`y` grows upwards from `origin`, the
+//! lower-left pixel's corner). The map's yaw must be 0 (a rotated map is rare and the
+//! simulator's frame is the map's).
 
 use std::path::{Path, PathBuf};
 
@@ -23,19 +32,74 @@ pub struct MapError {
     pub reason: String,
 }
 
-/// The YAML of a ROS map.
+/// The YAML of a ROS map (the keys the map server reads; others are ignored).
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct MapYaml {
     image: String,
     resolution: f64,
     origin: Vec<f64>,
     #[serde(default)]
-    negate: i64,
+    negate: Negate,
     occupied_thresh: f64,
     free_thresh: f64,
     #[serde(default)]
     mode: Option<String>,
+}
+
+/// `negate`: the map server reads an integer; hand-written files say `true` or `false` too.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum Negate {
+    Int(i64),
+    Bool(bool),
+    /// Anything else, refused with the key named.
+    Other(serde_yaml_ng::Value),
+}
+
+impl Default for Negate {
+    fn default() -> Self {
+        Negate::Int(0)
+    }
+}
+
+/// A decoded map image: grey as decoded, anything else as RGBA.
+enum Pixels {
+    Grey(image::GrayImage),
+    Colour(image::RgbaImage),
+}
+
+/// How pixel values become occupancy (the YAML's `mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Mode {
+    Trinary,
+    Scale,
+    Raw,
+}
+
+/// The cell of a pixel (`rgba`) under `mode`, as the map server reads it (see the module's
+/// documentation).
+fn cell_of(rgba: [u8; 4], mode: Mode, negate: bool, occupied: f64, free: f64) -> Cell {
+    let [r, g, b, a] = rgba;
+    let shade = (f64::from(r) + f64::from(g) + f64::from(b)) / 3.0 / 255.0;
+    let p = match mode {
+        Mode::Raw => {
+            let percent = (shade * 255.0).round();
+            if percent > 100.0 {
+                return Cell::Unknown;
+            }
+            percent / 100.0
+        }
+        Mode::Scale if a != u8::MAX => return Cell::Unknown,
+        _ if negate => shade,
+        _ => 1.0 - shade,
+    };
+    if p > occupied {
+        Cell::Occupied
+    } else if p < free {
+        Cell::Free
+    } else {
+        Cell::Unknown
+    }
 }
 
 /// Most pixels a map may have (4 million: 100 m x 100 m at 5 cm, 2 km x 2 km at 1 m).
@@ -83,13 +147,21 @@ pub fn read_map(yaml: &Path) -> Result<MapRaster, MapError> {
             ),
         ));
     }
-    if m.negate != 0 && m.negate != 1 {
-        return Err(err(
-            yaml,
-            "negate",
-            format!("must be 0 or 1, got {}", m.negate),
-        ));
-    }
+    let negate = match m.negate {
+        Negate::Int(0) | Negate::Bool(false) => false,
+        Negate::Int(1) | Negate::Bool(true) => true,
+        Negate::Int(v) => {
+            return Err(err(yaml, "negate", format!("must be 0 or 1, got {v}")));
+        }
+        Negate::Other(v) => {
+            let v = serde_yaml_ng::to_string(&v).unwrap_or_default();
+            return Err(err(
+                yaml,
+                "negate",
+                format!("must be 0, 1, false or true, got {}", v.trim()),
+            ));
+        }
+    };
     for (v, f) in [
         (m.occupied_thresh, "occupied_thresh"),
         (m.free_thresh, "free_thresh"),
@@ -108,15 +180,21 @@ pub fn read_map(yaml: &Path) -> Result<MapRaster, MapError> {
             ),
         ));
     }
-    if let Some(mode) = &m.mode
-        && !["trinary", "scale", "raw"].contains(&mode.as_str())
-    {
-        return Err(err(
-            yaml,
-            "mode",
-            format!("must be trinary, scale or raw, got {mode}"),
-        ));
-    }
+    let mode = match m.mode.as_deref().map(str::to_ascii_lowercase).as_deref() {
+        None | Some("trinary") => Mode::Trinary,
+        Some("scale") => Mode::Scale,
+        Some("raw") => Mode::Raw,
+        Some(_) => {
+            return Err(err(
+                yaml,
+                "mode",
+                format!(
+                    "must be trinary, scale or raw, got {}",
+                    m.mode.unwrap_or_default()
+                ),
+            ));
+        }
+    };
     let image = yaml.parent().unwrap_or(Path::new("")).join(&m.image);
     let bad = |e: &dyn std::fmt::Display| err(yaml, "image", format!("{}: {e}", image.display()));
     let mut reader = image::io::Reader::open(&image).map_err(|e| bad(&e))?;
@@ -126,7 +204,7 @@ pub fn read_map(yaml: &Path) -> Result<MapRaster, MapError> {
     let mut limits = image::io::Limits::default();
     limits.max_alloc = Some(MAX_PIXELS * 4 + (1 << 20));
     reader.limits(limits);
-    let img = reader.decode().map_err(|e| bad(&e))?.to_luma8();
+    let img = reader.decode().map_err(|e| bad(&e))?;
     let (w, h) = (img.width() as usize, img.height() as usize);
     if w == 0 || h == 0 || (w as u64) * (h as u64) > MAX_PIXELS {
         return Err(err(
@@ -135,23 +213,30 @@ pub fn read_map(yaml: &Path) -> Result<MapRaster, MapError> {
             format!("{}: {w} x {h} pixels (1 to {MAX_PIXELS})", image.display()),
         ));
     }
+    // A grey image (PGM, a grey PNG: what map savers write) is read as it is; a colour one
+    // through a copy with its alpha.
+    let pixels = match img {
+        image::DynamicImage::ImageLuma8(g) => Pixels::Grey(g),
+        other => Pixels::Colour(other.into_rgba8()),
+    };
+    let pixel = |i: u32, j: u32| match &pixels {
+        Pixels::Grey(g) => {
+            let v = g.get_pixel(i, j).0[0];
+            [v, v, v, u8::MAX]
+        }
+        Pixels::Colour(c) => c.get_pixel(i, j).0,
+    };
     let mut cells = Vec::with_capacity(w * h);
     // Bottom row first: the image's last row.
     for j in (0..h).rev() {
         for i in 0..w {
-            let v = f64::from(img.get_pixel(i as u32, j as u32).0[0]);
-            let p = if m.negate == 1 {
-                v / 255.0
-            } else {
-                (255.0 - v) / 255.0
-            };
-            cells.push(if p > m.occupied_thresh {
-                Cell::Occupied
-            } else if p < m.free_thresh {
-                Cell::Free
-            } else {
-                Cell::Unknown
-            });
+            cells.push(cell_of(
+                pixel(i as u32, j as u32),
+                mode,
+                negate,
+                m.occupied_thresh,
+                m.free_thresh,
+            ));
         }
     }
     Ok(MapRaster {
@@ -256,6 +341,73 @@ mod tests {
         assert_eq!(g.cells[5], Cell::Occupied);
     }
 
+    /// Pixels read as nav2's `map_io` reads them, by hand: occupancy `1 - mean(r, g, b) / 255`.
+    #[test]
+    fn pixels_read_as_the_map_server_reads_them() {
+        use Cell::{Free, Occupied, Unknown};
+        let t = |rgba, mode, negate| cell_of(rgba, mode, negate, 0.65, 0.196);
+        // map_saver's three values: 0 occupied, 254 free (p = 1/255), 205 unknown (p = 50/255
+        // = 0.19608, just above free_thresh).
+        assert_eq!(t([0, 0, 0, 255], Mode::Trinary, false), Occupied);
+        assert_eq!(t([254, 254, 254, 255], Mode::Trinary, false), Free);
+        assert_eq!(t([205, 205, 205, 255], Mode::Trinary, false), Unknown);
+        assert_eq!(t([0, 0, 0, 255], Mode::Trinary, true), Free);
+        // Pure green: the mean shade is 1/3, p = 2/3 > 0.65 (a luma weighting, 0.7152, would
+        // give p = 0.285: unknown).
+        assert_eq!(t([0, 255, 0, 255], Mode::Trinary, false), Occupied);
+        // Trinary ignores alpha; scale reads a pixel that is not opaque as unknown.
+        assert_eq!(t([254, 254, 254, 128], Mode::Trinary, false), Free);
+        assert_eq!(t([254, 254, 254, 128], Mode::Scale, false), Unknown);
+        assert_eq!(t([254, 254, 254, 255], Mode::Scale, false), Free);
+        // Raw: the value is the occupancy in percent; above 100 unknown; negate not applied.
+        for (v, cell) in [
+            (0, Free),
+            (19, Free),
+            (20, Unknown),
+            (65, Unknown),
+            (66, Occupied),
+            (100, Occupied),
+            (101, Unknown),
+            (255, Unknown),
+        ] {
+            assert_eq!(t([v, v, v, 255], Mode::Raw, false), cell, "raw {v}");
+            assert_eq!(t([v, v, v, 255], Mode::Raw, true), cell, "raw {v}, negate");
+        }
+    }
+
+    /// What other tools write into a map's YAML loads: keys the map server does not read,
+    /// `negate: true`, a capitalised mode; a colour PNG with alpha in `scale` mode.
+    #[test]
+    fn maps_other_tools_write_load() {
+        let dir = tempfile::tempdir().unwrap();
+        let png = dir.path().join("c.png");
+        let mut img = image::RgbaImage::new(3, 1);
+        img.put_pixel(0, 0, image::Rgba([0, 0, 0, 255]));
+        img.put_pixel(1, 0, image::Rgba([254, 254, 254, 255]));
+        img.put_pixel(2, 0, image::Rgba([254, 254, 254, 0]));
+        img.save(&png).unwrap();
+        let yaml = dir.path().join("c.yaml");
+        std::fs::write(
+            &yaml,
+            "image: c.png\nmode: Scale\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: false\n\
+             occupied_thresh: 0.65\nfree_thresh: 0.25\nelevation_image: e.pgm\nmin_height: -1.2\n",
+        )
+        .unwrap();
+        let g = read_map(&yaml).unwrap();
+        assert_eq!(g.cells, [Cell::Occupied, Cell::Free, Cell::Unknown]);
+        assert_eq!((g.width, g.height, g.origin), (3, 1, [0.0, 0.0]));
+        // negate: true, in trinary mode (alpha ignored).
+        let text = std::fs::read_to_string(&yaml).unwrap();
+        std::fs::write(
+            &yaml,
+            text.replace("negate: false", "negate: true")
+                .replace("mode: Scale", "mode: TRINARY"),
+        )
+        .unwrap();
+        let g = read_map(&yaml).unwrap();
+        assert_eq!(g.cells, [Cell::Free, Cell::Occupied, Cell::Occupied]);
+    }
+
     /// A 20-byte PGM whose header claims 16000 x 16000 pixels is refused by the decoder's
     /// allocation limit, before a 256 MB buffer is made, with the `image` field named.
     #[test]
@@ -289,7 +441,9 @@ mod tests {
             (YAML.replace("[-1.0, 2.0, 0.0]", "[1.0]"), "origin"),
             (YAML.replace("m.pgm", "missing.pgm"), "image"),
             ("image: [\nresolution".to_string(), "line"),
-            (YAML.replace("negate: 0", "negate: 0\ncolour: red"), "line"),
+            (YAML.replace("negate: 0", "negate: 2"), "negate"),
+            (YAML.replace("negate: 0", "negate: 0\nmode: fuzzy"), "mode"),
+            (YAML.replace("negate: 0", "negate: maybe"), "negate"),
         ];
         for (yaml, field) in cases {
             let e = read_map(&write_map(dir.path(), &yaml, &pgm())).unwrap_err();
