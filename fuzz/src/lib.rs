@@ -419,8 +419,8 @@ fn plain_image_name(yaml: &[u8]) -> Option<String> {
 /// A ROS `map_server` map (`[map] file = "x.yaml"`): the input is the YAML text, a NUL byte,
 /// then the image's bytes, written as `map.yaml` and the image file the YAML names (when it
 /// names a plain file name; `map.pgm` otherwise). An error names the YAML or the image file
-/// and a field; a map read has one cell per pixel of the image, its size, and the YAML's
-/// resolution and origin within their bounds.
+/// and a field; a map read has one cell per pixel of the image (less an unknown border wider
+/// than 2 m, cut), and the YAML's resolution and origin within their bounds.
 pub fn ros_map(data: &[u8]) {
     let dir = scratch("ros_map");
     // Each input starts from an empty folder: no image of an earlier input is read.
@@ -452,10 +452,18 @@ pub fn ros_map(data: &[u8]) {
     };
     let (w, h) = image::image_dimensions(&image_path)
         .unwrap_or_else(|e| panic!("a map was read from an image whose size is unknown: {e}"));
+    // The grid is the image, or the image with an unknown border wider than 2 m cut.
+    assert!(
+        grid.width <= w as usize && grid.height <= h as usize,
+        "the grid ({} x {}) is larger than the image ({w} x {h})",
+        grid.width,
+        grid.height
+    );
+    // What was cut was the whole border: cutting again cuts nothing.
     assert_eq!(
-        (grid.width, grid.height),
-        (w as usize, h as usize),
-        "the grid's size is not the image's"
+        qftr_scenarios::scenario::ros_map::cut_unknown_border(grid.clone()),
+        grid,
+        "a second cut changed the grid"
     );
     assert!(grid.width >= 1 && grid.height >= 1, "an empty grid");
     assert_eq!(

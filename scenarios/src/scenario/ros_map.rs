@@ -13,7 +13,8 @@
 //! the map server ignores them; `mode` is read in any case and `negate` as 0 / 1 or false /
 //! true. The image's top row is the map's far edge (`y` grows upwards from `origin`, the
 //! lower-left pixel's corner). The map's yaw must be 0 (a rotated map is rare and the
-//! simulator's frame is the map's).
+//! simulator's frame is the map's). An unknown border wider than [`UNKNOWN_BORDER_M`] is cut
+//! ([`cut_unknown_border`]): nothing in it is walkable or stops a beam.
 
 use std::path::{Path, PathBuf};
 
@@ -102,8 +103,56 @@ fn cell_of(rgba: [u8; 4], mode: Mode, negate: bool, occupied: f64, free: f64) ->
     }
 }
 
-/// Most pixels a map may have (4 million: 100 m x 100 m at 5 cm, 2 km x 2 km at 1 m).
-const MAX_PIXELS: u64 = 4_000_000_000 / 1000;
+/// Most pixels a map may have (4096 x 4096: gmapping's default grid of 4000 x 4000 cells,
+/// 200 m x 200 m at 5 cm, fits).
+const MAX_PIXELS: u64 = 4096 * 4096;
+
+/// Unknown border kept around a map's known cells, metres: a map server's fixed-size grid
+/// (gmapping's 200 m square round a 50 m building) is cut to its known part and this much
+/// around it. At least the widest `map.close_m` (2 m), so that cleaning a map sees the same
+/// cells cut or not.
+pub const UNKNOWN_BORDER_M: f64 = 2.0;
+
+/// `raster` cut to its known (free or occupied) cells and [`UNKNOWN_BORDER_M`] of unknown
+/// around them, the origin moved by the cells cut; as it is when its unknown border is
+/// narrower or it knows no cell.
+pub fn cut_unknown_border(raster: MapRaster) -> MapRaster {
+    let (w, h) = (raster.width, raster.height);
+    let known = |i: usize, j: usize| raster.cells[j * w + i] != Cell::Unknown;
+    let Some(j_lo) = (0..h).find(|&j| (0..w).any(|i| known(i, j))) else {
+        return raster;
+    };
+    let j_hi = (0..h)
+        .rev()
+        .find(|&j| (0..w).any(|i| known(i, j)))
+        .unwrap_or(j_lo);
+    let i_lo = (0..w)
+        .find(|&i| (j_lo..=j_hi).any(|j| known(i, j)))
+        .unwrap_or(0);
+    let i_hi = (0..w)
+        .rev()
+        .find(|&i| (j_lo..=j_hi).any(|j| known(i, j)))
+        .unwrap_or(w - 1);
+    let margin = (UNKNOWN_BORDER_M / raster.resolution).ceil() as usize;
+    let (i0, i1) = (i_lo.saturating_sub(margin), (i_hi + margin).min(w - 1));
+    let (j0, j1) = (j_lo.saturating_sub(margin), (j_hi + margin).min(h - 1));
+    if (i0, j0, i1, j1) == (0, 0, w - 1, h - 1) {
+        return raster;
+    }
+    let cells = (j0..=j1)
+        .flat_map(|j| raster.cells[j * w + i0..=j * w + i1].iter().copied())
+        .collect();
+    MapRaster {
+        resolution: raster.resolution,
+        origin: [
+            raster.origin[0] + i0 as f64 * raster.resolution,
+            raster.origin[1] + j0 as f64 * raster.resolution,
+        ],
+        width: i1 - i0 + 1,
+        height: j1 - j0 + 1,
+        cells,
+    }
+}
 
 /// Reads the ROS map whose YAML is `yaml`.
 pub fn read_map(yaml: &Path) -> Result<MapRaster, MapError> {
@@ -239,13 +288,13 @@ pub fn read_map(yaml: &Path) -> Result<MapRaster, MapError> {
             ));
         }
     }
-    Ok(MapRaster {
+    Ok(cut_unknown_border(MapRaster {
         resolution: m.resolution,
         origin: [m.origin[0], m.origin[1]],
         width: w,
         height: h,
         cells,
-    })
+    }))
 }
 
 /// Writes `raster` as a ROS map, `STEM.yaml` and `STEM.png` in `dir`, as `map_saver` writes
@@ -406,6 +455,48 @@ mod tests {
         .unwrap();
         let g = read_map(&yaml).unwrap();
         assert_eq!(g.cells, [Cell::Free, Cell::Occupied, Cell::Occupied]);
+    }
+
+    /// A fixed-size grid that knows a small part of itself is cut to that part and 2 m round
+    /// it, each cell where it was in the world; one with a narrower border is as read.
+    #[test]
+    fn an_unknown_border_is_cut_to_two_metres() {
+        // 200 x 150 cells of 0.05 m, unknown but for a 3 x 2 block at i 100..103, j 60..62.
+        let (w, h) = (200, 150);
+        let mut cells = vec![Cell::Unknown; w * h];
+        for j in 60..62 {
+            for i in 100..103 {
+                cells[j * w + i] = if i == 101 { Cell::Occupied } else { Cell::Free };
+            }
+        }
+        let big = MapRaster {
+            resolution: 0.05,
+            origin: [-5.0, -3.0],
+            width: w,
+            height: h,
+            cells,
+        };
+        let cut = cut_unknown_border(big.clone());
+        // 40 cells (2 m) of border: i 60..=142, j 20..=101.
+        assert_eq!((cut.width, cut.height), (83, 82));
+        assert!((cut.origin[0] - (-5.0 + 60.0 * 0.05)).abs() < 1e-12);
+        assert!((cut.origin[1] - (-3.0 + 20.0 * 0.05)).abs() < 1e-12);
+        for j in 0..cut.height {
+            for i in 0..cut.width {
+                assert_eq!(
+                    cut.cells[j * cut.width + i],
+                    big.cells[(j + 20) * w + i + 60]
+                );
+            }
+        }
+        assert_eq!(cut.cells.iter().filter(|c| **c != Cell::Unknown).count(), 6);
+        // Cut again: nothing changes; nor does a map that knows nothing.
+        assert_eq!(cut_unknown_border(cut.clone()), cut);
+        let blank = MapRaster {
+            cells: vec![Cell::Unknown; w * h],
+            ..big
+        };
+        assert_eq!(cut_unknown_border(blank.clone()), blank);
     }
 
     /// A 20-byte PGM whose header claims 16000 x 16000 pixels is refused by the decoder's
