@@ -417,3 +417,81 @@ fn the_still_robot_without_odometry_sees_few_people_in_an_empty_lobby() {
         "people-free still lobby: {per_scan:?} detections per scan (measured 0.30, 0.11, 0.01)"
     );
 }
+
+/// The robot's knowledge bases (GA seeds 1-3) driving through places with nobody in them,
+/// places they were never trained in: its own hall and the four generated buildings, each
+/// drawn for the chair (its laser, artefacts, odometry and weave) with `crowd.people = 0`,
+/// seed 1001. At most 0.3 detections per scan in each place, on average over the knowledge
+/// bases (measured: hall 0.095, office-floor 0.143, hospital-ward 0.185, atrium 0.152,
+/// station-concourse 0.103; the largest single figure 0.241, GA seed 1 in the ward).
+#[test]
+fn the_driving_robot_sees_few_people_where_nobody_is_in_five_places() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let kbs = crate::util::wheelchair_robot_kbs(tmp.path());
+    let robot = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/files/wheelchair-robot.toml");
+    let mut msgs = Vec::new();
+    let mut worst = (0.0f64, String::new());
+    for (place, building) in [
+        ("hall", ""),
+        ("office-floor", "length_m = 36.0\nwidth_m = 14.0"),
+        ("hospital-ward", "length_m = 40.0\nwidth_m = 16.0"),
+        ("atrium", "length_m = 30.0\nwidth_m = 24.0"),
+        ("station-concourse", "length_m = 48.0\nwidth_m = 30.0"),
+    ] {
+        let mut toml = format!(
+            "extends = {:?}\nname = \"empty-{place}\"\n[crowd]\npeople = 0\nstanding = 0\n",
+            robot.display().to_string()
+        );
+        if !building.is_empty() {
+            toml.push_str(&format!(
+                "[hall]\n{building}\n[building]\nkind = \"{place}\"\n[route]\nthen = \"back\"\n"
+            ));
+        }
+        let file = format!("empty-{place}.toml");
+        std::fs::write(tmp.path().join(&file), toml).expect("write");
+        let dir = format!("sim-{place}");
+        let o = qftr_in(
+            tmp.path(),
+            &[
+                "simulate",
+                "--scenario",
+                &file,
+                "--seed",
+                "1001",
+                "--out",
+                &dir,
+                "--format",
+                "carmen",
+            ],
+        );
+        assert!(o.status.success(), "simulate {place}: {}", stderr(&o));
+        let log = format!("{dir}/scans.clf");
+        let mut per_scan = Vec::new();
+        for kb in &kbs {
+            let o = qftr_in(tmp.path(), &["detect", "--kb", kb, "--log", &log, "--json"]);
+            assert!(o.status.success(), "detect {place} {kb}: {}", stderr(&o));
+            let (mut scans, mut detections) = (0usize, 0usize);
+            for line in String::from_utf8_lossy(&o.stdout).lines() {
+                let scan: serde_json::Value = serde_json::from_str(line).expect("a JSON line");
+                scans += 1;
+                detections += scan["detections"].as_array().expect("detections").len();
+            }
+            assert!(scans > 1000, "{place}: {scans} scans");
+            per_scan.push(detections as f64 / scans as f64);
+        }
+        let m = mean(&per_scan);
+        if m > worst.0 {
+            worst = (m, place.to_string());
+        }
+        msgs.push(format!("{place}: {per_scan:.3?} detections per scan"));
+    }
+    assert!(
+        worst.0 <= 0.3,
+        "people-free drive through {}: {:.3} detections per scan on average (measured at most \
+         0.185):\n{}",
+        worst.1,
+        worst.0,
+        msgs.join("\n")
+    );
+}
