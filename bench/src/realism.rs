@@ -44,7 +44,7 @@
 //!   pair's distance over the time, when at least [`MOVER_MIN_MPS`]. People dominate it (a
 //!   leg pair's centre moves with the walker); mismatched pairs add the rest.
 
-use std::collections::{BTreeMap, HashSet};
+use std::collections::{BTreeMap, HashSet, VecDeque};
 use std::path::Path;
 
 use plotters::prelude::*;
@@ -316,8 +316,73 @@ fn mover_speeds(a: &[[f64; 2]], b: &[[f64; 2]], gate: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The end points, cells and movers of one scan, which [`statistics`] reads again a few scans
+/// on (re-hits, newness, movers' speeds) or back (scan matching 5 scans before, structure 1-3 s
+/// before).
+struct ScanGeometry {
+    pts: Option<Points>,
+    cells: HashSet<(i64, i64)>,
+    movers: Vec<[f64; 2]>,
+}
+
+/// [`ScanGeometry`] of the scans from `base` on, computed as [`statistics`] reaches them and
+/// dropped once it is past them: a window of a few seconds, whatever the recording's length
+/// (the whole of a ten-minute log of 1,081 beams at 40 Hz took 1.7 GB).
+struct Window<'a> {
+    rec: &'a ScanSequence,
+    mount: LaserMount,
+    one_s: usize,
+    base: usize,
+    scans: VecDeque<ScanGeometry>,
+}
+
+impl<'a> Window<'a> {
+    fn new(rec: &'a ScanSequence, one_s: usize) -> Self {
+        Window {
+            rec,
+            mount: rec.rig.first().copied().unwrap_or_default(),
+            one_s,
+            base: 0,
+            scans: VecDeque::new(),
+        }
+    }
+
+    /// Scan `k` of laser 0 at instant `k`.
+    fn scan0(&self, k: usize) -> Option<&'a LaserScan> {
+        self.rec.instants[k].0.iter().find(|s| s.laser == 0)
+    }
+
+    /// Scan `k`'s geometry (`k` within the window).
+    fn at(&self, k: usize) -> &ScanGeometry {
+        &self.scans[k - self.base]
+    }
+
+    /// Computes the scans up to `last` (which must be within the recording), keeping those from
+    /// `first` on; a mover needs the cells of the scan 1 s before it, so `first` must reach at
+    /// least `one_s` back from `last`.
+    fn cover(&mut self, first: usize, last: usize) {
+        while self.base + self.scans.len() <= last {
+            let k = self.base + self.scans.len();
+            let pose = self.rec.instants[k].1.compose(&self.mount.pose());
+            let pts = self.scan0(k).map(|sc| points(sc, pose));
+            let cells = pts
+                .as_ref()
+                .map_or_else(HashSet::new, |p| p.world.iter().map(|w| cell(*w)).collect());
+            let movers = pts
+                .as_ref()
+                .filter(|_| k >= self.one_s)
+                .map_or_else(Vec::new, |p| movers_of(p, &self.at(k - self.one_s).cells));
+            self.scans.push_back(ScanGeometry { pts, cells, movers });
+        }
+        while self.base < first {
+            self.scans.pop_front();
+            self.base += 1;
+        }
+    }
+}
+
 /// Computes every statistic of `rec`; perception (for the minima's gaps and `P_new`) runs
-/// with `params`.
+/// with `params`. One pass over the scans, each statistic's samples in scan order.
 pub fn statistics(rec: &ScanSequence, params: &PerceptionParams) -> Samples {
     let mut s: Samples = BTreeMap::new();
     let n = rec.instants.len();
@@ -350,182 +415,176 @@ pub fn statistics(rec: &ScanSequence, params: &PerceptionParams) -> Samples {
     let counts = |k: usize| use_all || moving[k];
 
     // Laser 0 carries the scan statistics (the other lasers' would be pooled the same way).
-    let scan0 = |k: usize| rec.instants[k].0.iter().find(|s| s.laser == 0);
     let mount = rec.rig.first().copied().unwrap_or_default();
-    let pose = |k: usize| rec.instants[k].1.compose(&mount.pose());
-    let pts: Vec<Option<Points>> = (0..n)
-        .map(|k| scan0(k).map(|sc| points(sc, pose(k))))
-        .collect();
-    let cells: Vec<HashSet<(i64, i64)>> = pts
-        .iter()
-        .map(|p| {
-            p.as_ref()
-                .map_or_else(HashSet::new, |p| p.world.iter().map(|w| cell(*w)).collect())
-        })
-        .collect();
-
-    let movers: Vec<Vec<[f64; 2]>> = (0..n)
-        .map(|k| {
-            pts[k]
-                .as_ref()
-                .filter(|_| k >= one_s)
-                .map_or_else(Vec::new, |p| movers_of(p, &cells[k - one_s]))
-        })
-        .collect();
     let half_s = ((0.5 / period).round() as usize).max(1);
+    // How far the statistics of scan k look ahead (movers 0.5 s on, re-hits 4 scans on) and
+    // back (structure 3 s before, scan matching 5 scans before, movers' cells 1 s before).
+    let ahead = half_s.max(4);
+    let back = (3 * one_s).max(5);
+    let mut window = Window::new(rec, one_s);
+    // The detector's front end: local minima, their gap and P_new.
+    let mut perception = Perception::new(params.clone(), &rec.rig).ok();
+
     for k in 0..n {
+        window.cover(k.saturating_sub(back), (k + ahead).min(n - 1));
+        let at = |j: usize| window.at(j);
         if counts(k) && k + half_s < n {
             let dt = half_s as f64 * period;
-            for v in mover_speeds(&movers[k], &movers[k + half_s], 1.5) {
+            for v in mover_speeds(&at(k).movers, &at(k + half_s).movers, 1.5) {
                 if v / dt >= MOVER_MIN_MPS {
                     s.entry("mover_speed_mps").or_default().push(v / dt);
                 }
             }
         }
-    }
 
-    for k in 0..n {
-        if !counts(k) {
+        'scan: {
+            if !counts(k) {
+                break 'scan;
+            }
+            let Some(sc) = window.scan0(k) else {
+                break 'scan;
+            };
+            let beams = sc.ranges.len().max(1) as f64;
+            let mut nr = 0usize;
+            let mut inv = 0usize;
+            for &r in &sc.ranges {
+                match classify_range(r, sc.range_min, sc.range_max) {
+                    Reading::NoReturn => nr += 1,
+                    Reading::Invalid => inv += 1,
+                    Reading::Hit(_) => {}
+                }
+            }
+            s.entry("no_return").or_default().push(nr as f64 / beams);
+            s.entry("surface_gaps").or_default().push(surface_gaps(
+                &sc.ranges,
+                sc.range_min,
+                sc.range_max,
+            ) as f64);
+            if k > 0 {
+                let turn = rec.instants[k - 1]
+                    .1
+                    .inverse()
+                    .compose(&rec.instants[k].1)
+                    .theta;
+                s.entry("turn_rate_dps")
+                    .or_default()
+                    .push(turn.abs().to_degrees() / period);
+            }
+            s.entry("invalid").or_default().push(inv as f64 / beams);
+            let (runs, in_runs, beside) = inner_error_runs(&sc.ranges, sc.range_min, sc.range_max);
+            s.entry("error_runs").or_default().push(runs as f64);
+            s.entry("error_beams")
+                .or_default()
+                .push(in_runs as f64 / beams);
+            s.entry("error_beside_hits")
+                .or_default()
+                .push(beside as f64);
+            let Some(p) = &at(k).pts else {
+                break 'scan;
+            };
+            for (name, d) in [("rehit_k1", 1usize), ("rehit_k4", 4)] {
+                if k + d < n && !p.world.is_empty() {
+                    let later = &at(k + d).cells;
+                    let hit = p
+                        .world
+                        .iter()
+                        .filter(|w| near_cell(later, cell(**w)))
+                        .count();
+                    s.entry(name)
+                        .or_default()
+                        .push(hit as f64 / p.world.len() as f64);
+                }
+            }
+            let bl = blobs(p);
+            s.entry("blobs_per_scan").or_default().push(bl.len() as f64);
+            for b in &bl {
+                let a = p.local[b[0]].1;
+                let z = p.local[b[b.len() - 1]].1;
+                s.entry("blob_width_m")
+                    .or_default()
+                    .push(((a[0] - z[0]).powi(2) + (a[1] - z[1]).powi(2)).sqrt());
+                s.entry("blob_beams").or_default().push(b.len() as f64);
+                let c = b
+                    .iter()
+                    .map(|&i| p.local[i].1[0].hypot(p.local[i].1[1]))
+                    .sum::<f64>()
+                    / b.len() as f64;
+                s.entry("blob_range_m").or_default().push(c);
+                if k >= one_s {
+                    let before = &at(k - one_s).cells;
+                    let new = b
+                        .iter()
+                        .filter(|&&i| !near_cell(before, cell(p.world[i])))
+                        .count();
+                    s.entry("blob_new_1s")
+                        .or_default()
+                        .push(new as f64 / b.len() as f64);
+                }
+            }
+            // Scan matching of this scan against the one 5 scans before.
+            if k >= 5
+                && let Some(prev) = &at(k - 5).pts
+                && prev.world.len() >= 20
+                && p.local.len() >= 20
+            {
+                let ip = IcpParams::default();
+                let reference = IcpReference::new(&prev.world, 0.25, ip.normal_neighbour_m);
+                // The current points in the robot's frame; the prediction is the odometry's
+                // pose.
+                let robot_pts: Vec<[f64; 2]> = p
+                    .local
+                    .iter()
+                    .map(|(_, l)| mount.pose().transform_point(*l))
+                    .collect();
+                let predicted = rec.instants[k].1;
+                if let Ok(r) = icp::align(&reference, &robot_pts, predicted, &ip)
+                    && r.converged
+                {
+                    let d = predicted.inverse().compose(&r.pose);
+                    s.entry("odom_error_k5_m").or_default().push(d.x.hypot(d.y));
+                    s.entry("icp_heading_k5_deg")
+                        .or_default()
+                        .push(d.theta.abs().to_degrees());
+                }
+            }
+        }
+
+        let Some(perception) = perception.as_mut() else {
+            continue;
+        };
+        let (scans, odom) = &rec.instants[k];
+        if perception.update(scans, *odom).is_err() || !counts(k) {
             continue;
         }
-        let Some(sc) = scan0(k) else { continue };
-        let beams = sc.ranges.len().max(1) as f64;
-        let mut nr = 0usize;
-        let mut inv = 0usize;
-        for &r in &sc.ranges {
-            match classify_range(r, sc.range_min, sc.range_max) {
-                Reading::NoReturn => nr += 1,
-                Reading::Invalid => inv += 1,
-                Reading::Hit(_) => {}
-            }
-        }
-        s.entry("no_return").or_default().push(nr as f64 / beams);
-        s.entry("surface_gaps").or_default().push(surface_gaps(
-            &sc.ranges,
-            sc.range_min,
-            sc.range_max,
-        ) as f64);
-        if k > 0 {
-            let turn = rec.instants[k - 1]
-                .1
-                .inverse()
-                .compose(&rec.instants[k].1)
-                .theta;
-            s.entry("turn_rate_dps")
-                .or_default()
-                .push(turn.abs().to_degrees() / period);
-        }
-        s.entry("invalid").or_default().push(inv as f64 / beams);
-        let (runs, in_runs, beside) = inner_error_runs(&sc.ranges, sc.range_min, sc.range_max);
-        s.entry("error_runs").or_default().push(runs as f64);
-        s.entry("error_beams")
-            .or_default()
-            .push(in_runs as f64 / beams);
-        s.entry("error_beside_hits")
-            .or_default()
-            .push(beside as f64);
-        let Some(p) = &pts[k] else { continue };
-        for (name, d) in [("rehit_k1", 1usize), ("rehit_k4", 4)] {
-            if k + d < n && !p.world.is_empty() {
-                let hit = p
-                    .world
-                    .iter()
-                    .filter(|w| near_cell(&cells[k + d], cell(**w)))
-                    .count();
-                s.entry(name)
-                    .or_default()
-                    .push(hit as f64 / p.world.len() as f64);
-            }
-        }
-        let bl = blobs(p);
-        s.entry("blobs_per_scan").or_default().push(bl.len() as f64);
-        for b in &bl {
-            let a = p.local[b[0]].1;
-            let z = p.local[b[b.len() - 1]].1;
-            s.entry("blob_width_m")
-                .or_default()
-                .push(((a[0] - z[0]).powi(2) + (a[1] - z[1]).powi(2)).sqrt());
-            s.entry("blob_beams").or_default().push(b.len() as f64);
-            let c = b
-                .iter()
-                .map(|&i| p.local[i].1[0].hypot(p.local[i].1[1]))
-                .sum::<f64>()
-                / b.len() as f64;
-            s.entry("blob_range_m").or_default().push(c);
-            if k >= one_s {
-                let new = b
-                    .iter()
-                    .filter(|&&i| !near_cell(&cells[k - one_s], cell(p.world[i])))
-                    .count();
-                s.entry("blob_new_1s")
-                    .or_default()
-                    .push(new as f64 / b.len() as f64);
-            }
-        }
-        // Scan matching of this scan against the one 5 scans before.
-        if k >= 5
-            && let Some(prev) = &pts[k - 5]
-            && prev.world.len() >= 20
-            && p.local.len() >= 20
-        {
-            let ip = IcpParams::default();
-            let reference = IcpReference::new(&prev.world, 0.25, ip.normal_neighbour_m);
-            // The current points in the robot's frame; the prediction is the odometry's pose.
-            let robot_pts: Vec<[f64; 2]> = p
-                .local
-                .iter()
-                .map(|(_, l)| mount.pose().transform_point(*l))
-                .collect();
-            let predicted = rec.instants[k].1;
-            if let Ok(r) = icp::align(&reference, &robot_pts, predicted, &ip)
-                && r.converged
-            {
-                let d = predicted.inverse().compose(&r.pose);
-                s.entry("odom_error_k5_m").or_default().push(d.x.hypot(d.y));
-                s.entry("icp_heading_k5_deg")
-                    .or_default()
-                    .push(d.theta.abs().to_degrees());
-            }
-        }
-    }
-
-    // The detector's front end: local minima, their gap and P_new.
-    if let Ok(mut perception) = Perception::new(params.clone(), &rec.rig) {
-        for (k, (scans, odom)) in rec.instants.iter().enumerate() {
-            if perception.update(scans, *odom).is_err() || !counts(k) {
+        for pat in perception.patterns() {
+            if pat.laser_xy[0].hypot(pat.laser_xy[1]) > NEAR_M {
                 continue;
             }
-            for pat in perception.patterns() {
-                if pat.laser_xy[0].hypot(pat.laser_xy[1]) > NEAR_M {
-                    continue;
+            if k >= 3 * one_s && pat.instants > 0 && pat.n_max >= 2 {
+                let c = cell(pat.odom_xy);
+                let before = k - 3 * one_s..k - one_s;
+                let seen = before.len() as f64;
+                let hit = before.filter(|&j| near_cell(&at(j).cells, c)).count() as f64;
+                if hit >= 0.3 * seen {
+                    let view = pat.view(2);
+                    let newness = (1..=pat.instants)
+                        .map(|tb| {
+                            let row = view.row(tb);
+                            row.iter().map(|v| f64::from(*v)).sum::<f64>() / row.len().max(1) as f64
+                        })
+                        .fold(0.0, f64::max);
+                    s.entry("structure_pnew").or_default().push(newness);
                 }
-                if k >= 3 * one_s && pat.instants > 0 && pat.n_max >= 2 {
-                    let c = cell(pat.odom_xy);
-                    let window = k - 3 * one_s..k - one_s;
-                    let seen = window.len() as f64;
-                    let hit = window.filter(|&j| near_cell(&cells[j], c)).count() as f64;
-                    if hit >= 0.3 * seen {
-                        let view = pat.view(2);
-                        let newness = (1..=pat.instants)
-                            .map(|tb| {
-                                let row = view.row(tb);
-                                row.iter().map(|v| f64::from(*v)).sum::<f64>()
-                                    / row.len().max(1) as f64
-                            })
-                            .fold(0.0, f64::max);
-                        s.entry("structure_pnew").or_default().push(newness);
-                    }
-                }
-                s.entry("minimum_gap_m")
-                    .or_default()
-                    .push(f64::from(pat.gap));
-                if pat.instants > 0 {
-                    let view = pat.view(0);
-                    let row = view.row(pat.instants);
-                    if !row.is_empty() {
-                        let m = row.iter().map(|v| f64::from(*v)).sum::<f64>() / row.len() as f64;
-                        s.entry("pattern_pnew").or_default().push(m);
-                    }
+            }
+            s.entry("minimum_gap_m")
+                .or_default()
+                .push(f64::from(pat.gap));
+            if pat.instants > 0 {
+                let view = pat.view(0);
+                let row = view.row(pat.instants);
+                if !row.is_empty() {
+                    let m = row.iter().map(|v| f64::from(*v)).sum::<f64>() / row.len() as f64;
+                    s.entry("pattern_pnew").or_default().push(m);
                 }
             }
         }
