@@ -22,6 +22,11 @@ pub const ERROR_RUNS_PER_SCAN: f64 = 1.0;
 pub const MOVING_SHARE: f64 = 0.2;
 /// Shortest still lead-in that becomes a phase of its own, seconds.
 pub const LEAD_IN_MIN_S: f64 = 1.0;
+/// Most scan periods an evaluation simulates. A longer recording's statistics are still read
+/// from all of it, but each evaluation simulates this many periods of it (the samples of a
+/// distribution need not be as many as the recording's): at 7.5 Hz 173 s, at 40 Hz 32.5 s. The
+/// shared recordings are shorter (at most 1,265 scans), so this changes nothing for them.
+pub const MAX_SIMULATED_PERIODS: f64 = 1_300.0;
 /// Half-width of the sectors (ahead, left, right) a still scanner's room is read in, degrees.
 pub const ROOM_SECTOR_DEG: f64 = 7.5;
 /// Share of the scans in which a beam must hit something (neither an error value nor the
@@ -179,6 +184,9 @@ pub struct LogFacts {
     pub moving: bool,
     /// The recording's length, seconds.
     pub duration_s: f64,
+    /// How long an evaluation simulates: the recording's length, at most
+    /// [`MAX_SIMULATED_PERIODS`] scan periods, seconds.
+    pub simulated_s: f64,
     /// How long it stands still before it first moves, seconds.
     pub lead_in_s: f64,
     /// Its median speed while moving, m/s (odometry).
@@ -271,6 +279,9 @@ pub fn log_facts(real: &ScanSequence, rig: LogRig) -> LogFacts {
             && runs as f64 >= ERROR_RUNS_PER_SCAN * scans.len() as f64,
         moving,
         duration_s,
+        simulated_s: duration_s
+            .max(period_s)
+            .min(MAX_SIMULATED_PERIODS * period_s),
         lead_in_s,
         speed_mps,
         period_s,
@@ -292,7 +303,7 @@ impl LogFacts {
             laser.blocked_to_deg = self.blocked_deg.map(|b| b[1]);
             laser.no_echo_error_value = self.no_echo_error_value;
         }
-        let duration = self.duration_s.max(self.period_s);
+        let duration = self.simulated_s;
         let still = |d: f64| PhaseConfig {
             duration_s: d,
             robot_speed_mps: 0.0,
@@ -308,11 +319,10 @@ impl LogFacts {
                     .map(|p| p.motion)
                     .unwrap_or_default();
                 let mut phases = Vec::new();
-                let lead = self.lead_in_s.min(duration / 2.0);
-                if lead >= LEAD_IN_MIN_S {
+                let lead = self.still_lead_s();
+                if lead > 0.0 {
                     phases.push(still(lead));
                 }
-                let lead = phases.first().map_or(0.0, |p| p.duration_s);
                 phases.push(PhaseConfig {
                     duration_s: duration - lead,
                     robot_speed_mps: v.max(0.05),
@@ -346,25 +356,39 @@ impl LogFacts {
         set
     }
 
+    /// The still phase before a driving robot's first move in an evaluation: the recording's
+    /// lead-in (in proportion when [`Self::simulated_s`] is cut short), at most half the
+    /// simulation, none under [`LEAD_IN_MIN_S`].
+    pub fn still_lead_s(&self) -> f64 {
+        let whole = self.duration_s.max(self.period_s);
+        let lead = if self.simulated_s < whole {
+            self.lead_in_s * self.simulated_s / whole
+        } else {
+            self.lead_in_s
+        }
+        .min(self.simulated_s / 2.0);
+        if lead >= LEAD_IN_MIN_S { lead } else { 0.0 }
+    }
+
     /// One line on what the phases are, for the report and the written file.
     pub fn phases_line(&self) -> String {
-        match self.speed_mps {
+        let d = self.simulated_s;
+        let lead = self.still_lead_s();
+        let line = match self.speed_mps {
             Some(v) if self.moving => format!(
-                "the robot stands {:.1} s, then drives {:.1} s at {:.2} m/s (median odometry speed)",
-                if self.lead_in_s >= LEAD_IN_MIN_S {
-                    self.lead_in_s.min(self.duration_s / 2.0)
-                } else {
-                    0.0
-                },
-                self.duration_s
-                    - if self.lead_in_s >= LEAD_IN_MIN_S {
-                        self.lead_in_s.min(self.duration_s / 2.0)
-                    } else {
-                        0.0
-                    },
-                v
+                "the robot stands {lead:.1} s, then drives {:.1} s at {v:.2} m/s (median odometry speed)",
+                d - lead
             ),
-            _ => format!("the robot stands still for {:.1} s", self.duration_s),
+            _ => format!("the robot stands still for {d:.1} s"),
+        };
+        if d < self.duration_s.max(self.period_s) {
+            format!(
+                "{line}; each evaluation simulates {d:.1} s of the recording's {:.1} s \
+                 ({MAX_SIMULATED_PERIODS} scans)",
+                self.duration_s
+            )
+        } else {
+            line
         }
     }
 }
@@ -410,6 +434,72 @@ mod tests {
                 scan_of(k, ranges)
             })
             .collect()
+    }
+
+    /// A still recording of 2,000 scans at 10 Hz (199.9 s) is simulated for 1,300 periods
+    /// (130 s) per evaluation, and the phases line says so; one of 500 scans as it is.
+    #[test]
+    fn an_evaluation_simulates_at_most_1300_scan_periods() {
+        let rig = |scans: &[LaserScan]| LogRig {
+            mount: LaserMount::default(),
+            increment_deg: 1.0,
+            beams: scans[0].ranges.len(),
+            range_max_m: 5.6,
+            range_min_m: 0.03,
+            rate_hz: Some(10.0),
+        };
+        let seq = |n: usize| {
+            let all = scans(n, 0);
+            let rig = rig(&all);
+            let real = ScanSequence {
+                rig: vec![rig.mount],
+                instants: all
+                    .into_iter()
+                    .map(|s| (vec![s], qftr_core::scan::Pose2::default()))
+                    .collect(),
+            };
+            log_facts(&real, rig)
+        };
+        let long = seq(2000);
+        assert!(
+            (long.duration_s - 199.9).abs() < 1e-6,
+            "{}",
+            long.duration_s
+        );
+        assert!(
+            (long.simulated_s - 130.0).abs() < 1e-6,
+            "{}",
+            long.simulated_s
+        );
+        let line = long.phases_line();
+        assert!(
+            line.starts_with("the robot stands still for 130.0 s;")
+                && line.contains("130.0 s of the recording's 199.9 s"),
+            "{line}"
+        );
+        let mut s = qftr_scenarios::resolve("still-lobby").unwrap();
+        long.apply(&mut s);
+        let total: f64 = s.sim.phase.iter().map(|p| p.duration_s).sum();
+        assert!((total - 130.0).abs() < 1e-6, "{total}");
+        // Driving after a 30 s lead-in: the evaluation's lead-in in proportion, 30 * 130 / 199.9.
+        let driving = LogFacts {
+            moving: true,
+            speed_mps: Some(0.8),
+            lead_in_s: 30.0,
+            ..long.clone()
+        };
+        let lead = driving.still_lead_s();
+        assert!((lead - 30.0 * 130.0 / 199.9).abs() < 1e-9, "{lead}");
+        driving.apply(&mut s);
+        let d: Vec<f64> = s.sim.phase.iter().map(|p| p.duration_s).collect();
+        assert_eq!(d.len(), 2);
+        assert!(
+            (d[0] - lead).abs() < 1e-12 && (d[0] + d[1] - 130.0).abs() < 1e-9,
+            "{d:?}"
+        );
+        let short = seq(500);
+        assert!((short.simulated_s - short.duration_s).abs() < 1e-12);
+        assert_eq!(short.phases_line(), "the robot stands still for 49.9 s");
     }
 
     #[test]
@@ -505,6 +595,7 @@ mod tests {
             no_echo_error_value: false,
             moving: false,
             duration_s: 1.0,
+            simulated_s: 1.0,
             lead_in_s: 1.0,
             speed_mps: None,
             period_s: 0.1,
