@@ -357,6 +357,17 @@ fn without_odometry(log: &str) -> String {
     out
 }
 
+/// The laser messages and the detections in them of `qftr detect --json`'s output.
+fn scans_and_detections(stdout: &[u8]) -> (usize, usize) {
+    let (mut scans, mut detections) = (0usize, 0usize);
+    for line in String::from_utf8_lossy(stdout).lines() {
+        let scan: serde_json::Value = serde_json::from_str(line).expect("a JSON line");
+        scans += 1;
+        detections += scan["detections"].as_array().expect("detections").len();
+    }
+    (scans, detections)
+}
+
 /// The robot's knowledge base on a people-free lobby seen by the still chair through a driver
 /// without odometry (the simulated log with its poses taken out, so `detect` reads it with
 /// scan matching, as a real still recording): at most 0.3 detections per scan on average over
@@ -403,12 +414,7 @@ fn the_still_robot_without_odometry_sees_few_people_in_an_empty_lobby() {
         );
         assert!(o.status.success(), "detect: {}", stderr(&o));
         assert!(stderr(&o).contains("scan matching"), "{}", stderr(&o));
-        let (mut scans, mut detections) = (0usize, 0usize);
-        for line in String::from_utf8_lossy(&o.stdout).lines() {
-            let scan: serde_json::Value = serde_json::from_str(line).expect("a JSON line");
-            scans += 1;
-            detections += scan["detections"].as_array().expect("detections").len();
-        }
+        let (scans, detections) = scans_and_detections(&o.stdout);
         assert!(scans > 500, "{scans} scans");
         per_scan.push(detections as f64 / scans as f64);
     }
@@ -471,12 +477,7 @@ fn the_driving_robot_sees_few_people_where_nobody_is_in_five_places() {
         for kb in &kbs {
             let o = qftr_in(tmp.path(), &["detect", "--kb", kb, "--log", &log, "--json"]);
             assert!(o.status.success(), "detect {place} {kb}: {}", stderr(&o));
-            let (mut scans, mut detections) = (0usize, 0usize);
-            for line in String::from_utf8_lossy(&o.stdout).lines() {
-                let scan: serde_json::Value = serde_json::from_str(line).expect("a JSON line");
-                scans += 1;
-                detections += scan["detections"].as_array().expect("detections").len();
-            }
+            let (scans, detections) = scans_and_detections(&o.stdout);
             assert!(scans > 1000, "{place}: {scans} scans");
             per_scan.push(detections as f64 / scans as f64);
         }
