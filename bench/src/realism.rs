@@ -415,7 +415,6 @@ pub fn statistics(rec: &ScanSequence, params: &PerceptionParams) -> Samples {
     let counts = |k: usize| use_all || moving[k];
 
     // Laser 0 carries the scan statistics (the other lasers' would be pooled the same way).
-    let mount = rec.rig.first().copied().unwrap_or_default();
     let half_s = ((0.5 / period).round() as usize).max(1);
     // How far the statistics of scan k look ahead (movers 0.5 s on, re-hits 4 scans on) and
     // back (structure 3 s before, scan matching 5 scans before, movers' cells 1 s before).
@@ -534,7 +533,7 @@ pub fn statistics(rec: &ScanSequence, params: &PerceptionParams) -> Samples {
                 let robot_pts: Vec<[f64; 2]> = p
                     .local
                     .iter()
-                    .map(|(_, l)| mount.pose().transform_point(*l))
+                    .map(|(_, l)| window.mount.pose().transform_point(*l))
                     .collect();
                 let predicted = rec.instants[k].1;
                 if let Ok(r) = icp::align(&reference, &robot_pts, predicted, &ip)
