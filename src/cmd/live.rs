@@ -170,49 +170,56 @@ pub fn run(args: Args) -> CmdResult {
         eprintln!("foxglove: ws://{}:{}", args.foxglove_host, view.port());
         sinks.push(Box::new(view));
     }
-    let mut node = if args.ros2 {
-        let mut n = ros2::node("qftr_live", ros2::domain_id(args.domain_id)?)?;
+    let (mut node, reader) = if args.ros2 {
+        // The scans and odometry are subscribed to only when no log plays them.
+        let subscribe = log.is_none();
+        let (dt, tt) = (args.detections_topic.clone(), args.tracks_topic.clone());
+        let (st, ot) = (args.scan_topic.clone(), args.odom_topic.clone());
+        let mut names = vec![dt.clone(), tt.clone()];
+        if subscribe {
+            names.extend(st.iter().chain(&ot).cloned());
+        }
+        let what = format!("publishers and subscriptions on {}", names.join(", "));
+        let (n, (detections, tracks, reader)) = ros2::node_with(
+            "qftr_live",
+            ros2::domain_id(args.domain_id)?,
+            &what,
+            ros2::SETUP_DEADLINE,
+            ros2::SETUP_ATTEMPTS,
+            move |n| {
+                let detections =
+                    ros2::publisher(n, &dt, "geometry_msgs", "PoseArray", ros2::default_qos())?;
+                let tracks = ros2::publisher(n, &tt, "nav_msgs", "Odometry", ros2::default_qos())?;
+                if !subscribe {
+                    return Ok((detections, tracks, None));
+                }
+                let scans = st
+                    .iter()
+                    .map(|t| {
+                        ros2::subscription(n, t, "sensor_msgs", "LaserScan", ros2::sensor_qos())
+                    })
+                    .collect::<anyhow::Result<Vec<_>>>()?;
+                let odom = match &ot {
+                    Some(t) => Some(ros2::subscription(
+                        n,
+                        t,
+                        "nav_msgs",
+                        "Odometry",
+                        ros2::sensor_qos(),
+                    )?),
+                    None => None,
+                };
+                Ok((detections, tracks, Some(ros2::Reader { scans, odom })))
+            },
+        )?;
         sinks.push(Box::new(ros2::Ros2Sink {
-            detections: ros2::publisher(
-                &mut n,
-                &args.detections_topic,
-                "geometry_msgs",
-                "PoseArray",
-                ros2::default_qos(),
-            )?,
-            tracks: ros2::publisher(
-                &mut n,
-                &args.tracks_topic,
-                "nav_msgs",
-                "Odometry",
-                ros2::default_qos(),
-            )?,
+            detections,
+            tracks,
             tracks_frame: args.tracks_frame.clone(),
         }));
-        Some(n)
+        (Some(n), reader)
     } else {
-        None
-    };
-    let reader = match (&log, node.as_mut()) {
-        (None, Some(n)) => {
-            let scans = args
-                .scan_topic
-                .iter()
-                .map(|t| ros2::subscription(n, t, "sensor_msgs", "LaserScan", ros2::sensor_qos()))
-                .collect::<anyhow::Result<Vec<_>>>()?;
-            let odom = match &args.odom_topic {
-                Some(t) => Some(ros2::subscription(
-                    n,
-                    t,
-                    "nav_msgs",
-                    "Odometry",
-                    ros2::sensor_qos(),
-                )?),
-                None => None,
-            };
-            Some(ros2::Reader { scans, odom })
-        }
-        _ => None,
+        (None, None)
     };
     if let Some(d) = args.duration {
         std::thread::spawn(move || {

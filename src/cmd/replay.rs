@@ -61,29 +61,49 @@ pub fn run(args: Args) -> CmdResult {
             }
         })
     };
-    let mut node = ros2::node("qftr_replay", ros2::domain_id(args.domain_id)?)?;
-    let scans = (0..lasers)
-        .map(|k| {
-            ros2::publisher::<LaserScan>(
-                &mut node,
-                &topic(k),
-                "sensor_msgs",
-                "LaserScan",
-                ros2::sensor_qos(),
-            )
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let odom = if args.odom_topic == "none" {
-        None
-    } else {
-        Some(ros2::publisher::<Odometry>(
-            &mut node,
-            &args.odom_topic,
-            "nav_msgs",
-            "Odometry",
-            ros2::sensor_qos(),
-        )?)
-    };
+    let topics: Vec<String> = (0..lasers).map(topic).collect();
+    let odom_topic = (args.odom_topic != "none").then(|| args.odom_topic.clone());
+    let what = format!(
+        "publishers on {}",
+        topics
+            .iter()
+            .chain(&odom_topic)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let (node, (scans, odom)) = ros2::node_with(
+        "qftr_replay",
+        ros2::domain_id(args.domain_id)?,
+        &what,
+        ros2::SETUP_DEADLINE,
+        ros2::SETUP_ATTEMPTS,
+        move |node| {
+            let scans = topics
+                .iter()
+                .map(|t| {
+                    ros2::publisher::<LaserScan>(
+                        node,
+                        t,
+                        "sensor_msgs",
+                        "LaserScan",
+                        ros2::sensor_qos(),
+                    )
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            let odom = match &odom_topic {
+                None => None,
+                Some(t) => Some(ros2::publisher::<Odometry>(
+                    node,
+                    t,
+                    "nav_msgs",
+                    "Odometry",
+                    ros2::sensor_qos(),
+                )?),
+            };
+            Ok((scans, odom))
+        },
+    )?;
     signal::install();
     if args.wait_s > 0.0 {
         let all: Vec<&Publisher<LaserScan>> = scans.iter().collect();

@@ -58,6 +58,66 @@ pub fn node(name: &str, domain: u16) -> anyhow::Result<Node> {
     Ok(node)
 }
 
+/// How long making a node and its endpoints may take before that participant is given up
+/// (see [`node_with`]).
+pub const SETUP_DEADLINE: Duration = Duration::from_secs(10);
+
+/// Participants [`node_with`] makes before it gives up.
+pub const SETUP_ATTEMPTS: usize = 3;
+
+/// A node named `name` on `domain` and what `setup` makes on it (its publishers and
+/// subscriptions), made on a thread of their own. RustDDS 0.11 can block for good while it
+/// creates an endpoint (a bounded channel to its event loop, sent to while it holds the
+/// participant's discovery database), seen once in some ten test runs on a loaded machine:
+/// a participant not done after `deadline` is left behind with its thread and a new one is
+/// made, `attempts` times in all; then the error says what did not finish. `what` names the
+/// endpoints for that message.
+pub fn node_with<T: Send + 'static>(
+    name: &str,
+    domain: u16,
+    what: &str,
+    deadline: Duration,
+    attempts: usize,
+    setup: impl Fn(&mut Node) -> anyhow::Result<T> + Send + Sync + 'static,
+) -> anyhow::Result<(Node, T)> {
+    let setup = std::sync::Arc::new(setup);
+    for attempt in 1..=attempts.max(1) {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (name_t, setup) = (name.to_string(), std::sync::Arc::clone(&setup));
+        std::thread::Builder::new()
+            .name("ros2-setup".into())
+            .spawn(move || {
+                let made = node(&name_t, domain).and_then(|mut n| {
+                    let t = setup(&mut n)?;
+                    Ok((n, t))
+                });
+                let _ = tx.send(made);
+            })
+            .context("starting the DDS setup")?;
+        match rx.recv_timeout(deadline) {
+            Ok(made) => return made,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => eprintln!(
+                "ros2: {name}: DDS did not finish making {what} in {:.0} s (attempt {attempt} \
+                 of {attempts}){}",
+                deadline.as_secs_f64(),
+                if attempt < attempts {
+                    "; starting a new participant"
+                } else {
+                    ""
+                }
+            ),
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                anyhow::bail!("ros2: {name}: the DDS setup thread ended without an answer")
+            }
+        }
+    }
+    anyhow::bail!(
+        "ros2: {name} on DDS domain {domain}: making {what} did not finish in {:.0} s, {attempts} \
+         times (RustDDS blocked); try again",
+        deadline.as_secs_f64()
+    )
+}
+
 /// Waits until a publisher of `publishers` has a matched subscription, at most `timeout`;
 /// returns whether one has.
 pub fn wait_for_subscribers<M: serde::Serialize>(
@@ -478,6 +538,54 @@ mod tests {
         assert!((age - 0.25).abs() < 1e-12);
         let (p, age) = b.at(5.0).unwrap();
         assert_eq!((p.x, age), (2.0, 3.0));
+    }
+
+    /// A domain of its own per test process, away from the integration tests' (11-210).
+    fn test_domain(k: u32) -> u16 {
+        (std::process::id() % 10 + 220 + k) as u16
+    }
+
+    #[test]
+    fn a_setup_that_blocks_is_left_behind_and_made_again() {
+        use std::sync::atomic::AtomicUsize;
+        let calls = std::sync::Arc::new(AtomicUsize::new(0));
+        let c = std::sync::Arc::clone(&calls);
+        // The first participant's setup never finishes (as RustDDS blocking in an endpoint's
+        // creation); the second one's does.
+        let (_node, made) = node_with(
+            "qftr_setup_test",
+            test_domain(0),
+            "a test publisher",
+            Duration::from_secs(5),
+            3,
+            move |n| {
+                if c.fetch_add(1, Ordering::SeqCst) == 0 {
+                    std::thread::sleep(Duration::from_secs(3600));
+                }
+                publisher::<Odometry>(n, "/setup_test", "nav_msgs", "Odometry", sensor_qos())
+                    .map(|_| "made")
+            },
+        )
+        .expect("the second participant");
+        assert_eq!((made, calls.load(Ordering::SeqCst)), ("made", 2));
+        // Every attempt blocked: an error naming what did not finish, after the attempts.
+        let start = Instant::now();
+        let Err(e) = node_with(
+            "qftr_setup_test",
+            test_domain(1),
+            "a publisher on /never",
+            Duration::from_millis(300),
+            2,
+            |_| -> anyhow::Result<()> {
+                std::thread::sleep(Duration::from_secs(3600));
+                Ok(())
+            },
+        ) else {
+            panic!("no participant finishes, yet one did");
+        };
+        assert!(e.to_string().contains("a publisher on /never"), "{e}");
+        assert!(e.to_string().contains("2 times"), "{e}");
+        assert!(start.elapsed() < Duration::from_secs(60));
     }
 
     #[test]
