@@ -40,7 +40,7 @@ pub fn funnel_simulation(
         max: std::f64::consts::PI,
     };
     let mut funnel = Funnel::new(Unit::Person, Wedge::unlimited(all));
-    run.each_sampled(s, |f, patterns, scored| {
+    run.each_sampled(s, kb, |f, patterns, detected, scored| {
         // Patterns are in the odometry frame, people in the world: both to the robot's.
         let from_odom = f.odom.inverse();
         let candidates: Vec<Candidate> = patterns
@@ -53,8 +53,9 @@ pub fn funnel_simulation(
             .collect();
         let detections: Vec<[f64; 2]> = patterns
             .iter()
-            .filter(|p| kb.is_moving(p))
-            .map(|p| from_odom.transform_point(p.odom_xy))
+            .zip(detected)
+            .filter(|(_, d)| **d)
+            .map(|(p, _)| from_odom.transform_point(p.odom_xy))
             .collect();
         let hits: Vec<[f64; 2]> = f
             .scans

@@ -8,6 +8,7 @@ use crate::moving_people::{Classed, score_moving};
 use crate::person::{Window, score};
 use crate::report::{DetectionFigures, PersonLevels};
 use crate::visible::visible_people;
+use qftr_core::dwell::Dwell;
 use qftr_core::method::KnowledgeBase;
 use qftr_core::pattern::Pattern;
 use qftr_core::perception::Perception;
@@ -53,14 +54,15 @@ pub fn person_levels(
     // With the target `people`: the visible people classed walking or standing.
     let split = !s.dataset.target.is_moving();
     let mut classed: BTreeMap<usize, Vec<Classed>> = BTreeMap::new();
-    SimRun::new(s, seed, kb)?.each_sampled(s, |f, patterns, scored| {
+    SimRun::new(s, seed, kb)?.each_sampled(s, kb, |f, patterns, detected, scored| {
         // Detections are in the odometry frame, people in the world: both to the robot's.
         let from_odom = f.odom.inverse();
         detections.push(
             patterns
                 .iter()
-                .filter(|p| kb.is_moving(p))
-                .map(|p| from_odom.transform_point(p.odom_xy))
+                .zip(detected)
+                .filter(|(_, d)| **d)
+                .map(|(p, _)| from_odom.transform_point(p.odom_xy))
                 .collect(),
         );
         let seen = visible_people(&f.labels);
@@ -112,6 +114,8 @@ pub(crate) struct SimRun {
     pub(crate) perception: Perception,
     /// Which of the simulated people are scored.
     pub(crate) scored: ScoredPeople,
+    /// The knowledge base's dwell filter (`perception.dwell_s`).
+    pub(crate) dwell: Dwell,
 }
 
 impl SimRun {
@@ -127,6 +131,7 @@ impl SimRun {
             .perception
             .clone()
             .unwrap_or_else(|| s.perception.clone());
+        let dwell = Dwell::of(kb, &params);
         let perception = Perception::new(params, &sim.rig())
             .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
         // Nobody leaves a plan (a building, a map, hand walls): everyone in it is inside. In a
@@ -147,6 +152,7 @@ impl SimRun {
             sim,
             perception,
             scored,
+            dwell,
         })
     }
 }
@@ -154,11 +160,14 @@ impl SimRun {
 impl SimRun {
     /// Runs the simulation to its end, every frame through the front end, and hands each
     /// frame the data set of `s` samples (every `sample_every`-th once `t_before` frames of
-    /// history exist) to `visit` with its patterns and the people scored.
+    /// history exist) to `visit` with its patterns, which of them `kb` detects and the people
+    /// scored. With the dwell filter on, `kb` reads every frame after the first `t_before`
+    /// (the filter needs each one), not only the sampled ones.
     pub(crate) fn each_sampled(
         mut self,
         s: &Scenario,
-        mut visit: impl FnMut(&Frame, &[Pattern], &ScoredPeople),
+        kb: &KnowledgeBase,
+        mut visit: impl FnMut(&Frame, &[Pattern], &[bool], &ScoredPeople),
     ) -> Result<(), PersonLevelError> {
         let (every, warmup) = (
             s.dataset.sample_every.max(1),
@@ -168,10 +177,18 @@ impl SimRun {
             self.perception
                 .update(&f.scans, f.odom)
                 .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
-            if f.index < warmup || !f.index.is_multiple_of(every) {
+            if f.index < warmup {
                 continue;
             }
-            visit(&f, &self.perception.patterns(), &self.scored);
+            let sampled = f.index.is_multiple_of(every);
+            if !sampled && !self.dwell.is_on() {
+                continue;
+            }
+            let patterns = self.perception.patterns();
+            let detected = self.dwell.detect(kb, f.time, &patterns);
+            if sampled {
+                visit(&f, &patterns, &detected, &self.scored);
+            }
         }
         Ok(())
     }

@@ -44,6 +44,7 @@ pub fn track_simulation(
         mut sim,
         mut perception,
         scored,
+        mut dwell,
     } = SimRun::new(s, seed, kb)?;
     let warmup = perception.params().t_before;
     let mut tracker = Tracker::new(tp.clone())?;
@@ -54,11 +55,13 @@ pub fn track_simulation(
         perception
             .update(&f.scans, f.odom)
             .map_err(|e| PersonLevelError::Perception(e.to_string()))?;
-        let points: Vec<[f64; 2]> = perception
-            .patterns()
+        let patterns = perception.patterns();
+        let detected = dwell.detect(kb, f.time, &patterns);
+        let points: Vec<[f64; 2]> = patterns
             .iter()
-            .filter(|p| kb.is_moving(p))
-            .map(|p| p.odom_xy)
+            .zip(&detected)
+            .filter(|(_, d)| **d)
+            .map(|(p, _)| p.odom_xy)
             .collect();
         let legs = leg_detections(perception.grid(), &points, tp);
         tracker.update(f.time, &legs);

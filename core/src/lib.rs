@@ -14,6 +14,7 @@
 pub mod candidates;
 pub mod chromosome;
 pub mod dataset;
+pub mod dwell;
 pub mod features;
 pub mod fuzzy;
 pub mod grid;

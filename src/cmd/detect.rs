@@ -89,17 +89,26 @@ pub struct DetectRun {
     pub first_failure: Option<String>,
     /// The first message of the last instant refused.
     last_failed: Option<usize>,
+    /// The places detected so far (the target `moving`'s dwell filter).
+    dwell: qftr_core::dwell::Dwell,
 }
 
 impl DetectRun {
-    /// A run with nothing detected or refused yet, room for `scans` laser messages.
-    pub(crate) fn with_capacity(scans: usize) -> Self {
+    /// A run of `kb` with perception `params` (its dwell filter) with nothing detected or
+    /// refused yet, room for `scans` laser messages.
+    pub(crate) fn new(scans: usize, kb: &KnowledgeBase, params: &PerceptionParams) -> Self {
         Self {
             scans: Vec::with_capacity(scans),
             failed: 0,
             first_failure: None,
             last_failed: None,
+            dwell: qftr_core::dwell::Dwell::of(kb, params),
         }
+    }
+
+    /// Forgets the places the dwell filter knows (the detector starts again).
+    pub(crate) fn forget_places(&mut self) {
+        self.dwell.forget();
     }
 }
 
@@ -148,8 +157,8 @@ pub fn detect_log_patterns(
     for m in &log.lasers {
         rig.see(m, path)?;
     }
+    let mut run = DetectRun::new(log.lasers.len(), kb, &params);
     let mut perception = rig.perception(params, path)?;
-    let mut run = DetectRun::with_capacity(log.lasers.len());
     let mut patterns = Vec::new();
     for inst in log.instants() {
         let line = log.lasers.get(inst.first_message).map_or(0, |m| m.line);
@@ -291,6 +300,19 @@ pub(crate) fn detect_instant(
                     });
                 }
             }
+            // What stays at one place is not moving (`perception.dwell_s`).
+            if run.dwell.is_on() {
+                let t = inst.scans.first().map_or(f64::NAN, |s| s.timestamp);
+                let all: Vec<[f64; 2]> = per_msg
+                    .iter()
+                    .flat_map(|m| m.detections.iter().map(|d| d.odom_xy))
+                    .collect();
+                let keep = run.dwell.keep(t, &all);
+                let mut k = keep.into_iter();
+                for m in per_msg.iter_mut() {
+                    m.detections.retain(|_| k.next().unwrap_or(true));
+                }
+            }
         }
         Err(e) => {
             run.failed += 1;
@@ -411,8 +433,8 @@ pub fn stream_log(
         .into());
     }
     super::odometry::apply_known(odometry, rig.moves, path, &mut params);
+    let mut run = DetectRun::new(0, kb, &params);
     let mut perception = rig.perception(params, path)?;
-    let mut run = DetectRun::with_capacity(0);
     let mut instants = InstantStream::new(CarmenStream::open(path, opts).map_err(input)?);
     let mut stopped = false;
     let mut patterns = Vec::new();

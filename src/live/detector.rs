@@ -111,6 +111,7 @@ impl LiveDetector {
         gap_s: f64,
     ) -> anyhow::Result<Self> {
         let perception = Perception::new(params.clone(), &rig)?;
+        let run = DetectRun::new(0, &kb, &params);
         let tracker = Tracker::new(tp.clone())?;
         let n = rig.len();
         Ok(Self {
@@ -120,7 +121,7 @@ impl LiveDetector {
             tp,
             perception,
             tracker,
-            run: DetectRun::with_capacity(0),
+            run,
             patterns: Vec::new(),
             beams: vec![None; n],
             last: vec![f64::NEG_INFINITY; n],
@@ -156,6 +157,7 @@ impl LiveDetector {
     fn restart(&mut self) -> anyhow::Result<()> {
         self.perception = Perception::new(self.params.clone(), &self.rig)?;
         self.tracker = Tracker::new(self.tp.clone())?;
+        self.run.forget_places();
         self.last.iter_mut().for_each(|t| *t = f64::NEG_INFINITY);
         Ok(())
     }

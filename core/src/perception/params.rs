@@ -118,6 +118,16 @@ pub struct PerceptionParams {
     /// each scan, a run at an end of the field of view is the robot's body). Every reader keeps
     /// the log's raw ranges; the front end applies this one meaning to all of them.
     pub error_values: ErrorValues,
+    /// With the target `moving`: a detection within `dwell_m` of a place of the odometry
+    /// frame detected without a break since more than `dwell_s` ago is dropped (see
+    /// [`crate::dwell`]). Metres (default [`DEFAULT_DWELL_M`]).
+    pub dwell_m: f64,
+    /// How long a place may be detected before its detections are dropped, seconds (default
+    /// [`DEFAULT_DWELL_S`]; 0: never).
+    pub dwell_s: f64,
+    /// A place not detected for this long is forgotten, seconds (default
+    /// [`DEFAULT_DWELL_GAP_S`]).
+    pub dwell_gap_s: f64,
 }
 
 impl Default for PerceptionParams {
@@ -156,9 +166,22 @@ impl Default for PerceptionParams {
             no_return_free_m: 0.0,
             candidates: Candidates::Minima,
             error_values: ErrorValues::Auto,
+            dwell_m: DEFAULT_DWELL_M,
+            dwell_s: DEFAULT_DWELL_S,
+            dwell_gap_s: DEFAULT_DWELL_GAP_S,
         }
     }
 }
+
+/// The default of [`PerceptionParams::dwell_m`], chosen on simulated still and driving scenes
+/// (docs/dwell.md).
+pub const DEFAULT_DWELL_M: f64 = 0.15;
+
+/// The default of [`PerceptionParams::dwell_s`] (docs/dwell.md).
+pub const DEFAULT_DWELL_S: f64 = 3.0;
+
+/// The default of [`PerceptionParams::dwell_gap_s`] (docs/dwell.md).
+pub const DEFAULT_DWELL_GAP_S: f64 = 3.0;
 
 /// How close a range must be to the key scan's on the same beam to count as repeated by
 /// [`PerceptionParams::icp_unmoved_share`], metres.
@@ -343,10 +366,26 @@ impl PerceptionParams {
             ));
         }
         non_negative("still_deg", self.still_deg)?;
+        for (field, v) in [
+            ("dwell_m", self.dwell_m),
+            ("dwell_s", self.dwell_s),
+            ("dwell_gap_s", self.dwell_gap_s),
+        ] {
+            non_negative(field, v)?;
+        }
         if self.icp_max_iterations == 0 {
             return Err(param("icp_max_iterations", "must be > 0"));
         }
         Ok(())
+    }
+
+    /// The dwell filter's settings ([`crate::dwell`]).
+    pub fn dwell(&self) -> crate::dwell::DwellParams {
+        crate::dwell::DwellParams {
+            radius_m: self.dwell_m,
+            hold_s: self.dwell_s,
+            gap_s: self.dwell_gap_s,
+        }
     }
 
     /// The segmentation thresholds.

@@ -88,6 +88,13 @@ fn perception_doc(key: &str) -> &'static str {
         "perception.error_values" => {
             "a reading below range_min (a scanner's error value): unknown, no-return, or auto (a run at an end of the field of view is the robot's body, the rest no return)"
         }
+        "perception.dwell_m" => {
+            "with the target moving: a detection within this many metres of a place detected since more than dwell_s ago is dropped"
+        }
+        "perception.dwell_s" => {
+            "how long one place may be detected before its detections are dropped, seconds (0: never)"
+        }
+        "perception.dwell_gap_s" => "a place not detected for this long is forgotten, seconds",
         _ => "perception setting (see qftr_core::perception::PerceptionParams)",
     }
 }
