@@ -222,7 +222,11 @@ fn a_cyclone_dds_peer_gets_the_detections_qftr_detect_finds() {
         .expect("stderr")
         .read_to_string(&mut err)
         .expect("stderr");
-    assert!(peer.status.success(), "the Cyclone peer: {}", text(&peer));
+    assert!(
+        peer.status.success(),
+        "the Cyclone peer: {}\nqftr live's stderr:\n{err}",
+        text(&peer)
+    );
     assert!(status.success(), "qftr live: {status:?}\n{err}");
     assert!(err.contains("live: "), "{err}");
 

@@ -185,8 +185,9 @@ def main(domain, scans_path, out_path):
     det_r = DataReader(dp, Topic(dp, "rt/qftr/detections", PoseArray), qos=DEFAULT)
     trk_r = DataReader(dp, Topic(dp, "rt/qftr/tracks", Odometry), qos=DEFAULT)
     print("ready", flush=True)
-    # Wait until qftr's node has matched both ends (discovery), at most 20 s.
-    deadline = time.time() + 20
+    # Wait until qftr's node has matched both ends (discovery), at most 45 s: RustDDS announces
+    # its participant every 10 s, so a lost first announcement costs 10 s, two cost 20.
+    deadline = time.time() + 45
     while time.time() < deadline:
         if (
             scan_w.get_matched_subscriptions()
