@@ -252,7 +252,7 @@ struct LegReport {
 /// `wheelchair-robot-still.toml`, GA seeds 1-3), scored on both shared recordings of its
 /// scanner: the still one at leg level as its README says (bearings -15..15 degrees, below
 /// 5 m, within 0.3 m, the standing operator "don't care") and the driving one on its people
-/// walking. Measured (means): leigh-still-7 precision 0.872, recall 0.778 (the `wheelchair`
+/// walking. Measured (means): leigh-still-7 precision 0.872, recall 0.775 (the `wheelchair`
 /// knowledge bases: 0.859, 0.478 over GA seeds 1-5); leigh-moving-1 walkers precision 0.391,
 /// recall 0.389. The thresholds sit a few points below. On the still log, which has no
 /// odometry, scan matching finds the robot still and the still model scores nearly every
@@ -286,7 +286,7 @@ fn one_knowledge_base_for_the_wheelchair_finds_legs_still_and_walkers_driving() 
     let msg = msgs.join("\n");
     let m = |v: &[(f64, f64)], i: usize| mean(&v.iter().map(|p| [p.0, p.1][i]).collect::<Vec<_>>());
     for (figures, i, min, measured, what) in [
-        (&legs, 1, 0.75, 0.778, "still log: mean leg recall"),
+        (&legs, 1, 0.75, 0.775, "still log: mean leg recall"),
         (&legs, 0, 0.84, 0.872, "still log: mean leg precision"),
         (&walkers, 1, 0.33, 0.389, "driving log: mean walker recall"),
         (
@@ -344,9 +344,11 @@ fn without_odometry(log: &str) -> String {
         match f.first() {
             Some(&"ODOM") | Some(&"TRUEPOS") => continue,
             Some(&"ROBOTLASER1") => {
-                let n: usize = f[7].parse().expect("num_readings");
-                let rem: usize = f[8 + n].parse().expect("num_remissions");
-                let poses = 9 + n + rem;
+                // ROBOTLASER1 type start fov resolution max_range accuracy remission_mode n
+                // ranges... n_remissions remissions... laser_pose(3) robot_pose(3) ...
+                let n: usize = f[8].parse().expect("num_readings");
+                let rem: usize = f[9 + n].parse().expect("num_remissions");
+                let poses = 10 + n + rem;
                 f[poses..poses + 6].iter_mut().for_each(|v| *v = "0");
                 out.push_str(&f.join(" "));
             }
@@ -371,8 +373,8 @@ fn scans_and_detections(stdout: &[u8]) -> (usize, usize) {
 /// The robot's knowledge base on a people-free lobby seen by the still chair through a driver
 /// without odometry (the simulated log with its poses taken out, so `detect` reads it with
 /// scan matching, as a real still recording): at most 0.3 detections per scan on average over
-/// seeds 1001-1003 (measured with GA seed 1: 0.30, 0.11, 0.01; 1.12, 0.22, 0.22 when every
-/// scan was matched, before `icp_unmoved_share`).
+/// seeds 1001-1003 (measured with GA seed 1: 0.16, 0.09, 0.01; 0.30, 0.11, 0.01 before the
+/// dwell filter, 1.12, 0.22, 0.22 when every scan was matched, before `icp_unmoved_share`).
 #[test]
 fn the_still_robot_without_odometry_sees_few_people_in_an_empty_lobby() {
     let tmp = tempfile::tempdir().expect("tmp");
@@ -424,12 +426,114 @@ fn the_still_robot_without_odometry_sees_few_people_in_an_empty_lobby() {
     );
 }
 
+/// The robot's knowledge bases (GA seeds 1-3) standing still where nobody is: the three still
+/// built-ins with `crowd.people = 0`, seed 1001, read with the log's fixed poses. Furniture
+/// stays in view scan after scan and a rule that fires on it fires again and again at one
+/// place; the dwell filter (`perception.dwell_s`) drops such a place after 3 s. At most 0.25
+/// detections per scan for every knowledge base in every place (measured: lobby 0.178, 0.059,
+/// 0.127; doorway 0.045, 0.089, 0.076; open 0, 0, 0; without the filter GA seed 1 gives 0.309
+/// in the lobby and 0.295 in the doorway).
+#[test]
+fn the_still_robot_sees_few_people_where_nobody_is_in_three_still_places() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let kbs = crate::util::wheelchair_robot_kbs(tmp.path());
+    let mut msgs = Vec::new();
+    let mut worst = (0.0f64, String::new());
+    for place in ["still-lobby", "still-doorway", "still-open"] {
+        let file = format!("empty-{place}.toml");
+        std::fs::write(
+            tmp.path().join(&file),
+            format!("extends = \"{place}\"\nname = \"empty-{place}\"\n[crowd]\npeople = 0\n"),
+        )
+        .expect("write");
+        let dir = format!("sim-{place}");
+        let o = qftr_in(
+            tmp.path(),
+            &[
+                "simulate",
+                "--scenario",
+                &file,
+                "--seed",
+                "1001",
+                "--out",
+                &dir,
+                "--format",
+                "carmen",
+            ],
+        );
+        assert!(o.status.success(), "simulate {place}: {}", stderr(&o));
+        let log = format!("{dir}/scans.clf");
+        let mut per_scan = Vec::new();
+        for kb in &kbs {
+            let o = qftr_in(tmp.path(), &["detect", "--kb", kb, "--log", &log, "--json"]);
+            assert!(o.status.success(), "detect {place} {kb}: {}", stderr(&o));
+            let (scans, detections) = scans_and_detections(&o.stdout);
+            assert!(scans > 800, "{place}: {scans} scans");
+            let d = detections as f64 / scans as f64;
+            if d > worst.0 {
+                worst = (d, format!("{place} with {kb}"));
+            }
+            per_scan.push(d);
+        }
+        msgs.push(format!("{place}: {per_scan:.3?} detections per scan"));
+    }
+    assert!(
+        worst.0 <= 0.25,
+        "people-free still scene, {}: {:.3} detections per scan (measured at most 0.178):\n{}",
+        worst.1,
+        worst.0,
+        msgs.join("\n")
+    );
+    // Simulated and scored in one go (`eval --scenario`, person level on the sampled frames),
+    // the filter applies too: GA seed 1's false positives in the lobby over seeds 1001-1003,
+    // with its recorded setting and with `dwell_s = 0` (measured 21 against 29).
+    let mut kb: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("kb1.json")).expect("kb"))
+            .expect("kb json");
+    assert_eq!(
+        kb["perception"]["dwell_s"], 3.0,
+        "the robot's scenarios set dwell_s"
+    );
+    kb["perception"]["dwell_s"] = 0.0.into();
+    std::fs::write(tmp.path().join("off.json"), kb.to_string()).expect("write");
+    let fp = |kb: &str| -> u64 {
+        ["1001", "1002", "1003"]
+            .iter()
+            .map(|seed| {
+                let o = qftr_in(
+                    tmp.path(),
+                    &[
+                        "eval",
+                        "--kb",
+                        kb,
+                        "--scenario",
+                        "empty-still-lobby.toml",
+                        "--seed",
+                        seed,
+                        "--json",
+                    ],
+                );
+                assert!(o.status.success(), "eval {kb} {seed}: {}", stderr(&o));
+                let r: serde_json::Value = serde_json::from_slice(&o.stdout).expect("eval --json");
+                r["person"]["all"]["fp"].as_u64().expect("fp")
+            })
+            .sum()
+    };
+    let (with, without) = (fp("kb1.json"), fp("off.json"));
+    assert!(
+        with as f64 <= 0.85 * without as f64,
+        "eval --scenario in the people-free lobby: {with} false positives with the dwell filter, \
+         {without} without (measured 21 against 29)"
+    );
+}
+
 /// The robot's knowledge bases (GA seeds 1-3) driving through places with nobody in them,
 /// places they were never trained in: its own hall and the four generated buildings, each
 /// drawn for the chair (its laser, artefacts, odometry and weave) with `crowd.people = 0`,
 /// seed 1001. At most 0.3 detections per scan in each place, on average over the knowledge
-/// bases (measured: hall 0.095, office-floor 0.143, hospital-ward 0.185, atrium 0.152,
-/// station-concourse 0.103; the largest single figure 0.241, GA seed 1 in the ward).
+/// bases (measured: hall 0.083, office-floor 0.143, hospital-ward 0.183, atrium 0.150,
+/// station-concourse 0.100; the largest single figure 0.237, GA seed 1 in the ward; 0.095 to
+/// 0.185 before the dwell filter).
 #[test]
 fn the_driving_robot_sees_few_people_where_nobody_is_in_five_places() {
     let tmp = tempfile::tempdir().expect("tmp");
@@ -490,7 +594,7 @@ fn the_driving_robot_sees_few_people_where_nobody_is_in_five_places() {
     assert!(
         worst.0 <= 0.3,
         "people-free drive through {}: {:.3} detections per scan on average (measured at most \
-         0.185):\n{}",
+         0.183):\n{}",
         worst.1,
         worst.0,
         msgs.join("\n")

@@ -15,6 +15,11 @@
 use crate::method::KnowledgeBase;
 use crate::pattern::Pattern;
 
+/// Times closer than this are the same time, seconds: a log's stamps written in another
+/// format (a CARMEN line's decimal, an MCAP record's nanoseconds) differ in their last bits,
+/// and a boundary that falls on a frame must fall the same way for both.
+pub const SAME_TIME_S: f64 = 1e-6;
+
 /// The filter's settings: a detection within `radius_m` of a place detected without a break
 /// of more than `gap_s` since more than `hold_s` ago is dropped.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,10 +113,10 @@ impl Dwell {
         if !t.is_finite() {
             return vec![true; detections.len()];
         }
-        if self.places.iter().any(|q| q.last > t) {
+        if self.places.iter().any(|q| q.last > t + SAME_TIME_S) {
             self.places.clear();
         }
-        self.places.retain(|q| t - q.last <= p.gap_s);
+        self.places.retain(|q| t - q.last <= p.gap_s + SAME_TIME_S);
         let known = self.places.len();
         detections
             .iter()
@@ -128,8 +133,8 @@ impl Dwell {
                 match nearest {
                     Some((i, _)) => {
                         let q = &mut self.places[i];
-                        q.last = t;
-                        t - q.first <= p.hold_s
+                        q.last = q.last.max(t);
+                        t - q.first <= p.hold_s + SAME_TIME_S
                     }
                     None => {
                         self.places.push(Place {
@@ -208,18 +213,33 @@ mod tests {
     }
 
     #[test]
-    fn the_target_people_keeps_what_stands_and_the_defaults_drop_it() {
-        let params = crate::perception::PerceptionParams::default();
+    fn off_by_default_and_for_the_target_people() {
+        let off = crate::perception::PerceptionParams::default();
         let mut kb = KnowledgeBase::new(Vec::new());
-        assert!(Dwell::of(&kb, &params).is_on());
-        kb.target = crate::target::Target::People;
-        assert!(!Dwell::of(&kb, &params).is_on());
-        let off = crate::perception::PerceptionParams {
-            dwell_s: 0.0,
-            ..params
-        };
-        kb.target = crate::target::Target::Moving;
         assert!(!Dwell::of(&kb, &off).is_on());
+        let on = crate::perception::PerceptionParams {
+            dwell_s: 3.0,
+            ..off
+        };
+        assert!(Dwell::of(&kb, &on).is_on());
+        kb.target = crate::target::Target::People;
+        assert!(!Dwell::of(&kb, &on).is_on());
+    }
+
+    #[test]
+    fn stamps_that_differ_in_their_last_bits_decide_alike() {
+        // 10 Hz stamps as a decimal log writes them and as sums of 0.1 give them.
+        let (mut a, mut b) = (dwell(), dwell());
+        let mut sum = 0.0;
+        for k in 0..60 {
+            let decimal = k as f64 / 10.0;
+            assert_eq!(
+                a.keep(decimal, &[[0.0, 0.0]]),
+                b.keep(sum, &[[0.0, 0.0]]),
+                "{decimal} {sum}"
+            );
+            sum += 0.1;
+        }
     }
 
     #[test]

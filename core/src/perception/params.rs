@@ -123,7 +123,7 @@ pub struct PerceptionParams {
     /// [`crate::dwell`]). Metres (default [`DEFAULT_DWELL_M`]).
     pub dwell_m: f64,
     /// How long a place may be detected before its detections are dropped, seconds (default
-    /// [`DEFAULT_DWELL_S`]; 0: never).
+    /// [`DEFAULT_DWELL_S`], 0: never; the wheelchair robot's scenarios set 3).
     pub dwell_s: f64,
     /// A place not detected for this long is forgotten, seconds (default
     /// [`DEFAULT_DWELL_GAP_S`]).
@@ -173,12 +173,13 @@ impl Default for PerceptionParams {
     }
 }
 
-/// The default of [`PerceptionParams::dwell_m`], chosen on simulated still and driving scenes
-/// (docs/dwell.md).
+/// The default of [`PerceptionParams::dwell_m`], chosen with `dwell_s = 3` on the wheelchair
+/// robot's simulated still and driving scenes (docs/dwell.md).
 pub const DEFAULT_DWELL_M: f64 = 0.15;
 
-/// The default of [`PerceptionParams::dwell_s`] (docs/dwell.md).
-pub const DEFAULT_DWELL_S: f64 = 3.0;
+/// The default of [`PerceptionParams::dwell_s`]: 0, off, the paper's detector (docs/dwell.md:
+/// in a crowd, walkers following each other renew a place and are dropped).
+pub const DEFAULT_DWELL_S: f64 = 0.0;
 
 /// The default of [`PerceptionParams::dwell_gap_s`] (docs/dwell.md).
 pub const DEFAULT_DWELL_GAP_S: f64 = 3.0;

@@ -92,7 +92,7 @@ fn perception_doc(key: &str) -> &'static str {
             "with the target moving: a detection within this many metres of a place detected since more than dwell_s ago is dropped"
         }
         "perception.dwell_s" => {
-            "how long one place may be detected before its detections are dropped, seconds (0: never)"
+            "how long one place may be detected before its detections are dropped, seconds (0, the default: never)"
         }
         "perception.dwell_gap_s" => "a place not detected for this long is forgotten, seconds",
         _ => "perception setting (see qftr_core::perception::PerceptionParams)",
