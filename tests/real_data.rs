@@ -359,6 +359,46 @@ fn without_odometry(log: &str) -> String {
     out
 }
 
+/// Detections per scan of each knowledge base of `kbs` on scenario `toml` (written to
+/// `name.toml` in `dir`), simulated with seed 1001: `detect --json` over the whole log, which
+/// must have more than `min_scans` laser messages.
+fn people_free_rates(
+    dir: &std::path::Path,
+    kbs: &[String],
+    name: &str,
+    toml: &str,
+    min_scans: usize,
+) -> Vec<f64> {
+    let file = format!("{name}.toml");
+    std::fs::write(dir.join(&file), toml).expect("write");
+    let out = format!("sim-{name}");
+    let o = qftr_in(
+        dir,
+        &[
+            "simulate",
+            "--scenario",
+            &file,
+            "--seed",
+            "1001",
+            "--out",
+            &out,
+            "--format",
+            "carmen",
+        ],
+    );
+    assert!(o.status.success(), "simulate {name}: {}", stderr(&o));
+    let log = format!("{out}/scans.clf");
+    kbs.iter()
+        .map(|kb| {
+            let o = qftr_in(dir, &["detect", "--kb", kb, "--log", &log, "--json"]);
+            assert!(o.status.success(), "detect {name} {kb}: {}", stderr(&o));
+            let (scans, detections) = scans_and_detections(&o.stdout);
+            assert!(scans > min_scans, "{name}: {scans} scans");
+            detections as f64 / scans as f64
+        })
+        .collect()
+}
+
 /// The laser messages and the detections in them of `qftr detect --json`'s output.
 fn scans_and_detections(stdout: &[u8]) -> (usize, usize) {
     let (mut scans, mut detections) = (0usize, 0usize);
@@ -440,40 +480,13 @@ fn the_still_robot_sees_few_people_where_nobody_is_in_three_still_places() {
     let mut msgs = Vec::new();
     let mut worst = (0.0f64, String::new());
     for place in ["still-lobby", "still-doorway", "still-open"] {
-        let file = format!("empty-{place}.toml");
-        std::fs::write(
-            tmp.path().join(&file),
-            format!("extends = \"{place}\"\nname = \"empty-{place}\"\n[crowd]\npeople = 0\n"),
-        )
-        .expect("write");
-        let dir = format!("sim-{place}");
-        let o = qftr_in(
-            tmp.path(),
-            &[
-                "simulate",
-                "--scenario",
-                &file,
-                "--seed",
-                "1001",
-                "--out",
-                &dir,
-                "--format",
-                "carmen",
-            ],
-        );
-        assert!(o.status.success(), "simulate {place}: {}", stderr(&o));
-        let log = format!("{dir}/scans.clf");
-        let mut per_scan = Vec::new();
-        for kb in &kbs {
-            let o = qftr_in(tmp.path(), &["detect", "--kb", kb, "--log", &log, "--json"]);
-            assert!(o.status.success(), "detect {place} {kb}: {}", stderr(&o));
-            let (scans, detections) = scans_and_detections(&o.stdout);
-            assert!(scans > 800, "{place}: {scans} scans");
-            let d = detections as f64 / scans as f64;
+        let toml =
+            format!("extends = \"{place}\"\nname = \"empty-{place}\"\n[crowd]\npeople = 0\n");
+        let per_scan = people_free_rates(tmp.path(), &kbs, &format!("empty-{place}"), &toml, 800);
+        for (kb, &d) in kbs.iter().zip(&per_scan) {
             if d > worst.0 {
                 worst = (d, format!("{place} with {kb}"));
             }
-            per_scan.push(d);
         }
         msgs.push(format!("{place}: {per_scan:.3?} detections per scan"));
     }
@@ -558,33 +571,7 @@ fn the_driving_robot_sees_few_people_where_nobody_is_in_five_places() {
                 "[hall]\n{building}\n[building]\nkind = \"{place}\"\n[route]\nthen = \"back\"\n"
             ));
         }
-        let file = format!("empty-{place}.toml");
-        std::fs::write(tmp.path().join(&file), toml).expect("write");
-        let dir = format!("sim-{place}");
-        let o = qftr_in(
-            tmp.path(),
-            &[
-                "simulate",
-                "--scenario",
-                &file,
-                "--seed",
-                "1001",
-                "--out",
-                &dir,
-                "--format",
-                "carmen",
-            ],
-        );
-        assert!(o.status.success(), "simulate {place}: {}", stderr(&o));
-        let log = format!("{dir}/scans.clf");
-        let mut per_scan = Vec::new();
-        for kb in &kbs {
-            let o = qftr_in(tmp.path(), &["detect", "--kb", kb, "--log", &log, "--json"]);
-            assert!(o.status.success(), "detect {place} {kb}: {}", stderr(&o));
-            let (scans, detections) = scans_and_detections(&o.stdout);
-            assert!(scans > 1000, "{place}: {scans} scans");
-            per_scan.push(detections as f64 / scans as f64);
-        }
+        let per_scan = people_free_rates(tmp.path(), &kbs, &format!("empty-{place}"), &toml, 1000);
         let m = mean(&per_scan);
         if m > worst.0 {
             worst = (m, place.to_string());
